@@ -89,6 +89,28 @@ def transfer(values: np.ndarray, source: Grid, target: Grid) -> np.ndarray:
     return scipy.ndimage.map_coordinates(values, [ix, iy], order=1, mode="nearest")
 
 
+def _padded_rfft2(u: np.ndarray, size: int) -> np.ndarray:
+    """``rfft2(u, s=(size, size))``, skipping the transforms of the all-zero padding rows.
+
+    Same numbers as the plain call; the first pass runs on the field's own rows only,
+    which saves a quarter of the work at the usual twofold padding.
+    """
+    workers = _workers(size)
+    rows = scipy.fft.rfft(u, n=size, axis=1, workers=workers)
+    return scipy.fft.fft(rows, n=size, axis=0, workers=workers)
+
+
+def _cropped_irfft2(spectrum: np.ndarray, size: int, start: int, count: int) -> np.ndarray:
+    """``irfft2(spectrum, s=(size, size))[start:start+count, start:start+count]``.
+
+    The second pass runs only on the rows that are kept (half of them), the other
+    quarter of the saving of pruned transforms.
+    """
+    workers = _workers(size)
+    columns = scipy.fft.ifft(spectrum, axis=0, workers=workers)[start : start + count]
+    return scipy.fft.irfft(columns, n=size, axis=1, workers=workers)[:, start : start + count]
+
+
 @lru_cache(maxsize=16)
 def _kernel_spectra(n: int) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
     """Real FFTs of the unit-cell tables, zero padded for linear (non-periodic) convolution."""
@@ -162,14 +184,14 @@ class FFTOperator:
     def symmetric(self) -> bool:
         return self.coupling is None
 
+    def _forward(self, u: np.ndarray) -> np.ndarray:
+        return _padded_rfft2(u, self._spectra[0][0])
+
     def _convolve(self, spectrum_u: np.ndarray, spectrum_kernel: np.ndarray) -> np.ndarray:
         n = self.grid.cells
-        shape = self._spectra[0]
-        full = scipy.fft.irfft2(spectrum_u * spectrum_kernel, s=shape,
-                                workers=_workers(shape[0]))
         # Linear convolution of an n-table with a (2n-1)-table: the collocation points sit
         # at indices n-1 ... 2n-2 of the full result.
-        return full[n - 1 : 2 * n - 1, n - 1 : 2 * n - 1]
+        return _cropped_irfft2(spectrum_u * spectrum_kernel, self._spectra[0][0], n - 1, n)
 
     def apply(self, u: np.ndarray) -> np.ndarray:
         """Return ``K u`` for ``u`` of shape ``(cells, cells)``."""
@@ -182,8 +204,8 @@ class FFTOperator:
         caller that wants both gets them from one forward transform.
         """
         h = self.grid.spacing
-        shape, spec_n, spec_x, spec_y = self._spectra
-        spectrum_u = scipy.fft.rfft2(u, s=shape, workers=_workers(shape[0]))
+        _, spec_n, spec_x, spec_y = self._spectra
+        spectrum_u = self._forward(u)
         normal = h * self._convolve(spectrum_u, spec_n)
         if self.coupling is None:
             return normal, None, None
@@ -196,18 +218,17 @@ class FFTOperator:
         """Apply the periodic approximate inverse of the normal part (a preconditioner)."""
         n = self.grid.cells
         inverse = _periodic_inverse_spectrum(n)
-        workers = _workers(2 * n)
         # Single precision: a preconditioner only steers the Krylov iteration, and float32
         # transforms take 0.56 of the time of float64 ones at 256^2.
-        spectrum = scipy.fft.rfft2(r.astype(np.float32), s=(2 * n, 2 * n), workers=workers)
-        out = scipy.fft.irfft2(spectrum * inverse, s=(2 * n, 2 * n), workers=workers)
-        return out[:n, :n].astype(float) / self.grid.spacing
+        spectrum = _padded_rfft2(r.astype(np.float32), 2 * n)
+        out = _cropped_irfft2(spectrum * inverse, 2 * n, 0, n)
+        return out.astype(float) / self.grid.spacing
 
     def tangential_convolutions(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(Gx u, Gy u)`` = sum_N U(N) (M - N)/R^2 dS, for any coupling."""
         h = self.grid.spacing
-        shape, _, spec_x, spec_y = self._spectra
-        spectrum_u = scipy.fft.rfft2(u, s=shape, workers=_workers(shape[0]))
+        _, _, spec_x, spec_y = self._spectra
+        spectrum_u = self._forward(u)
         return h * self._convolve(spectrum_u, spec_x), h * self._convolve(spectrum_u, spec_y)
 
 
