@@ -19,6 +19,7 @@ Two interchangeable implementations give the same numbers to round-off:
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -89,26 +90,47 @@ def transfer(values: np.ndarray, source: Grid, target: Grid) -> np.ndarray:
     return scipy.ndimage.map_coordinates(values, [ix, iy], order=1, mode="nearest")
 
 
-def _padded_rfft2(u: np.ndarray, size: int) -> np.ndarray:
-    """``rfft2(u, s=(size, size))``, skipping the transforms of the all-zero padding rows.
+class _Transforms:
+    """Zero-padded 2-D real FFTs of ``count x count`` fields on a ``size x size`` period,
+    written into buffers that live as long as the operator.
 
-    Same numbers as the plain call; the first pass runs on the field's own rows only,
-    which saves a quarter of the work at the usual twofold padding.
+    Two savings over ``rfft2(u, s=(size, size))`` and ``irfft2``, with the same numbers:
+
+    - pruning: the forward first pass skips the all-zero padding rows, the inverse second
+      pass runs only on the rows that are kept (half the work of each such pass);
+    - no fresh temporaries: a new half-megabyte array per transform lands at the top of
+      the heap, which glibc returns to the system on free, so every transform paid its
+      page faults again. Reused buffers made a 128^2 TD ``apply`` 3x faster.
+
+    Results are views into the buffers, valid until the next call: callers consume them
+    at once. One instance per thread (see ``FFTOperator._transforms``).
     """
-    workers = _workers(size)
-    rows = scipy.fft.rfft(u, n=size, axis=1, workers=workers)
-    return scipy.fft.fft(rows, n=size, axis=0, workers=workers)
 
+    def __init__(self, count: int, size: int, dtype):
+        complex_dtype = np.result_type(dtype, np.complex64)
+        half = size // 2 + 1
+        self.count, self.size = count, size
+        # Zero padding lives in the buffers (numpy would pad into a fresh array).
+        self.padded_input = np.zeros((count, size), dtype=dtype)
+        self.padded_rows = np.zeros((size, half), dtype=complex_dtype)
+        self.spectrum = np.empty((size, half), dtype=complex_dtype)
+        self.product = np.empty((size, half), dtype=complex_dtype)
+        self.columns = np.empty((size, half), dtype=complex_dtype)
+        self.real_output = np.empty((count, size), dtype=dtype)
 
-def _cropped_irfft2(spectrum: np.ndarray, size: int, start: int, count: int) -> np.ndarray:
-    """``irfft2(spectrum, s=(size, size))[start:start+count, start:start+count]``.
+    def forward(self, u: np.ndarray) -> np.ndarray:
+        """The padded spectrum of ``u`` (a view of an internal buffer)."""
+        self.padded_input[:, : self.count] = u
+        np.fft.rfft(self.padded_input, axis=1, out=self.padded_rows[: self.count])
+        return np.fft.fft(self.padded_rows, axis=0, out=self.spectrum)
 
-    The second pass runs only on the rows that are kept (half of them), the other
-    quarter of the saving of pruned transforms.
-    """
-    workers = _workers(size)
-    columns = scipy.fft.ifft(spectrum, axis=0, workers=workers)[start : start + count]
-    return scipy.fft.irfft(columns, n=size, axis=1, workers=workers)[:, start : start + count]
+    def inverse_cropped(self, spectrum: np.ndarray, kernel: np.ndarray, start: int) -> np.ndarray:
+        """``irfft2(spectrum * kernel)[start:start+count, start:start+count]`` (a view)."""
+        np.multiply(spectrum, kernel, out=self.product)
+        np.fft.ifft(self.product, axis=0, out=self.columns)
+        rows = self.columns[start : start + self.count]
+        np.fft.irfft(rows, n=self.size, axis=1, out=self.real_output)
+        return self.real_output[:, start : start + self.count]
 
 
 @lru_cache(maxsize=16)
@@ -170,28 +192,44 @@ class FFTOperator:
     coupling : (tx, ty) arrays of the grid's shape, or None
         TD coupling vector ``t(M)`` at each collocation point; None (or all zeros) gives
         the symmetric normal-only operator of the model without TD.
+
+    Notes
+    -----
+    The operator is immutable; its transform buffers are private scratch space, one set
+    per thread, so one operator may be applied from several threads at once.
     """
 
     grid: Grid
     coupling: tuple[np.ndarray, np.ndarray] | None = None
     _spectra: tuple = field(init=False, repr=False, compare=False)
+    _scratch: threading.local = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "coupling", _check_coupling(self.grid, self.coupling))
         object.__setattr__(self, "_spectra", _kernel_spectra(self.grid.cells))
+        object.__setattr__(self, "_scratch", threading.local())
+
+    def __reduce__(self):
+        # Buffers and caches are rebuilt on the other side; only the definition travels.
+        return (FFTOperator, (self.grid, self.coupling))
 
     @property
     def symmetric(self) -> bool:
         return self.coupling is None
 
-    def _forward(self, u: np.ndarray) -> np.ndarray:
-        return _padded_rfft2(u, self._spectra[0][0])
-
-    def _convolve(self, spectrum_u: np.ndarray, spectrum_kernel: np.ndarray) -> np.ndarray:
-        n = self.grid.cells
-        # Linear convolution of an n-table with a (2n-1)-table: the collocation points sit
-        # at indices n-1 ... 2n-2 of the full result.
-        return _cropped_irfft2(spectrum_u * spectrum_kernel, self._spectra[0][0], n - 1, n)
+    def _transforms(self, periodic: bool = False) -> _Transforms:
+        """This thread's buffers: the padded convolution (float64) or the periodic
+        preconditioner (float32)."""
+        key = "periodic" if periodic else "padded"
+        transforms = getattr(self._scratch, key, None)
+        if transforms is None:
+            n = self.grid.cells
+            if periodic:
+                transforms = _Transforms(n, 2 * n, np.float32)
+            else:
+                transforms = _Transforms(n, self._spectra[0][0], np.float64)
+            setattr(self._scratch, key, transforms)
+        return transforms
 
     def apply(self, u: np.ndarray) -> np.ndarray:
         """Return ``K u`` for ``u`` of shape ``(cells, cells)``."""
@@ -205,31 +243,37 @@ class FFTOperator:
         """
         h = self.grid.spacing
         _, spec_n, spec_x, spec_y = self._spectra
-        spectrum_u = self._forward(u)
-        normal = h * self._convolve(spectrum_u, spec_n)
+        transforms = self._transforms()
+        # Linear convolution of an n-table with a (2n-1)-table: the collocation points sit
+        # at indices n-1 ... 2n-2 of the full result.
+        start = self.grid.cells - 1
+        spectrum_u = transforms.forward(u)
+        normal = h * transforms.inverse_cropped(spectrum_u, spec_n, start)
         if self.coupling is None:
             return normal, None, None
-        gx = h * self._convolve(spectrum_u, spec_x)
-        gy = h * self._convolve(spectrum_u, spec_y)
+        gx = h * transforms.inverse_cropped(spectrum_u, spec_x, start)
+        gy = h * transforms.inverse_cropped(spectrum_u, spec_y, start)
         tx, ty = self.coupling
         return normal - tx * gx - ty * gy, gx, gy
 
     def approximate_inverse(self, r: np.ndarray) -> np.ndarray:
         """Apply the periodic approximate inverse of the normal part (a preconditioner)."""
-        n = self.grid.cells
-        inverse = _periodic_inverse_spectrum(n)
+        inverse = _periodic_inverse_spectrum(self.grid.cells)
         # Single precision: a preconditioner only steers the Krylov iteration, and float32
         # transforms take 0.56 of the time of float64 ones at 256^2.
-        spectrum = _padded_rfft2(r.astype(np.float32), 2 * n)
-        out = _cropped_irfft2(spectrum * inverse, 2 * n, 0, n)
+        transforms = self._transforms(periodic=True)
+        out = transforms.inverse_cropped(transforms.forward(r), inverse, 0)
         return out.astype(float) / self.grid.spacing
 
     def tangential_convolutions(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(Gx u, Gy u)`` = sum_N U(N) (M - N)/R^2 dS, for any coupling."""
         h = self.grid.spacing
         _, _, spec_x, spec_y = self._spectra
-        spectrum_u = self._forward(u)
-        return h * self._convolve(spectrum_u, spec_x), h * self._convolve(spectrum_u, spec_y)
+        transforms = self._transforms()
+        start = self.grid.cells - 1
+        spectrum_u = transforms.forward(u)
+        gx = h * transforms.inverse_cropped(spectrum_u, spec_x, start)
+        return gx, h * transforms.inverse_cropped(spectrum_u, spec_y, start)
 
 
 @dataclass(frozen=True)
