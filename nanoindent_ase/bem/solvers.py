@@ -73,6 +73,9 @@ class NewtonReport:
 
 #: Inner tolerance while the active set is still changing (see solve_contact).
 _LOOSE_RTOL = 1e-5
+#: An active set that changed in at most this fraction of its cells counts as settled:
+#: the next inner solve is the tight one (a few changes at the edge seldom repeat).
+_SETTLED_FRACTION = 0.01
 
 
 def _residual(operator, v, rhs, mu):
@@ -92,12 +95,82 @@ def _restricted(field_map, index, shape) -> spla.LinearOperator:
     return spla.LinearOperator((index.size, index.size), matvec=matvec, dtype=float)
 
 
+def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, max_restarts=20):
+    """Right-preconditioned restarted GMRES for ``(K p)_A = b`` that also returns ``K p``.
+
+    ``apply_full(z)`` is ``K`` applied to ``z`` (on the cells ``index``, zero elsewhere)
+    over the whole grid. The inner solve needs only its restriction to the active cells,
+    but the Newton step needs the whole field ``K p`` (the gap off contact): keeping the
+    field of every search direction gives it as a combination of fields already computed,
+    where scipy's solvers would need one more application of ``K``. Right
+    preconditioning makes ``rtol`` a bound on the true residual, ``|b - (K p)_A| <=
+    rtol |b|``.
+
+    Returns ``(p, K p as a grid field, iterations)``; raises ConvergenceError if the
+    restarts run out.
+    """
+    x = np.array(x0, dtype=float)
+    field = apply_full(x)
+    b_norm = float(np.linalg.norm(b)) or 1.0
+    target = rtol * b_norm
+    iterations = 0
+    residual = b - field.ravel()[index]
+    beta = float(np.linalg.norm(residual))
+    for _ in range(max_restarts):
+        if beta <= target:
+            return x, field, iterations
+        basis = [residual / beta]
+        directions, fields = [], []
+        hessenberg = np.zeros((restart + 1, restart))
+        cosines, sines = np.zeros(restart), np.zeros(restart)
+        g = np.zeros(restart + 1)
+        g[0] = beta
+        for j in range(restart):
+            z = precondition(basis[j])
+            w_field = apply_full(z)
+            w = w_field.ravel()[index]
+            directions.append(z)
+            fields.append(w_field)
+            iterations += 1
+            for i, v in enumerate(basis):  # modified Gram-Schmidt
+                hessenberg[i, j] = w @ v
+                w = w - hessenberg[i, j] * v
+            hessenberg[j + 1, j] = float(np.linalg.norm(w))
+            for i in range(j):  # earlier Givens rotations on the new column
+                a, c = hessenberg[i, j], hessenberg[i + 1, j]
+                hessenberg[i, j] = cosines[i] * a + sines[i] * c
+                hessenberg[i + 1, j] = -sines[i] * a + cosines[i] * c
+            a, c = hessenberg[j, j], hessenberg[j + 1, j]
+            radius = float(np.hypot(a, c)) or 1.0
+            cosines[j], sines[j] = a / radius, c / radius
+            hessenberg[j, j], hessenberg[j + 1, j] = radius, 0.0
+            g[j + 1] = -sines[j] * g[j]
+            g[j] = cosines[j] * g[j]
+            breakdown = abs(c) <= 1e-14 * radius
+            if abs(g[j + 1]) <= target or breakdown:
+                break
+            basis.append(w / c)
+        k = len(directions)
+        y = scipy.linalg.solve_triangular(hessenberg[:k, :k], g[:k], check_finite=False)
+        for coefficient, z, w_field in zip(y, directions, fields):
+            x += coefficient * z
+            field += coefficient * w_field
+        residual = b - field.ravel()[index]
+        beta = float(np.linalg.norm(residual))
+    if beta <= target:
+        return x, field, iterations
+    raise ConvergenceError(
+        f"inner gmres solve did not reach rtol={rtol:g} on {index.size} contact cells "
+        f"(relative residual {beta / b_norm:.3g} after {iterations} iterations)"
+    )
+
+
 def _restricted_solve(operator, active, rhs, guess, inner, rtol):
-    """Solve ``K_AA p = rhs_A``; returns ``(p, krylov_iterations)``."""
+    """Solve ``K_AA p = rhs_A``; returns ``(p, K p over the grid or None, krylov_iterations)``."""
     index = np.flatnonzero(active.ravel())
     m = index.size
     if m == 0:
-        return np.zeros(0), 0
+        return np.zeros(0), None, 0
     if inner == "direct":
         if not isinstance(operator, DenseOperator):
             raise ValueError("inner='direct' needs a dense operator")
@@ -105,10 +178,30 @@ def _restricted_solve(operator, active, rhs, guess, inner, rtol):
         if operator.symmetric:
             try:
                 factor = scipy.linalg.cho_factor(sub, check_finite=False)
-                return scipy.linalg.cho_solve(factor, rhs.ravel()[index], check_finite=False), 0
+                p = scipy.linalg.cho_solve(factor, rhs.ravel()[index], check_finite=False)
+                return p, None, 0
             except np.linalg.LinAlgError:
                 pass  # not positive definite after all: fall back to LU
-        return scipy.linalg.solve(sub, rhs.ravel()[index], check_finite=False), 0
+        return scipy.linalg.solve(sub, rhs.ravel()[index], check_finite=False), None, 0
+
+    b = rhs.ravel()[index]
+    x0 = guess.ravel()[index] if guess is not None else np.zeros(m)
+    method = "gmres" if inner == "auto" else inner
+    if method == "gmres":
+        extended = np.zeros(rhs.size)
+
+        def apply_full(values):
+            extended[index] = values
+            return operator.apply(extended.reshape(rhs.shape))
+
+        if hasattr(operator, "approximate_inverse"):
+            def precondition(values):
+                extended[index] = values
+                return operator.approximate_inverse(extended.reshape(rhs.shape)).ravel()[index]
+        else:
+            def precondition(values):
+                return values
+        return _gmres_with_field(apply_full, precondition, index, b, x0, rtol)
 
     linear = _restricted(operator.apply, index, rhs.shape)
     preconditioner = None
@@ -119,21 +212,11 @@ def _restricted_solve(operator, active, rhs, guess, inner, rtol):
     def count(_):
         counter[0] += 1
 
-    b = rhs.ravel()[index]
-    x0 = guess.ravel()[index] if guess is not None else None
-    method = inner
-    if method == "auto":
-        method = "cg" if operator.symmetric else "gmres"
     if method == "cg":
         if not operator.symmetric:
             raise ValueError("CG needs a symmetric operator; with TD use 'gmres' or 'bicgstab'")
         p, info = spla.cg(linear, b, x0=x0, rtol=rtol, atol=0.0, maxiter=20 * m, M=preconditioner,
                           callback=count)
-    elif method == "gmres":
-        p, info = spla.gmres(
-            linear, b, x0=x0, rtol=rtol, atol=0.0, restart=min(m, 60), maxiter=50,
-            M=preconditioner, callback=count, callback_type="pr_norm",
-        )
     elif method == "bicgstab":
         p, info = spla.bicgstab(linear, b, x0=x0, rtol=rtol, atol=0.0, maxiter=20 * m,
                                 M=preconditioner, callback=count)
@@ -143,7 +226,7 @@ def _restricted_solve(operator, active, rhs, guess, inner, rtol):
         raise ConvergenceError(
             f"inner {method} solve did not reach rtol={rtol:g} on {m} contact cells (info={info})"
         )
-    return p, counter[0]
+    return p, None, counter[0]
 
 
 def solve_contact(
@@ -205,16 +288,19 @@ def solve_contact(
     residual = np.inf
     converged = False
     message = ""
-    settled = False  # the active set repeated at the last iteration
+    settled = False  # the active set (nearly) repeated at the last iteration
     for iteration in range(1, max_iterations + 1):
         # Inexact Newton: while the active set still moves, a loose inner solve decides it
-        # as well as a tight one; the tight solve is kept for the settled active set.
+        # as well as a tight one; the tight solve is kept for an active set that has
+        # (nearly) settled, so that the last iteration is usually also the tight one.
         rtol = inner_rtol if settled else max(inner_rtol, _LOOSE_RTOL)
-        p, krylov = _restricted_solve(operator, active, rhs, np.maximum(v, 0.0), inner, rtol)
+        p, displacement, krylov = _restricted_solve(operator, active, rhs, np.maximum(v, 0.0),
+                                                    inner, rtol)
         krylov_total += krylov
         pressure = np.zeros_like(rhs)
         pressure.ravel()[np.flatnonzero(active.ravel())] = p
-        displacement = operator.apply(pressure)
+        if displacement is None:
+            displacement = operator.apply(pressure)
         v_new = np.where(active, pressure, (rhs - displacement) / mu)
         if np.all(p >= 0) and not np.any(v_new[~active] > 0):
             # max(v_new, 0) is the pressure itself: reuse K p for the residual.
@@ -239,7 +325,7 @@ def solve_contact(
         if changed == 0 and residual < tol:
             converged = True
             break
-        settled = changed == 0
+        settled = changed <= max(2, _SETTLED_FRACTION * np.count_nonzero(active))
     else:
         message = (
             f"no convergence in {max_iterations} Newton iterations: last residual "
