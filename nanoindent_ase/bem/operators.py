@@ -82,7 +82,11 @@ class Grid:
 
 
 def transfer(values: np.ndarray, source: Grid, target: Grid) -> np.ndarray:
-    """Bilinear transfer of a cell field between grids on the same domain (initial guesses)."""
+    """Bilinear transfer of a cell field between grids (initial guesses).
+
+    Both grids are centred squares, possibly of different sizes; points beyond the
+    source take the value at its nearest edge.
+    """
     import scipy.ndimage
 
     index = (target.centres - source.centres[0]) / source.spacing

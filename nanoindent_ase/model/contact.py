@@ -208,7 +208,7 @@ def _rhs(tip: Tip, grid: Grid, h_over_d: float) -> np.ndarray:
 
 
 def _interpolate(previous: _GridSolve, grid: Grid) -> np.ndarray:
-    """The previous grid's solution as the initial guess on ``grid`` (same domain)."""
+    """The previous grid's solution as the initial guess on ``grid``."""
     return transfer(previous.v, previous.grid, grid)
 
 
@@ -236,8 +236,9 @@ def _contact_half_extent(solution: _GridSolve) -> float:
     return float(reach + 0.5 * solution.grid.spacing)
 
 
-def _fitted_domain(tip, h_over_d, eps, kind, inner) -> float:
-    """Half-width of a square that holds the contact with a margin, from a coarse solve.
+def _fitted_domain(tip, h_over_d, eps, kind, inner) -> tuple[float, _GridSolve]:
+    """Half-width of a square that holds the contact with a margin, from a coarse solve
+    (returned too: it is the first grid's initial guess).
 
     The contact is smaller than the undeformed overlap (by about 1/sqrt(2) in radius for
     Hertz), so a domain fitted to it needs half the cells of one fitted to the overlap.
@@ -251,7 +252,7 @@ def _fitted_domain(tip, h_over_d, eps, kind, inner) -> float:
             # The coarse grid sees the contact's reach to within a cell; finer grids
             # extend it a little along the edges, hence the margin (and _refine enlarges
             # the domain should a finer grid still reach the edge).
-            return min(half_width, 1.06 * reach + 1.5 * coarse.grid.spacing)
+            return min(half_width, 1.06 * reach + 1.5 * coarse.grid.spacing), coarse
         half_width *= 1.3  # TD contacts can spread beyond the undeformed overlap
     raise ConvergenceError(
         f"the contact keeps reaching the domain edge (half-width {half_width:.3g}); "
@@ -370,16 +371,16 @@ def solve(
 
     history: list[_GridSolve] = []
     if spec == "auto":
-        half_width = _fitted_domain(tip, h_over_d, eps, operator, inner)
+        half_width, coarse = _fitted_domain(tip, h_over_d, eps, operator, inner)
         history, extrapolated, estimate = _refine(tip, h_over_d, eps, operator, inner, tol,
-                                                  half_width)
+                                                  half_width, coarse)
     else:
         if spec == "paper":
             target = PAPER_GRID
         elif isinstance(spec, Grid):
             target = spec
         else:
-            target = Grid(spec, _fitted_domain(tip, h_over_d, eps, operator, inner))
+            target = Grid(spec, _fitted_domain(tip, h_over_d, eps, operator, inner)[0])
         # Two coarser grids on the same domain (n/2 and 3n/4) for the error estimate.
         coarser = sorted({max(4, 2 * round(target.cells / 4)),
                           max(4, 2 * round(3 * target.cells / 8))})
@@ -403,7 +404,7 @@ def solve(
     )
 
 
-def _refine(tip, h_over_d, eps, operator, inner, tol, half_width):
+def _refine(tip, h_over_d, eps, operator, inner, tol, half_width, coarse):
     """Refine grids on the fitted domain until the error estimate meets ``tol``.
 
     A contact that reaches the edge of the domain on a finer grid (the coarse fit cut it
@@ -417,7 +418,9 @@ def _refine(tip, h_over_d, eps, operator, inner, tol, half_width):
             if operator == "dense" and cells > 64:
                 raise ConvergenceError(
                     f"tol={tol:g} needs more than 64 cells per side; use operator='fft'")
-            initial = _interpolate(history[-1], g) if history else None
+            # Each grid starts from the previous one (the domain fit's coarse solve for the
+            # first: transfer works in physical coordinates).
+            initial = _interpolate(history[-1] if history else coarse, g)
             history.append(_solve_on(tip, g, h_over_d, eps, operator, inner, initial))
             if _touches_edge(history[-1].v > 0):
                 break
