@@ -165,7 +165,7 @@ def _periodic_inverse_spectrum(n: int) -> np.ndarray:
     idx = np.arange(-(n - 1), n) % size
     wrapped[np.ix_(idx, idx)] = cell_kernels(n).normal
     spectrum = scipy.fft.rfft2(wrapped, workers=_workers(size)).real
-    inverse = (1.0 / spectrum).astype(np.float32)
+    inverse = 1.0 / spectrum
     inverse.setflags(write=False)
     return inverse
 
@@ -223,13 +223,13 @@ class FFTOperator:
 
     def _transforms(self, periodic: bool = False) -> _Transforms:
         """This thread's buffers: the padded convolution (float64) or the periodic
-        preconditioner (float32)."""
+        preconditioner."""
         key = "periodic" if periodic else "padded"
         transforms = getattr(self._scratch, key, None)
         if transforms is None:
             n = self.grid.cells
             if periodic:
-                transforms = _Transforms(n, 2 * n, np.float32)
+                transforms = _Transforms(n, 2 * n, np.float64)
             else:
                 transforms = _Transforms(n, self._spectra[0][0], np.float64)
             setattr(self._scratch, key, transforms)
@@ -263,11 +263,11 @@ class FFTOperator:
     def approximate_inverse(self, r: np.ndarray) -> np.ndarray:
         """Apply the periodic approximate inverse of the normal part (a preconditioner)."""
         inverse = _periodic_inverse_spectrum(self.grid.cells)
-        # Single precision: a preconditioner only steers the Krylov iteration, and float32
-        # transforms take 0.56 of the time of float64 ones at 256^2.
+        # Double precision: numpy's single-precision forward FFT along a strided axis is
+        # 5x slower than its double one (numpy 2.4), which outweighs the halved data.
         transforms = self._transforms(periodic=True)
         out = transforms.inverse_cropped(transforms.forward(r), inverse, 0)
-        return out.astype(float) / self.grid.spacing
+        return out / self.grid.spacing
 
     def tangential_convolutions(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(Gx u, Gy u)`` = sum_N U(N) (M - N)/R^2 dS, for any coupling."""
