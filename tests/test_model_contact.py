@@ -95,6 +95,20 @@ def test_grid_convergence_within_error_estimate():
         assert abs(coarse.P0 - reference) / reference <= coarse.error_estimate + s.error_estimate
 
 
+
+def test_auto_estimate_bounds_the_true_error_where_two_grids_fell_short():
+    # h/d = 0.5, nu = 0: with the estimate taken against two coarser grids, solve stopped
+    # at 96 cells with an estimate of 9.3e-5 and a true error of 1.1e-4
+    # (benchmarks/error_estimates.py). The reference: the 256/384/512 grids on the same
+    # domain, fitted to P_inf + a n^-2.
+    tip = BluntedBerkovich()
+    s = solve(tip, 0.5, 0.0, tol=1e-4)
+    n = np.array([256.0, 384.0, 512.0])
+    values = [solve(tip, 0.5, 0.0, grid=Grid(int(c), s.half_width)).P0 for c in n]
+    reference = np.linalg.lstsq(np.column_stack([np.ones(3), n**-2]), values, rcond=None)[0][0]
+    true_error = abs(s.P0 - reference) / reference
+    assert true_error <= s.error_estimate <= 1e-4
+
 def test_three_fold_symmetry():
     tip = BluntedBerkovich()
     s = solve(tip, 0.5, 0.1, grid=64)

@@ -267,16 +267,19 @@ def _richardson(fine: _GridSolve, coarse: _GridSolve, order: float = 2.0):
 
 
 def _error_estimate(history: list[_GridSolve]) -> tuple[float, float]:
-    """Relative error of the finest P0 and its extrapolation, from the two coarser grids.
+    """Relative error of the finest P0 and its extrapolation, from up to three coarser grids.
 
     Piecewise-constant collocation converges as ``O(h^2)`` on average, but the contact
-    edge cuts cells differently on each grid, so single differences can vanish by chance;
-    the larger of the estimates against the two previous grids guards against that.
+    edge cuts cells differently on each grid: ``P0`` carries a grid-to-grid scatter of
+    the same order as the trend (about +-1.5/n^2 for the blunted Berkovich), so one
+    Richardson difference can vanish, or be inflated, by chance. The largest estimate
+    against each of the three previous grids bounded the true error in all 30 cases of
+    ``benchmarks/error_estimates.py``; against two, it fell short in 8 (by up to 3.3x).
     """
     fine = history[-1]
     extrapolated, estimate = _richardson(fine, history[-2])
-    if len(history) >= 3:
-        estimate = max(estimate, _richardson(fine, history[-3])[1])
+    for coarse in history[-4:-2]:
+        estimate = max(estimate, _richardson(fine, coarse)[1])
     return extrapolated, estimate
 
 
