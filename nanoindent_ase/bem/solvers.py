@@ -79,7 +79,13 @@ _SETTLED_FRACTION = 0.01
 
 
 def _residual(operator, v, rhs, mu):
-    return mu * np.minimum(v, 0.0) + operator.apply(np.maximum(v, 0.0)) - rhs
+    return _residual_and_field(operator, v, rhs, mu)[0]
+
+
+def _residual_and_field(operator, v, rhs, mu):
+    """``mu v^- + K v^+ - rhs`` and the field ``K v^+`` (the next inner solve starts there)."""
+    field = operator.apply(np.maximum(v, 0.0))
+    return mu * np.minimum(v, 0.0) + field - rhs, field
 
 
 def _restricted(field_map, index, shape) -> spla.LinearOperator:
@@ -95,7 +101,8 @@ def _restricted(field_map, index, shape) -> spla.LinearOperator:
     return spla.LinearOperator((index.size, index.size), matvec=matvec, dtype=float)
 
 
-def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, max_restarts=20):
+def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, max_restarts=20,
+                      x0_field=None):
     """Right-preconditioned restarted GMRES for ``(K p)_A = b`` that also returns ``K p``.
 
     ``apply_full(z)`` is ``K`` applied to ``z`` (on the cells ``index``, zero elsewhere)
@@ -106,11 +113,14 @@ def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, 
     preconditioning makes ``rtol`` a bound on the true residual, ``|b - (K p)_A| <=
     rtol |b|``.
 
+    ``x0_field``, if given, is ``K x0`` over the grid (the Newton iteration has it from its
+    residual), which saves the first application.
+
     Returns ``(p, K p as a grid field, iterations)``; raises ConvergenceError if the
     restarts run out.
     """
     x = np.array(x0, dtype=float)
-    field = apply_full(x)
+    field = apply_full(x) if x0_field is None else np.array(x0_field, dtype=float)
     b_norm = float(np.linalg.norm(b)) or 1.0
     target = rtol * b_norm
     iterations = 0
@@ -165,8 +175,11 @@ def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, 
     )
 
 
-def _restricted_solve(operator, active, rhs, guess, inner, rtol):
-    """Solve ``K_AA p = rhs_A``; returns ``(p, K p over the grid or None, krylov_iterations)``."""
+def _restricted_solve(operator, active, rhs, guess, inner, rtol, guess_field=None):
+    """Solve ``K_AA p = rhs_A``; returns ``(p, K p over the grid or None, krylov_iterations)``.
+
+    ``guess`` must vanish off the active set; ``guess_field`` is ``K guess`` if known.
+    """
     index = np.flatnonzero(active.ravel())
     m = index.size
     if m == 0:
@@ -201,7 +214,8 @@ def _restricted_solve(operator, active, rhs, guess, inner, rtol):
         else:
             def precondition(values):
                 return values
-        return _gmres_with_field(apply_full, precondition, index, b, x0, rtol)
+        return _gmres_with_field(apply_full, precondition, index, b, x0, rtol,
+                                 x0_field=guess_field)
 
     linear = _restricted(operator.apply, index, rhs.shape)
     preconditioner = None
@@ -289,13 +303,14 @@ def solve_contact(
     converged = False
     message = ""
     settled = False  # the active set (nearly) repeated at the last iteration
+    field = None  # K max(v, 0) when known: the next inner solve starts from max(v, 0)
     for iteration in range(1, max_iterations + 1):
         # Inexact Newton: while the active set still moves, a loose inner solve decides it
         # as well as a tight one; the tight solve is kept for an active set that has
         # (nearly) settled, so that the last iteration is usually also the tight one.
         rtol = inner_rtol if settled else max(inner_rtol, _LOOSE_RTOL)
         p, displacement, krylov = _restricted_solve(operator, active, rhs, np.maximum(v, 0.0),
-                                                    inner, rtol)
+                                                    inner, rtol, guess_field=field)
         krylov_total += krylov
         pressure = np.zeros_like(rhs)
         pressure.ravel()[np.flatnonzero(active.ravel())] = p
@@ -304,9 +319,9 @@ def solve_contact(
         v_new = np.where(active, pressure, (rhs - displacement) / mu)
         if np.all(p >= 0) and not np.any(v_new[~active] > 0):
             # max(v_new, 0) is the pressure itself: reuse K p for the residual.
-            full = mu * np.minimum(v_new, 0.0) + displacement - rhs
+            full, field = mu * np.minimum(v_new, 0.0) + displacement - rhs, displacement
         else:
-            full = _residual(operator, v_new, rhs, mu)
+            full, field = _residual_and_field(operator, v_new, rhs, mu)
         new_residual = np.max(np.abs(full)) / scale
         if damping and iteration > 1 and new_residual > residual:
             # Backtrack: the merit function is the residual's max-norm.
@@ -314,9 +329,10 @@ def solve_contact(
             while step > 1e-3 and new_residual > residual:
                 step *= 0.5
                 trial = v + step * (v_new - v)
-                trial_residual = np.max(np.abs(_residual(operator, trial, rhs, mu))) / scale
+                trial_full, trial_field = _residual_and_field(operator, trial, rhs, mu)
+                trial_residual = np.max(np.abs(trial_full)) / scale
                 if trial_residual < new_residual:
-                    v_new, new_residual = trial, trial_residual
+                    v_new, new_residual, field = trial, trial_residual, trial_field
         new_active = v_new > 0
         changed = int(np.count_nonzero(new_active != active))
         changes.append(changed)
