@@ -217,12 +217,26 @@ def _touches_edge(contact: np.ndarray) -> bool:
                 or contact[:, -1].any())
 
 
-def _solve_on(tip, grid, h_over_d, eps, kind, inner, initial) -> _GridSolve:
+def _newton_tolerances(tol: float | None) -> dict:
+    """Newton and inner tolerances for a requested relative accuracy ``tol`` of ``P0``.
+
+    The linear-solve error reaches ``P0`` at about the inner tolerance (measured: 2e-7
+    with ``inner_rtol=1e-6``), so solving to 1e-8 for ``tol=1e-4`` buys nothing; two
+    decades below ``tol`` keep it out of the error estimate. None: the solver's defaults.
+    """
+    if tol is None:
+        return {}
+    inner_rtol = float(np.clip(1e-2 * tol, 1e-8, 1e-6))
+    return {"inner_rtol": inner_rtol, "tol": 10.0 * inner_rtol}
+
+
+def _solve_on(tip, grid, h_over_d, eps, kind, inner, initial, tol=None) -> _GridSolve:
     operator = make_operator(grid, _coupling(tip, grid, h_over_d, eps), kind)
     rhs = _rhs(tip, grid, h_over_d)
     if inner == "auto" and kind == "dense":
         inner = "direct"
-    v, report = solve_contact(operator, rhs, initial=initial, inner=inner)
+    v, report = solve_contact(operator, rhs, initial=initial, inner=inner,
+                              **_newton_tolerances(tol))
     P0 = float(np.maximum(v, 0.0).sum() * grid.cell_area)
     return _GridSolve(grid, v, P0, report)
 
@@ -246,7 +260,7 @@ def _fitted_domain(tip, h_over_d, eps, kind, inner) -> tuple[float, _GridSolve]:
     half_width = 1.05 * tip.overlap_radius(h_over_d)
     for _ in range(6):
         coarse = _solve_on(tip, Grid(_COARSE_CELLS, half_width), h_over_d, eps, "fft", "auto",
-                           None)
+                           None, tol=1e-4)
         if not _touches_edge(coarse.v > 0):
             reach = _contact_half_extent(coarse)
             # The coarse grid sees the contact's reach to within a cell; finer grids
@@ -424,7 +438,7 @@ def _refine(tip, h_over_d, eps, operator, inner, tol, half_width, coarse):
             # Each grid starts from the previous one (the domain fit's coarse solve for the
             # first: transfer works in physical coordinates).
             initial = _interpolate(history[-1] if history else coarse, g)
-            history.append(_solve_on(tip, g, h_over_d, eps, operator, inner, initial))
+            history.append(_solve_on(tip, g, h_over_d, eps, operator, inner, initial, tol))
             if _touches_edge(history[-1].v > 0):
                 break
             if len(history) >= 3:
@@ -557,7 +571,8 @@ def solve_sweep(tip: Tip, h_over_d, poisson: float, *, tangential: bool = True,
         history = []
         for k in levels:
             initial = previous[k].v if previous[k] is not None else None
-            result = _solve_on(tip, grids[k], float(h[index]), eps, operator, inner, initial)
+            result = _solve_on(tip, grids[k], float(h[index]), eps, operator, inner, initial,
+                               tol)
             if _touches_edge(result.v > 0):
                 raise ConvergenceError(
                     f"contact reached the domain edge at h/d = {h[index]:g} in a sweep")
