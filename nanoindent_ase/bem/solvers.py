@@ -72,7 +72,7 @@ class NewtonReport:
 
 
 #: Inner tolerance while the active set is still changing (see solve_contact).
-_LOOSE_RTOL = 1e-5
+_LOOSE_RTOL = 1e-4
 #: An active set that changed in at most this fraction of its cells counts as settled:
 #: the next inner solve is the tight one (a few changes at the edge seldom repeat).
 _SETTLED_FRACTION = 0.01
