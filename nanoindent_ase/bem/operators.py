@@ -107,7 +107,7 @@ class _Transforms:
       page faults again. Reused buffers made a 128^2 TD ``apply`` 3x faster.
 
     Results are views into the buffers, valid until the next call: callers consume them
-    at once. One instance per thread (see ``FFTOperator._transforms``).
+    at once. One instance per thread and size (see ``_thread_transforms``).
     """
 
     def __init__(self, count: int, size: int, dtype):
@@ -135,6 +135,31 @@ class _Transforms:
         rows = self.columns[start : start + self.count]
         np.fft.irfft(rows, n=self.size, axis=1, out=self.real_output)
         return self.real_output[:, start : start + self.count]
+
+
+_SCRATCH = threading.local()
+#: Transform buffer sets kept per thread (a refinement sequence uses about a dozen).
+_SCRATCH_SIZES = 16
+
+
+def _thread_transforms(count: int, size: int) -> _Transforms:
+    """This thread's buffers for ``count``-cell fields on a ``size`` period.
+
+    A cache of scratch memory, not state: results never depend on it. Reusing buffers
+    across operators matters because a fresh set costs its page faults again (about 2 ms
+    at 192^2), as often as a load curve or a screening run builds an operator.
+    """
+    cache = getattr(_SCRATCH, "transforms", None)
+    if cache is None:
+        cache = _SCRATCH.transforms = {}
+    key = (count, size)
+    transforms = cache.pop(key, None)
+    if transforms is None:
+        transforms = _Transforms(count, size, np.float64)
+    cache[key] = transforms  # most recently used last
+    while len(cache) > _SCRATCH_SIZES:
+        cache.pop(next(iter(cache)))
+    return transforms
 
 
 @lru_cache(maxsize=16)
@@ -199,41 +224,27 @@ class FFTOperator:
 
     Notes
     -----
-    The operator is immutable; its transform buffers are private scratch space, one set
-    per thread, so one operator may be applied from several threads at once.
+    The operator is immutable; its transforms write into scratch buffers that each thread
+    keeps per grid size (see ``_thread_transforms``), so operators may be shared between
+    threads and a new operator on a known grid size allocates nothing.
     """
 
     grid: Grid
     coupling: tuple[np.ndarray, np.ndarray] | None = None
     _spectra: tuple = field(init=False, repr=False, compare=False)
-    _scratch: threading.local = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "coupling", _check_coupling(self.grid, self.coupling))
         object.__setattr__(self, "_spectra", _kernel_spectra(self.grid.cells))
-        object.__setattr__(self, "_scratch", threading.local())
-
-    def __reduce__(self):
-        # Buffers and caches are rebuilt on the other side; only the definition travels.
-        return (FFTOperator, (self.grid, self.coupling))
 
     @property
     def symmetric(self) -> bool:
         return self.coupling is None
 
     def _transforms(self, periodic: bool = False) -> _Transforms:
-        """This thread's buffers: the padded convolution (float64) or the periodic
-        preconditioner."""
-        key = "periodic" if periodic else "padded"
-        transforms = getattr(self._scratch, key, None)
-        if transforms is None:
-            n = self.grid.cells
-            if periodic:
-                transforms = _Transforms(n, 2 * n, np.float64)
-            else:
-                transforms = _Transforms(n, self._spectra[0][0], np.float64)
-            setattr(self._scratch, key, transforms)
-        return transforms
+        """This thread's buffers for the padded convolution or the periodic preconditioner."""
+        n = self.grid.cells
+        return _thread_transforms(n, 2 * n if periodic else self._spectra[0][0])
 
     def apply(self, u: np.ndarray) -> np.ndarray:
         """Return ``K u`` for ``u`` of shape ``(cells, cells)``."""
@@ -245,20 +256,27 @@ class FFTOperator:
         ``Gx u`` and ``Gy u`` are what eq. 16 needs for the tangential displacements, so a
         caller that wants both gets them from one forward transform.
         """
+        if self.coupling is None:
+            return self._convolve(u, normal_only=True)[0], None, None
+        normal, gx, gy = self._convolve(u)
+        tx, ty = self.coupling
+        return normal - tx * gx - ty * gy, gx, gy
+
+    def convolutions(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Gn u, Gx u, Gy u)``: the normal and both tangential convolutions of ``u``
+        (``w``, ``u`` and ``v`` of eq. 16 up to constants), whatever the coupling."""
+        return self._convolve(u)
+
+    def _convolve(self, u, normal_only=False):
         h = self.grid.spacing
-        _, spec_n, spec_x, spec_y = self._spectra
+        spectra = self._spectra[1:2] if normal_only else self._spectra[1:]
         transforms = self._transforms()
         # Linear convolution of an n-table with a (2n-1)-table: the collocation points sit
         # at indices n-1 ... 2n-2 of the full result.
         start = self.grid.cells - 1
         spectrum_u = transforms.forward(u)
-        normal = h * transforms.inverse_cropped(spectrum_u, spec_n, start)
-        if self.coupling is None:
-            return normal, None, None
-        gx = h * transforms.inverse_cropped(spectrum_u, spec_x, start)
-        gy = h * transforms.inverse_cropped(spectrum_u, spec_y, start)
-        tx, ty = self.coupling
-        return normal - tx * gx - ty * gy, gx, gy
+        return tuple(h * transforms.inverse_cropped(spectrum_u, kernel, start)
+                     for kernel in spectra)
 
     def approximate_inverse(self, r: np.ndarray) -> np.ndarray:
         """Apply the periodic approximate inverse of the normal part (a preconditioner)."""
@@ -268,16 +286,6 @@ class FFTOperator:
         transforms = self._transforms(periodic=True)
         out = transforms.inverse_cropped(transforms.forward(r), inverse, 0)
         return out / self.grid.spacing
-
-    def tangential_convolutions(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(Gx u, Gy u)`` = sum_N U(N) (M - N)/R^2 dS, for any coupling."""
-        h = self.grid.spacing
-        _, _, spec_x, spec_y = self._spectra
-        transforms = self._transforms()
-        start = self.grid.cells - 1
-        spectrum_u = transforms.forward(u)
-        gx = h * transforms.inverse_cropped(spectrum_u, spec_x, start)
-        return gx, h * transforms.inverse_cropped(spectrum_u, spec_y, start)
 
 
 @dataclass(frozen=True)

@@ -473,9 +473,7 @@ def _build_solution(tip, h_over_d, nu, tangential, final, history, extrapolated,
     pressure = np.maximum(final.v, 0.0)
     contact = pressure > 0
     x, y = grid.mesh()
-    normal = FFTOperator(grid)
-    normal_displacement = normal.apply(pressure)  # w / h
-    gx, gy = normal.tangential_convolutions(pressure)
+    normal_displacement, gx, gy = FFTOperator(grid).convolutions(pressure)  # w/h and eq. 16
     eps_physical = td_epsilon(nu)
     # Tangential displacement exists whether or not the model couples it (eq. 16):
     # u / h = -eps G U, and u / L = (h / L)(u / h).
