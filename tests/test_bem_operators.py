@@ -20,6 +20,38 @@ def test_dense_and_fft_agree_to_round_off(with_td):
     assert np.max(np.abs(fft - dense)) / np.max(np.abs(dense)) < 1e-10
 
 
+@pytest.mark.parametrize("with_td", [False, True])
+def test_columns_of_the_operator_match_its_application(with_td):
+    # apply_columns sums table slices; it must be K applied to the sparse field.
+    grid = Grid(24, 3.0)
+    coupling = _coupling(grid) if with_td else None
+    rng = np.random.default_rng(2)
+    index = rng.choice(24 * 24, size=6, replace=False)
+    values = rng.normal(size=6)
+    u = np.zeros(24 * 24)
+    u[index] = values
+    u = u.reshape(24, 24)
+    for operator in (FFTOperator(grid, coupling), DenseOperator(grid, coupling)):
+        expected = operator.apply(u)
+        assert np.max(np.abs(operator.apply_columns(index, values) - expected)) < 1e-12
+
+
+def test_fft_operator_results_survive_later_applications():
+    # The transforms write into buffers shared per thread and grid size: what apply and
+    # convolutions return must be the caller's own arrays.
+    grid = Grid(16, 2.0)
+    first, second = FFTOperator(grid, _coupling(grid)), FFTOperator(grid)
+    rng = np.random.default_rng(3)
+    u, w = rng.random((16, 16)), rng.random((16, 16))
+    a = first.apply(u)
+    kept = a.copy()
+    parts = second.convolutions(w)
+    first.apply(w)
+    second.approximate_inverse(u)
+    assert np.array_equal(a, kept)
+    assert np.allclose(parts[0], second.apply(w), atol=0, rtol=0)
+
+
 def test_td_operator_is_not_symmetric_but_normal_one_is():
     grid = Grid(10, 2.0)
     normal = DenseOperator(grid).matrix

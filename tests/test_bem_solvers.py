@@ -106,3 +106,33 @@ def test_coarse_to_fine_equals_direct_solve():
     staged, report = solve_coarse_to_fine(grid, build, levels=2)
     assert report.converged
     assert np.allclose(staged, direct, atol=1e-5)
+
+
+def test_warm_start_from_the_solution_takes_one_iteration():
+    grid, rhs = _hertz_problem()
+    op = FFTOperator(grid)
+    v, _ = solve_contact(op, rhs)
+    again, report = solve_contact(op, rhs, initial=v, warm_start=True)
+    assert report.iterations == 1 and report.converged
+    assert np.allclose(again, v, atol=1e-8)
+
+
+def test_newton_tightens_an_inner_tolerance_too_loose_for_its_own_tol():
+    # An inner 2-norm tolerance of 1e-6 left this max-norm residual at 2.4e-6: with
+    # tol=2e-6 the Newton iteration must tighten the inner solve, not stall on a settled
+    # active set (it did, for 60 iterations, before). The refinement's 96 -> 128 step.
+    from nanoindent_ase import BluntedBerkovich
+    from nanoindent_ase.bem.operators import transfer
+    from nanoindent_ase.model.contact import _coupling, _tip_fields
+
+    tip, h_over_d, half_width = BluntedBerkovich(), 0.5, 5.404930093048536
+    v = previous = None
+    for cells in (96, 128):
+        grid = Grid(cells, half_width)
+        rhs, gradient = _tip_fields(tip, grid, h_over_d, True)
+        op = FFTOperator(grid, _coupling(tip, grid, h_over_d, 0.5, gradient))
+        initial = None if v is None else transfer(v, previous, grid)
+        v, report = solve_contact(op, rhs, initial=initial, inner_rtol=1e-6, tol=2e-6,
+                                  max_iterations=15)
+        previous = grid
+    assert report.converged and report.residual < 2e-6

@@ -278,6 +278,31 @@ class FFTOperator:
         return tuple(h * transforms.inverse_cropped(spectrum_u, kernel, start)
                      for kernel in spectra)
 
+    def apply_columns(self, index: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """``K u`` for a ``u`` that is ``values`` on the flat cell ``index`` and zero
+        elsewhere, summed column by column from the kernel tables.
+
+        Cheaper than :meth:`apply` for a handful of cells (each costs three table slices
+        of ``n^2``): the Newton iteration uses it to correct ``K p`` where a few cells
+        enter or leave the contact.
+        """
+        n = self.grid.cells
+        tables = cell_kernels(n)
+        kernels = (tables.normal,) if self.coupling is None else (
+            tables.normal, tables.tangential_x, tables.tangential_y)
+        sums = [np.zeros((n, n)) for _ in kernels]
+        for flat, value in zip(np.asarray(index), np.asarray(values, dtype=float)):
+            jx, jy = divmod(int(flat), n)
+            # Row i of column j is table[i - j + n - 1] (offset collocation minus source).
+            window = (slice(n - 1 - jx, 2 * n - 1 - jx), slice(n - 1 - jy, 2 * n - 1 - jy))
+            for total, table in zip(sums, kernels):
+                total += value * table[window]
+        h = self.grid.spacing
+        if self.coupling is None:
+            return h * sums[0]
+        tx, ty = self.coupling
+        return h * (sums[0] - tx * sums[1] - ty * sums[2])
+
     def approximate_inverse(self, r: np.ndarray) -> np.ndarray:
         """Apply the periodic approximate inverse of the normal part (a preconditioner)."""
         inverse = _periodic_inverse_spectrum(self.grid.cells)
@@ -326,6 +351,11 @@ class DenseOperator:
     def apply(self, u: np.ndarray) -> np.ndarray:
         n = self.grid.cells
         return (self.matrix @ np.asarray(u, dtype=float).reshape(-1)).reshape(n, n)
+
+    def apply_columns(self, index: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """``K u`` for ``u`` equal to ``values`` on the flat cell ``index``, zero elsewhere."""
+        n = self.grid.cells
+        return (self.matrix[:, np.asarray(index)] @ np.asarray(values, dtype=float)).reshape(n, n)
 
 
 def make_operator(grid: Grid, coupling=None, kind: str = "fft"):

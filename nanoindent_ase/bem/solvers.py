@@ -73,6 +73,9 @@ class NewtonReport:
 
 #: Inner tolerance while the active set is still changing (see solve_contact).
 _LOOSE_RTOL = 1e-4
+#: Up to this many cells, K max(v, 0) is corrected column by column rather than
+#: recomputed (a column costs about 1/20 of an FFT application at 128^2 and 192^2).
+_SPARSE_CORRECTION = 16
 #: An active set that changed in at most this fraction of its cells counts as settled:
 #: the next inner solve is the tight one (a few changes at the edge seldom repeat).
 _SETTLED_FRACTION = 0.01
@@ -255,6 +258,7 @@ def solve_contact(
     max_iterations: int = 60,
     damping: bool = True,
     raise_on_failure: bool = True,
+    warm_start: bool = False,
 ) -> tuple[np.ndarray, NewtonReport]:
     """Semismooth (generalized) Newton method for ``mu v^- + K v^+ = rhs``.
 
@@ -277,12 +281,17 @@ def solve_contact(
         tolerance): the defaults give P0 to about 1e-10.
     inner_rtol : float
         Relative tolerance of the final inner solve; earlier Newton iterations, while the
-        active set moves, use a looser one.
+        active set moves, use a looser one. Should the tight solve on a settled active
+        set leave the residual above ``tol``, the next one is ten times tighter.
     damping : bool
         Backtrack along the Newton direction when the full step raises the residual; this
         breaks the rare active-set cycles of the undamped method.
     raise_on_failure : bool
         Raise :class:`ConvergenceError` (default) instead of returning an unconverged ``v``.
+    warm_start : bool
+        ``initial`` is the solution of a nearby problem (continuation along a load curve),
+        whose active set is expected to hold: the first inner solve is already the tight
+        one, so an unchanged active set converges in one iteration.
 
     Returns
     -------
@@ -302,13 +311,14 @@ def solve_contact(
     residual = np.inf
     converged = False
     message = ""
-    settled = False  # the active set (nearly) repeated at the last iteration
+    settled = warm_start and initial is not None  # the active set (nearly) repeated
     field = None  # K max(v, 0) when known: the next inner solve starts from max(v, 0)
     for iteration in range(1, max_iterations + 1):
         # Inexact Newton: while the active set still moves, a loose inner solve decides it
         # as well as a tight one; the tight solve is kept for an active set that has
         # (nearly) settled, so that the last iteration is usually also the tight one.
-        rtol = inner_rtol if settled else max(inner_rtol, _LOOSE_RTOL)
+        tight = settled
+        rtol = inner_rtol if tight else max(inner_rtol, _LOOSE_RTOL)
         p, displacement, krylov = _restricted_solve(operator, active, rhs, np.maximum(v, 0.0),
                                                     inner, rtol, guess_field=field)
         krylov_total += krylov
@@ -317,11 +327,18 @@ def solve_contact(
         if displacement is None:
             displacement = operator.apply(pressure)
         v_new = np.where(active, pressure, (rhs - displacement) / mu)
-        if np.all(p >= 0) and not np.any(v_new[~active] > 0):
-            # max(v_new, 0) is the pressure itself: reuse K p for the residual.
-            full, field = mu * np.minimum(v_new, 0.0) + displacement - rhs, displacement
+        # The residual needs K max(v_new, 0): K p corrected on the cells where the two
+        # differ (negative pressures, gaps that closed), few once the active set settles.
+        correction = np.maximum(v_new, 0.0) - pressure
+        changed_cells = np.flatnonzero(correction.ravel())
+        if changed_cells.size == 0:
+            field = displacement
+        elif changed_cells.size <= _SPARSE_CORRECTION and hasattr(operator, "apply_columns"):
+            field = displacement + operator.apply_columns(changed_cells,
+                                                          correction.ravel()[changed_cells])
         else:
-            full, field = _residual_and_field(operator, v_new, rhs, mu)
+            field = operator.apply(np.maximum(v_new, 0.0))
+        full = mu * np.minimum(v_new, 0.0) + field - rhs
         new_residual = np.max(np.abs(full)) / scale
         if damping and iteration > 1 and new_residual > residual:
             # Backtrack: the merit function is the residual's max-norm.
@@ -341,6 +358,11 @@ def solve_contact(
         if changed == 0 and residual < tol:
             converged = True
             break
+        if changed == 0 and tight:
+            # The inner tolerance bounds a 2-norm; the Newton test is a max-norm. A settled
+            # active set whose tight solve missed tol gets a tighter one, so the iteration
+            # always progresses.
+            inner_rtol = max(0.1 * inner_rtol, 1e-14)
         settled = changed <= max(2, _SETTLED_FRACTION * np.count_nonzero(active))
     else:
         message = (
