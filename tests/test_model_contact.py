@@ -109,6 +109,20 @@ def test_auto_estimate_bounds_the_true_error_where_two_grids_fell_short():
     true_error = abs(s.P0 - reference) / reference
     assert true_error <= s.error_estimate <= 1e-4
 
+def test_sweep_matches_single_solves_on_its_grid():
+    # Continuation (secant predictor, warm starts, fields reused across depths) must give
+    # the loads of independent solves on the same grid, to far below its tol.
+    from nanoindent_ase.model.contact import solve_sweep
+
+    tip = BluntedBerkovich()
+    depths = np.linspace(0.1, 0.6, 6)
+    sweep = solve_sweep(tip, depths, 0.3, tol=1e-3)
+    grid = Grid(sweep.grids[-1], sweep.half_width)
+    for h, P0 in zip(depths, sweep.P0):
+        assert P0 == pytest.approx(solve(tip, h, 0.3, grid=grid).P0, rel=2e-5)
+    assert np.all(sweep.error_estimate <= 1e-3)
+
+
 def test_three_fold_symmetry():
     tip = BluntedBerkovich()
     s = solve(tip, 0.5, 0.1, grid=64)

@@ -193,18 +193,28 @@ class _GridSolve:
     report: object
 
 
-def _coupling(tip: Tip, grid: Grid, h_over_d: float, eps: float):
+def _tip_fields(tip: Tip, grid: Grid, h_over_d: float, tangential: bool):
+    """``(1 - f0, grad0 f0 or None)`` at the cell centres: what the tip gives eq. 15."""
+    x, y = grid.mesh()
+    rhs = 1.0 - np.asarray(tip.gap(x, y, h_over_d), dtype=float)
+    if not tangential:
+        return rhs, None
+    gx, gy = tip.gap_gradient(x, y, h_over_d)
+    return rhs, (np.asarray(gx, dtype=float), np.asarray(gy, dtype=float))
+
+
+def _coupling(tip: Tip, grid: Grid, h_over_d: float, eps: float, gradient=None):
+    """The TD coupling vector ``t = eps (h/L) grad0 f0`` (None without TD)."""
     if eps == 0.0:
         return None
-    x, y = grid.mesh()
-    gx, gy = tip.gap_gradient(x, y, h_over_d)
+    if gradient is None:
+        gradient = _tip_fields(tip, grid, h_over_d, True)[1]
     scale = eps * tip.depth_over_length(h_over_d)
-    return scale * np.asarray(gx, dtype=float), scale * np.asarray(gy, dtype=float)
+    return scale * gradient[0], scale * gradient[1]
 
 
 def _rhs(tip: Tip, grid: Grid, h_over_d: float) -> np.ndarray:
-    x, y = grid.mesh()
-    return 1.0 - np.asarray(tip.gap(x, y, h_over_d), dtype=float)
+    return _tip_fields(tip, grid, h_over_d, False)[0]
 
 
 def _interpolate(previous: _GridSolve, grid: Grid) -> np.ndarray:
@@ -220,23 +230,29 @@ def _touches_edge(contact: np.ndarray) -> bool:
 def _newton_tolerances(tol: float | None) -> dict:
     """Newton and inner tolerances for a requested relative accuracy ``tol`` of ``P0``.
 
-    The linear-solve error reaches ``P0`` at about the inner tolerance (measured: 2e-7
-    with ``inner_rtol=1e-6``), so solving to 1e-8 for ``tol=1e-4`` buys nothing; two
-    decades below ``tol`` keep it out of the error estimate. None: the solver's defaults.
+    A Newton residual ``r`` (max-norm, relative) moves ``P0`` by up to about ``r``
+    (measured: 2e-5 in a sweep that accepted residuals of 1e-5), so the residual is held
+    to 2 % of ``tol``; solving to 1e-8 for ``tol=1e-4`` would buy nothing. None: the
+    solver's defaults.
     """
     if tol is None:
         return {}
     inner_rtol = float(np.clip(1e-2 * tol, 1e-8, 1e-6))
-    return {"inner_rtol": inner_rtol, "tol": 10.0 * inner_rtol}
+    return {"inner_rtol": inner_rtol, "tol": 2.0 * inner_rtol}
 
 
-def _solve_on(tip, grid, h_over_d, eps, kind, inner, initial, tol=None) -> _GridSolve:
-    operator = make_operator(grid, _coupling(tip, grid, h_over_d, eps), kind)
-    rhs = _rhs(tip, grid, h_over_d)
+def _solve_on(tip, grid, h_over_d, eps, kind, inner, initial, tol=None,
+              warm_start=False, fields=None) -> _GridSolve:
+    """One grid. ``fields``: :func:`_tip_fields` if already known (a sweep reuses them
+    at every depth when ``f0`` does not change with depth)."""
+    if fields is None:
+        fields = _tip_fields(tip, grid, h_over_d, eps != 0.0)
+    rhs, gradient = fields
+    operator = make_operator(grid, _coupling(tip, grid, h_over_d, eps, gradient), kind)
     if inner == "auto" and kind == "dense":
         inner = "direct"
     v, report = solve_contact(operator, rhs, initial=initial, inner=inner,
-                              **_newton_tolerances(tol))
+                              warm_start=warm_start, **_newton_tolerances(tol))
     P0 = float(np.maximum(v, 0.0).sum() * grid.cell_area)
     return _GridSolve(grid, v, P0, report)
 
@@ -520,6 +536,17 @@ def _build_solution(tip, h_over_d, nu, tangential, final, history, extrapolated,
     )
 
 
+def _predict(known: list, depth: float):
+    """Initial guess at ``depth`` from up to two solved depths ``[(depth, v), ...]``:
+    linear extrapolation in depth (the neighbour alone if only one is known)."""
+    if not known:
+        return None
+    if len(known) == 1:
+        return known[0][1]
+    (h0, v0), (h1, v1) = known
+    return v1 + (depth - h1) / (h1 - h0) * (v1 - v0)
+
+
 @dataclass(frozen=True)
 class SweepResult:
     """P0 along a set of depths from one continuation sweep (see :func:`solve_sweep`)."""
@@ -560,7 +587,14 @@ def solve_sweep(tip: Tip, h_over_d, poisson: float, *, tangential: bool = True,
     # the deepest, the middle and the shallowest depth, and solve only the finest grid at
     # the others (a third of the work).
     checked = {order[0], order[len(order) // 2], order[-1]}
-    previous: list = [None, None, None]
+    # The last two solutions per grid, with their depths: a secant predictor starts each
+    # depth (one Newton iteration fewer than starting from the neighbour alone).
+    previous: list = [[], [], []]
+    # 1 - f0 and its gradient are the same at every depth unless the tip's shape changes
+    # with depth (exact caps): computed once per grid then.
+    fields = [None if tip.gap_depends_on_depth else _tip_fields(tip, g, float(h[order[0]]),
+                                                                eps != 0.0)
+              for g in grids]
     P0 = np.empty_like(h)
     errors = np.full_like(h, np.nan)
     newton = 0
@@ -568,15 +602,15 @@ def solve_sweep(tip: Tip, h_over_d, poisson: float, *, tangential: bool = True,
         levels = range(3) if index in checked else (2,)
         history = []
         for k in levels:
-            initial = previous[k].v if previous[k] is not None else None
+            initial = _predict(previous[k], float(h[index]))
             result = _solve_on(tip, grids[k], float(h[index]), eps, operator, inner, initial,
-                               tol)
+                               tol, warm_start=True, fields=fields[k])
             if _touches_edge(result.v > 0):
                 raise ConvergenceError(
                     f"contact reached the domain edge at h/d = {h[index]:g} in a sweep")
             newton += result.report.iterations
             history.append(result)
-            previous[k] = result
+            previous[k] = (previous[k] + [(float(h[index]), result.v)])[-2:]
         if len(history) == 3:
             _, errors[index] = _error_estimate(history)
         P0[index] = history[-1].P0
