@@ -43,6 +43,19 @@ def main():
     print(f"paper preset, FFT operator:       {fft_paper:.3f} s  ratio {fft_paper / baseline:.2f}")
     print(f"TD solve to tol=1e-4 (grid auto): {auto:.3f} s  ratio {auto / baseline:.2f}  "
           f"(error estimate {s.error_estimate:.1e}, grids {s.grids})")
+    # The whole range, not one point: how deep the refinement must go (96, 128 or 192
+    # cells) varies from case to case; every case's error estimate <= 1e-4 and, against
+    # converged references, so is its true error (benchmarks/error_estimates.py).
+    times, stops = [], []
+    for h in (0.05, 0.2, 0.5, 1.0, 2.0, 4.0):
+        for nu in (-0.5, 0.0, 0.3):
+            seconds, s = best_of(lambda h=h, nu=nu: solve(tip, h, nu, tol=1e-4), repeats=5)
+            times.append(seconds)
+            stops.append(s.grids[-1])
+    times = np.array(times)
+    print(f"TD solve to tol=1e-4 over h/d = 0.05 ... 4, nu = -0.5, 0, 0.3 ({times.size} cases):"
+          f" median {np.median(times):.3f} s, max {times.max():.3f} s; stopping grids "
+          + ", ".join(f"{n}: {stops.count(n)}" for n in sorted(set(stops))))
     depths = np.linspace(0.02, 1.0, 50)
     sweep_time, sweep = best_of(lambda: solve_sweep(tip, depths, 0.3, tol=1e-4), repeats=2)
     paper_curve, _ = best_of(lambda: [solve(tip, h, 0.3, grid="paper", operator="dense")
