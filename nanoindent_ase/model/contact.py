@@ -565,43 +565,51 @@ def solve_sweep(tip: Tip, h_over_d, poisson: float, *, tangential: bool = True,
     """Solve eq. 15 at many depths by continuation: the cheap way to a BEM load curve.
 
     The grids and the domain are chosen once, at the deepest point (where the contact is
-    largest), by ``solve(..., grid="auto", tol=tol)``; every other depth is then solved on
-    the finest of those grids, starting from the neighbouring depth's solution, so most
-    depths need one or two active-set updates. The error is estimated on the three finest
-    grids at the deepest, middle and shallowest depths.
+    largest), by the refinement of ``solve(..., grid="auto", tol=tol)``; every other depth
+    is then solved on the finest of those grids, starting from a linear extrapolation of
+    the two neighbouring depths, so most depths need one Newton iteration. The error is
+    estimated on the four finest grids (as in :func:`solve`) at the deepest, middle and
+    shallowest depths; the depths between carry the largest of those estimates.
     """
     start = time.perf_counter()
+    if not isinstance(tip, Tip):
+        raise ValueError(f"tip must be a Tip (e.g. BluntedBerkovich()), got {tip!r}")
     nu = check_poisson(poisson)
     h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
-    if h.ndim != 1 or np.any(~np.isfinite(h)) or np.any(h <= 0):
+    if h.ndim != 1 or h.size == 0 or np.any(~np.isfinite(h)) or np.any(h <= 0):
         raise ValueError("h_over_d must be a 1-D array of positive, finite depths")
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be positive, got {tol!r}")
     eps = td_epsilon(nu) if tangential else 0.0
     order = np.argsort(h)[::-1]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ModelValidityWarning)
-        reference = solve(tip, float(h[order[0]]), nu, tangential=tangential, grid="auto",
-                          tol=tol, operator=operator, inner=inner)
-    cells = reference.grids[-3:]
-    grids = [Grid(n, reference.half_width) for n in cells]
-    # The discretisation error varies slowly with depth: estimate it on all three grids at
-    # the deepest, the middle and the shallowest depth, and solve only the finest grid at
-    # the others (a third of the work).
-    checked = {order[0], order[len(order) // 2], order[-1]}
+    deepest = float(check_h_over_d(h[order[0]]))
+    # The refinement at the deepest point (the largest contact) picks the domain and the
+    # grids; its last four grids are that depth's solutions and error estimate.
+    half_width, coarse = _fitted_domain(tip, deepest, eps, operator, inner)
+    refined, _, _ = _refine(tip, deepest, eps, operator, inner, tol, half_width, coarse)
+    levels = refined[-4:]
+    grids = [level.grid for level in levels]
+    finest = len(grids) - 1
+    # The discretisation error varies slowly with depth: estimate it on all grids at the
+    # deepest, the middle and the shallowest depth, and solve only the finest grid at the
+    # others.
+    checked = {order[len(order) // 2], order[-1]}
     # The last two solutions per grid, with their depths: a secant predictor starts each
     # depth (one Newton iteration fewer than starting from the neighbour alone).
-    previous: list = [[], [], []]
+    previous: list = [[(deepest, level.v)] for level in levels]
     # 1 - f0 and its gradient are the same at every depth unless the tip's shape changes
     # with depth (exact caps): computed once per grid then.
-    fields = [None if tip.gap_depends_on_depth else _tip_fields(tip, g, float(h[order[0]]),
-                                                                eps != 0.0)
+    fields = [None if tip.gap_depends_on_depth else _tip_fields(tip, g, deepest, eps != 0.0)
               for g in grids]
     P0 = np.empty_like(h)
     errors = np.full_like(h, np.nan)
-    newton = 0
-    for index in order:
-        levels = range(3) if index in checked else (2,)
+    P0[order[0]] = levels[-1].P0
+    errors[order[0]] = _error_estimate(levels)[1]
+    newton = sum(level.report.iterations for level in refined)
+    for index in order[1:]:
+        solved = range(len(grids)) if index in checked else (finest,)
         history = []
-        for k in levels:
+        for k in solved:
             initial = _predict(previous[k], float(h[index]))
             result = _solve_on(tip, grids[k], float(h[index]), eps, operator, inner, initial,
                                tol, warm_start=True, fields=fields[k])
@@ -611,10 +619,10 @@ def solve_sweep(tip: Tip, h_over_d, poisson: float, *, tangential: bool = True,
             newton += result.report.iterations
             history.append(result)
             previous[k] = (previous[k] + [(float(h[index]), result.v)])[-2:]
-        if len(history) == 3:
+        if len(history) > 1:
             _, errors[index] = _error_estimate(history)
         P0[index] = history[-1].P0
     # Depths between the checked ones carry the largest estimate found.
     errors[np.isnan(errors)] = np.nanmax(errors)
-    return SweepResult(h, P0, errors, tuple(cells), reference.half_width, newton,
-                       time.perf_counter() - start)
+    return SweepResult(h, P0, errors, tuple(g.cells for g in grids), grids[-1].half_width,
+                       newton, time.perf_counter() - start)
