@@ -62,7 +62,7 @@ def main():
     t_ours, (p_ours, report) = best_of(ours)
     print(f"nanoindent_ase semismooth Newton: {t_ours:.3f} s  P0 = {p_ours:.6f} "
           f"(Hertz {HERTZ_P0:.6f}, rel. diff {abs(p_ours / HERTZ_P0 - 1):.1e}), "
-          f"{report.iterations} Newton / {report.krylov_iterations} CG iterations")
+          f"{report.iterations} Newton / {report.krylov_iterations} inner GMRES iterations")
     ours_coarse_to_fine()
     t_c2f, (p_c2f, report) = best_of(ours_coarse_to_fine)
     print(f"nanoindent_ase coarse-to-fine:    {t_c2f:.3f} s  P0 = {p_c2f:.6f} "
