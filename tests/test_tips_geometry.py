@@ -160,3 +160,14 @@ def test_sphere_geometry_and_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert np.isfinite(tip.gap_gradient(np.array([3.0]), np.array([0.0]), 0.1)[0]).all()
+
+
+@pytest.mark.parametrize("tip", [
+    BluntedBerkovich(), BluntedBerkovich(coupling="exact"), BluntedBerkovich(shape="exact"),
+    BluntedBerkovich(orientation=17.0), Paraboloid(), Pyramid.vickers(), Cone(60.0), Sphere(),
+])
+def test_gap_and_gradient_together_equal_the_separate_methods(tip):
+    f0, (gx, gy) = tip.gap_and_gradient(X, Y, 0.4)
+    assert np.array_equal(f0, tip.gap(X, Y, 0.4))
+    ex, ey = tip.gap_gradient(X, Y, 0.4)
+    assert np.array_equal(gx, ex) and np.array_equal(gy, ey)

@@ -196,10 +196,10 @@ class _GridSolve:
 def _tip_fields(tip: Tip, grid: Grid, h_over_d: float, tangential: bool):
     """``(1 - f0, grad0 f0 or None)`` at the cell centres: what the tip gives eq. 15."""
     x, y = grid.mesh()
-    rhs = 1.0 - np.asarray(tip.gap(x, y, h_over_d), dtype=float)
     if not tangential:
-        return rhs, None
-    gx, gy = tip.gap_gradient(x, y, h_over_d)
+        return 1.0 - np.asarray(tip.gap(x, y, h_over_d), dtype=float), None
+    f0, (gx, gy) = tip.gap_and_gradient(x, y, h_over_d)
+    rhs = 1.0 - np.asarray(f0, dtype=float)
     return rhs, (np.asarray(gx, dtype=float), np.asarray(gy, dtype=float))
 
 

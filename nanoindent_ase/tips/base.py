@@ -56,6 +56,11 @@ class Tip(ABC):
     def gap_gradient(self, x0, y0, h_over_d: float) -> tuple[np.ndarray, np.ndarray]:
         """``grad0 f0`` with respect to the dimensionless coordinates (the TD coupling)."""
 
+    def gap_and_gradient(self, x0, y0, h_over_d: float):
+        """``(f0, (df0/dx0, df0/dy0))`` together; tips override it where the two share
+        expensive terms (the solver needs both on every grid)."""
+        return self.gap(x0, y0, h_over_d), self.gap_gradient(x0, y0, h_over_d)
+
     @abstractmethod
     def depth_over_length(self, h_over_d: float) -> float:
         """``h / L``: depth over the length unit of the dimensionless plane."""

@@ -122,6 +122,12 @@ class BluntedBerkovich(Tip):
                 - 1.0 / delta)
         return np.where(r0 <= s * np.cos(gamma) / np.sqrt(2.0 * delta), cap, face)
 
+    def gap_and_gradient(self, x0, y0, h_over_d):
+        if self.shape == "paraboloid" and self.coupling == "paper":
+            s = self.arc_factor(x0, y0)  # eq. 5 and the paper's coupling share s(phi)
+            return (x0 * x0 + y0 * y0) / s, (2.0 * x0 / s, 2.0 * y0 / s)
+        return super().gap_and_gradient(x0, y0, h_over_d)
+
     def gap_gradient(self, x0, y0, h_over_d):
         if self.shape == "paraboloid":
             s = self.arc_factor(x0, y0)
