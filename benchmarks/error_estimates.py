@@ -29,6 +29,8 @@ from nanoindent_ase.model import contact
 from nanoindent_ase.model.contact import AUTO_GRID_SEQUENCE, td_epsilon
 
 REFERENCE_GRIDS = (256, 320, 384, 448, 512)
+#: The refinement replayed: the library's sequence up to 192 cells (no case went further).
+REPLAYED = tuple(c for c in AUTO_GRID_SEQUENCE if c <= 192)
 
 
 def _cases(quick: bool):
@@ -44,7 +46,7 @@ def _grid_values(name, h, nu):
     eps = td_epsilon(nu)
     half_width, coarse = contact._fitted_domain(tip, h, eps, "fft", "auto")
     values, previous = {}, coarse
-    for cells in sorted(set(AUTO_GRID_SEQUENCE[:6]) | set(REFERENCE_GRIDS)):
+    for cells in sorted(set(REPLAYED) | set(REFERENCE_GRIDS)):
         grid = Grid(cells, half_width)
         previous = contact._solve_on(tip, grid, h, eps, "fft", "auto",
                                      contact._interpolate(previous, grid))
@@ -67,7 +69,7 @@ def _estimate(values, history, k):
 
 def _replay(values, reference, tol, k):
     history = []
-    for cells in AUTO_GRID_SEQUENCE[:6]:
+    for cells in REPLAYED:
         history.append(cells)
         if len(history) >= 3:
             estimate = _estimate(values, history, k)

@@ -136,3 +136,24 @@ def test_newton_tightens_an_inner_tolerance_too_loose_for_its_own_tol():
                                   max_iterations=15)
         previous = grid
     assert report.converged and report.residual < 2e-6
+
+
+def test_newton_does_not_stall_where_backtracking_on_every_rise_did():
+    # Paraboloid with TD (h/R = 0.3, nu = 0), 192 -> 320 -> 384 cells: the full step
+    # raises the residual's max-norm once cells cross the contact edge, and backtracking
+    # on every rise crept along in steps of 1e-3 for 60 iterations. Damping now acts
+    # only on a cycle (a full step back to a visited active set).
+    from nanoindent_ase import Paraboloid
+    from nanoindent_ase.bem.operators import transfer
+    from nanoindent_ase.model.contact import _coupling, _tip_fields
+
+    tip, h_over_d, eps = Paraboloid(), 0.3, 0.5
+    v = previous = None
+    for cells in (192, 320, 384):
+        grid = Grid(cells, 0.966)
+        rhs, gradient = _tip_fields(tip, grid, h_over_d, True)
+        op = FFTOperator(grid, _coupling(tip, grid, h_over_d, eps, gradient))
+        initial = None if v is None else transfer(v, previous, grid)
+        v, report = solve_contact(op, rhs, initial=initial, max_iterations=15)
+        previous = grid
+    assert report.converged

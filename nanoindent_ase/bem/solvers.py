@@ -284,8 +284,9 @@ def solve_contact(
         active set moves, use a looser one. Should the tight solve on a settled active
         set leave the residual above ``tol``, the next one is ten times tighter.
     damping : bool
-        Backtrack along the Newton direction when the full step raises the residual; this
-        breaks the rare active-set cycles of the undamped method.
+        Backtrack along the Newton direction (on the residual's max-norm) when the full
+        step would return to an active set already visited; this breaks the rare
+        active-set cycles of the undamped method.
     raise_on_failure : bool
         Raise :class:`ConvergenceError` (default) instead of returning an unconverged ``v``.
     warm_start : bool
@@ -313,7 +314,8 @@ def solve_contact(
     message = ""
     settled = warm_start and initial is not None  # the active set (nearly) repeated
     field = None  # K max(v, 0) when known: the next inner solve starts from max(v, 0)
-    for iteration in range(1, max_iterations + 1):
+    visited: set = set()  # active sets seen, packed: a repeat is a cycle
+    for _ in range(max_iterations):
         # Inexact Newton: while the active set still moves, a loose inner solve decides it
         # as well as a tight one; the tight solve is kept for an active set that has
         # (nearly) settled, so that the last iteration is usually also the tight one.
@@ -340,16 +342,28 @@ def solve_contact(
             field = operator.apply(np.maximum(v_new, 0.0))
         full = mu * np.minimum(v_new, 0.0) + field - rhs
         new_residual = np.max(np.abs(full)) / scale
-        if damping and iteration > 1 and new_residual > residual:
-            # Backtrack: the merit function is the residual's max-norm.
+        # The semismooth Newton method is not a descent method for the residual: a full
+        # step may raise it while cells cross the contact edge, and backtracking on every
+        # rise stalled a 384^2 paraboloid in steps of 1e-3. Backtrack only when the full
+        # step would return to an active set already visited: a cycle, which damping
+        # breaks.
+        visited.add(np.packbits(active).tobytes())
+        if damping and np.packbits(v_new > 0).tobytes() in visited \
+                and np.any((v_new > 0) != active):
+            # Shorter steps leave the cycle; take the first that lowers the residual's
+            # max-norm, else the best of them.
+            best = None
             step = 1.0
-            while step > 1e-3 and new_residual > residual:
+            while step > 1e-3:
                 step *= 0.5
                 trial = v + step * (v_new - v)
                 trial_full, trial_field = _residual_and_field(operator, trial, rhs, mu)
                 trial_residual = np.max(np.abs(trial_full)) / scale
-                if trial_residual < new_residual:
-                    v_new, new_residual, field = trial, trial_residual, trial_field
+                if best is None or trial_residual < best[1]:
+                    best = (trial, trial_residual, trial_field)
+                if trial_residual < residual:
+                    break
+            v_new, new_residual, field = best
         new_active = v_new > 0
         changed = int(np.count_nonzero(new_active != active))
         changes.append(changed)
