@@ -23,7 +23,7 @@ __all__ = [
 ]
 
 #: Grids tried by ``grid="auto"`` (cells per side), on a domain fitted to the contact.
-AUTO_GRID_SEQUENCE = (32, 48, 64, 96, 128, 192, 256, 384)
+AUTO_GRID_SEQUENCE = (32, 48, 64, 96, 128, 160, 192, 256, 384)
 #: The paper's Omega0 = [-6, 6]^2 divided into 32 x 32 cells (Appendix B).
 PAPER_GRID = Grid(32, 6.0)
 #: Fewest cells across the contact diameter that resolve it.
