@@ -46,10 +46,12 @@ def test_fft_operator_results_survive_later_applications():
     a = first.apply(u)
     kept = a.copy()
     parts = second.convolutions(w)
+    parts_kept = [p.copy() for p in parts]
     first.apply(w)
     second.approximate_inverse(u)
+    first.convolutions(u)
     assert np.array_equal(a, kept)
-    assert np.allclose(parts[0], second.apply(w), atol=0, rtol=0)
+    assert all(np.array_equal(p, q) for p, q in zip(parts, parts_kept))
 
 
 def test_td_operator_is_not_symmetric_but_normal_one_is():

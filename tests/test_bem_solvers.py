@@ -108,13 +108,25 @@ def test_coarse_to_fine_equals_direct_solve():
     assert np.allclose(staged, direct, atol=1e-5)
 
 
-def test_warm_start_from_the_solution_takes_one_iteration():
+def test_warm_start_from_a_neighbouring_solution_takes_one_iteration():
+    # The neighbour's active set holds for a slightly deeper indent: with warm_start the
+    # first inner solve is the tight one and the Newton iteration ends there; without,
+    # a loose solve comes first.
     grid, rhs = _hertz_problem()
     op = FFTOperator(grid)
     v, _ = solve_contact(op, rhs)
-    again, report = solve_contact(op, rhs, initial=v, warm_start=True)
-    assert report.iterations == 1 and report.converged
-    assert np.allclose(again, v, atol=1e-8)
+    _, warm = solve_contact(op, rhs * 1.001, initial=v, warm_start=True)
+    _, cold = solve_contact(op, rhs * 1.001, initial=v)
+    assert warm.converged and warm.iterations == 1
+    assert cold.iterations == 2
+
+
+def test_fortran_ordered_input_is_solved_like_c_ordered():
+    grid, rhs = _hertz_problem()
+    op = FFTOperator(grid)
+    v, _ = solve_contact(op, rhs)
+    w, report = solve_contact(op, np.asfortranarray(rhs))
+    assert report.converged and np.allclose(w, v, atol=1e-10)
 
 
 def test_newton_tightens_an_inner_tolerance_too_loose_for_its_own_tol():

@@ -34,8 +34,10 @@ __all__ = ["Grid", "FFTOperator", "DenseOperator", "make_operator", "transfer",
 #: Largest grid side for which a dense matrix is assembled on request (4096 unknowns).
 DENSE_MAX_CELLS = 64
 _CPU_WORKERS = max(1, min(2, os.cpu_count() or 1))
-#: Below this transform size a second FFT thread costs more than it saves (measured: a
-#: 256^2 forward + inverse pair takes 0.76 ms on one thread and 1.10 ms on two).
+#: From this size on, the one-off (cached) kernel spectra use a second scipy FFT thread.
+#: The per-application transforms are single-threaded numpy.fft into reused buffers:
+#: faster than two scipy threads at every size measured (1.9 against 7.2 ms for a 192^2
+#: TD application), since scipy's fresh temporaries pay their page faults each time.
 _THREADED_FFT_SIZE = 384
 
 
@@ -96,7 +98,7 @@ def transfer(values: np.ndarray, source: Grid, target: Grid) -> np.ndarray:
 
 class _Transforms:
     """Zero-padded 2-D real FFTs of ``count x count`` fields on a ``size x size`` period,
-    written into buffers that live as long as the operator.
+    written into reused buffers (float64).
 
     Two savings over ``rfft2(u, s=(size, size))`` and ``irfft2``, with the same numbers:
 
@@ -104,14 +106,14 @@ class _Transforms:
       pass runs only on the rows that are kept (half the work of each such pass);
     - no fresh temporaries: a new half-megabyte array per transform lands at the top of
       the heap, which glibc returns to the system on free, so every transform paid its
-      page faults again. Reused buffers made a 128^2 TD ``apply`` 3x faster.
+      page faults again. Reused buffers took a 128^2 TD ``apply`` from 2.0 to 0.8 ms.
 
     Results are views into the buffers, valid until the next call: callers consume them
     at once. One instance per thread and size (see ``_thread_transforms``).
     """
 
-    def __init__(self, count: int, size: int, dtype):
-        complex_dtype = np.result_type(dtype, np.complex64)
+    def __init__(self, count: int, size: int):
+        dtype, complex_dtype = np.float64, np.complex128
         half = size // 2 + 1
         self.count, self.size = count, size
         # Zero padding lives in the buffers (numpy would pad into a fresh array).
@@ -147,7 +149,9 @@ def _thread_transforms(count: int, size: int) -> _Transforms:
 
     A cache of scratch memory, not state: results never depend on it. Reusing buffers
     across operators matters because a fresh set costs its page faults again (about 2 ms
-    at 192^2), as often as a load curve or a screening run builds an operator.
+    at 192^2), as often as a load curve or a screening run builds an operator. The cost:
+    a thread keeps the buffers of its last 16 sizes for its life (about 50 MB after a
+    refinement up to 384^2; 6 MB up to 192^2).
     """
     cache = getattr(_SCRATCH, "transforms", None)
     if cache is None:
@@ -155,7 +159,7 @@ def _thread_transforms(count: int, size: int) -> _Transforms:
     key = (count, size)
     transforms = cache.pop(key, None)
     if transforms is None:
-        transforms = _Transforms(count, size, np.float64)
+        transforms = _Transforms(count, size)
     cache[key] = transforms  # most recently used last
     while len(cache) > _SCRATCH_SIZES:
         cache.pop(next(iter(cache)))
@@ -236,6 +240,10 @@ class FFTOperator:
     def __post_init__(self):
         object.__setattr__(self, "coupling", _check_coupling(self.grid, self.coupling))
         object.__setattr__(self, "_spectra", _kernel_spectra(self.grid.cells))
+
+    def __reduce__(self):
+        # The kernel spectra are a cache of the grid size: rebuilt, not pickled.
+        return (FFTOperator, (self.grid, self.coupling))
 
     @property
     def symmetric(self) -> bool:

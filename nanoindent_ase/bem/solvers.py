@@ -13,8 +13,10 @@ contact and ``K`` on the columns of the cells in contact, so one Newton step sol
     v_I = (rhs_I - K_IA p_A) / mu    on the rest,
 
 which is the primal-dual active-set iteration: it ends in finitely many steps when the
-active set stops changing. The inner linear solve is direct (dense LU) or Krylov (CG
-where ``K`` is symmetric, GMRES where tangential displacements make it non-symmetric).
+active set stops changing. The inner linear solve is direct (dense LU) or Krylov: by
+default a right-preconditioned GMRES that also returns the whole field ``K p`` (what the
+next Newton step needs), for the symmetric operator without TD as for the non-symmetric
+one with it; scipy's CG and BiCGStab can be chosen instead.
 """
 
 from __future__ import annotations
@@ -274,11 +276,14 @@ def solve_contact(
         Starting ``v`` (e.g. the solution at a neighbouring depth). Defaults to ``rhs``,
         whose active set is the undeformed overlap of tip and surface.
     inner : {"auto", "direct", "cg", "gmres", "bicgstab"}
-        Linear solver on the active set; "auto" picks CG if ``K`` is symmetric, else GMRES.
+        Linear solver on the active set; "auto" is the library's GMRES (``"gmres"``),
+        which returns ``K p`` with ``p``; "cg" (symmetric ``K`` only) and "bicgstab" are
+        scipy's.
     tol : float
         Convergence when the active set repeats and the relative residual (max-norm over
-        max |rhs|) is below ``tol``. It must stay well above ``inner_rtol`` (a 2-norm
-        tolerance): the defaults give P0 to about 1e-10.
+        max |rhs|) is below ``tol``. Set it above ``inner_rtol`` (a 2-norm tolerance);
+        where the max-norm still misses ``tol``, the inner tolerance is tightened (see
+        below). The defaults give P0 to about 1e-10.
     inner_rtol : float
         Relative tolerance of the final inner solve; earlier Newton iterations, while the
         active set moves, use a looser one. Should the tight solve on a settled active
@@ -303,9 +308,10 @@ def solve_contact(
     if mu <= 0:
         raise ValueError(f"mu must be positive, got {mu}")
     start = time.perf_counter()
-    rhs = np.asarray(rhs, dtype=float)
+    # C order: the active-set bookkeeping writes through flat views (ravel).
+    rhs = np.ascontiguousarray(rhs, dtype=float)
     scale = max(float(np.max(np.abs(rhs))), np.finfo(float).tiny)
-    v = rhs.copy() if initial is None else np.array(initial, dtype=float)
+    v = rhs.copy() if initial is None else np.array(initial, dtype=float, order="C")
     active = v > 0
     changes, residuals = [], []
     krylov_total = 0
