@@ -43,9 +43,9 @@ def main():
     print(f"paper preset, FFT operator:       {fft_paper:.3f} s  ratio {fft_paper / baseline:.2f}")
     print(f"TD solve to tol=1e-4 (grid auto): {auto:.3f} s  ratio {auto / baseline:.2f}  "
           f"(error estimate {s.error_estimate:.1e}, grids {s.grids})")
-    # The whole range, not one point: how deep the refinement must go (96, 128 or 192
-    # cells) varies from case to case; every case's error estimate <= 1e-4 and, against
-    # converged references, so is its true error (benchmarks/error_estimates.py).
+    # The whole range, not one point: how deep the refinement must go (96 ... 192 cells)
+    # varies from case to case. Each stops at an error estimate <= 1e-4; that the true
+    # error is too is checked against converged references in error_estimates.py.
     times, stops = [], []
     for h in (0.05, 0.2, 0.5, 1.0, 2.0, 4.0):
         for nu in (-0.5, 0.0, 0.3):

@@ -11,7 +11,7 @@ true error exceeds ``tol`` or the estimate, and where the refinement stops.
 
 Writes ``error_estimates.csv`` (every case, grid, P0) and ``error_estimates.md`` (the
 summary). The library uses ``k = 3``: with ``k = 2`` the estimate fell short of the true
-error in 8 of 30 cases (by up to 3.3x) and two stopped above ``tol``.
+error in 8 of 30 cases (by up to 3.35x) and two stopped above ``tol``.
 """
 
 from __future__ import annotations

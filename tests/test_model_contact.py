@@ -119,8 +119,18 @@ def test_sweep_matches_single_solves_on_its_grid():
     sweep = solve_sweep(tip, depths, 0.3, tol=1e-3)
     grid = Grid(sweep.grids[-1], sweep.half_width)
     for h, P0 in zip(depths, sweep.P0):
-        assert P0 == pytest.approx(solve(tip, h, 0.3, grid=grid).P0, rel=2e-5)
+        assert P0 == pytest.approx(solve(tip, h, 0.3, grid=grid).P0, rel=2e-6)
     assert np.all(sweep.error_estimate <= 1e-3)
+
+
+@pytest.mark.parametrize("depths", [[0.5, 0.5, 0.3], [0.3, 0.5, 0.4, 0.4, 0.2], [0.4]])
+def test_sweep_takes_repeated_unsorted_and_single_depths(depths):
+    from nanoindent_ase.model.contact import solve_sweep
+
+    sweep = solve_sweep(BluntedBerkovich(), depths, 0.3, tol=1e-3)
+    grid = Grid(sweep.grids[-1], sweep.half_width)
+    for h, P0 in zip(depths, sweep.P0):
+        assert P0 == pytest.approx(solve(BluntedBerkovich(), h, 0.3, grid=grid).P0, rel=2e-6)
 
 
 def test_three_fold_symmetry():

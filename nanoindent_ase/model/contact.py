@@ -232,8 +232,9 @@ def _newton_tolerances(tol: float | None) -> dict:
 
     A Newton residual ``r`` (max-norm, relative) moves ``P0`` by up to about ``r``
     (measured: 2e-5 in a sweep that accepted residuals of 1e-5), so the residual is held
-    to 2 % of ``tol``; solving to 1e-8 for ``tol=1e-4`` would buy nothing. None: the
-    solver's defaults.
+    to 2 % of ``tol`` for 1e-6 <= tol <= 1e-4, and clipped to 2e-8 ... 2e-6 outside
+    (tighter than needed for looser tol, at the floor of the inner solve for tighter);
+    solving to 1e-8 for ``tol=1e-4`` would buy nothing. None: the solver's defaults.
     """
     if tol is None:
         return {}
@@ -303,8 +304,10 @@ def _error_estimate(history: list[_GridSolve]) -> tuple[float, float]:
     edge cuts cells differently on each grid: ``P0`` carries a grid-to-grid scatter of
     the same order as the trend (about +-1.5/n^2 for the blunted Berkovich), so one
     Richardson difference can vanish, or be inflated, by chance. The largest estimate
-    against each of the three previous grids bounded the true error in all 30 cases of
-    ``benchmarks/error_estimates.py``; against two, it fell short in 8 (by up to 3.3x).
+    against each of the three previous grids bounded the true error in 29 of the 30 cases
+    of ``benchmarks/error_estimates.py`` (the other short by 1.17x, inside the references'
+    own uncertainty), and none stopped above ``tol=1e-4``; against two, it fell short in 8
+    (by up to 3.35x) and two stopped above ``tol``.
     """
     fine = history[-1]
     extrapolated, estimate = _richardson(fine, history[-2])
@@ -538,13 +541,17 @@ def _build_solution(tip, h_over_d, nu, tangential, final, history, extrapolated,
 
 def _predict(known: list, depth: float):
     """Initial guess at ``depth`` from up to two solved depths ``[(depth, v), ...]``:
-    linear extrapolation in depth (the neighbour alone if only one is known)."""
+    linear extrapolation in depth, or the nearest solution alone where that would be
+    unsafe (one depth known, repeated depths, or a step much longer than the last one,
+    as on the coarse grids, solved at a few depths only)."""
     if not known:
         return None
-    if len(known) == 1:
-        return known[0][1]
-    (h0, v0), (h1, v1) = known
-    return v1 + (depth - h1) / (h1 - h0) * (v1 - v0)
+    (h0, v0), (h1, v1) = known[0] if len(known) == 1 else known[-2], known[-1]
+    last_step = h1 - h0
+    if len(known) == 1 or abs(last_step) <= 1e-12 * max(abs(h1), 1.0) \
+            or abs(depth - h1) > 2.0 * abs(last_step):
+        return v1
+    return v1 + (depth - h1) / last_step * (v1 - v0)
 
 
 @dataclass(frozen=True)
