@@ -337,7 +337,8 @@ def solve_contact(
         v_new = np.where(active, pressure, (rhs - displacement) / mu)
         # The residual needs K max(v_new, 0): K p corrected on the cells where the two
         # differ (negative pressures, gaps that closed), few once the active set settles.
-        correction = np.maximum(v_new, 0.0) - pressure
+        positive_part = np.maximum(v_new, 0.0)
+        correction = positive_part - pressure
         changed_cells = np.flatnonzero(correction.ravel())
         if changed_cells.size == 0:
             field = displacement
@@ -345,7 +346,7 @@ def solve_contact(
             field = displacement + operator.apply_columns(changed_cells,
                                                           correction.ravel()[changed_cells])
         else:
-            field = operator.apply(np.maximum(v_new, 0.0))
+            field = operator.apply(positive_part)
         full = mu * np.minimum(v_new, 0.0) + field - rhs
         new_residual = np.max(np.abs(full)) / scale
         # The semismooth Newton method is not a descent method for the residual: a full
@@ -354,8 +355,9 @@ def solve_contact(
         # step would return to an active set already visited: a cycle, which damping
         # breaks.
         visited.add(np.packbits(active).tobytes())
-        if damping and np.packbits(v_new > 0).tobytes() in visited \
-                and np.any((v_new > 0) != active):
+        proposed = v_new > 0
+        if damping and np.any(proposed != active) \
+                and np.packbits(proposed).tobytes() in visited:
             # Shorter steps leave the cycle; take the first that lowers the residual's
             # max-norm, else the best of them.
             best = None
