@@ -50,7 +50,8 @@ def test_tungsten_loading_is_monotone_within_noise(tungsten):
         # dip by ~0.007 mN), ending at the maximum.
         assert np.max(np.maximum.accumulate(load) - load) < 0.01, curve.name
         assert load[-1] == pytest.approx(load.max(), abs=0.01)
-        assert loading.depth_nm[-1] > loading.depth_nm[0] + 50
+        # From the contact (not from the approach before it): 40-160 nm of loading.
+        assert loading.depth_nm[-1] > loading.depth_nm[0] + 35
 
 
 def test_tungsten_markers_and_metadata(tungsten):

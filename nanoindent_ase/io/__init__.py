@@ -4,6 +4,7 @@ Public units: depth in nm, load in mN, time in s.
 """
 
 from .curves import CurveReadError, MeasuredCurve
+from .info import InstrumentInfo
 from .prepare import (
     PopIn,
     correct_thermal_drift,
@@ -12,9 +13,15 @@ from .prepare import (
     find_pop_in,
 )
 from .readers import ReadFailure, detect_format, read_curves
+from .segments import SEGMENT_KINDS, Cycle, Segment, detect_segments
 
 __all__ = [
+    "SEGMENT_KINDS",
     "CurveReadError",
+    "Cycle",
+    "InstrumentInfo",
+    "Segment",
+    "detect_segments",
     "MeasuredCurve",
     "PopIn",
     "ReadFailure",

@@ -8,10 +8,13 @@ has to carry unit information around.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import InitVar, dataclass, field
 
 import numpy as np
+
+from .info import InstrumentInfo
+from .segments import Cycle, Segment, cycles_from_segments, resolve_segments
 
 __all__ = ["MIN_POINTS", "CurveReadError", "MeasuredCurve"]
 
@@ -21,6 +24,7 @@ MIN_POINTS = 3
 # Marker names as written by KLA/Keysight exports; matched case-insensitively.
 _SURFACE_MARKERS = ("surface index",)
 _END_OF_LOADING_MARKERS = ("end of loading index", "end of loading")
+_END_OF_HOLD_MARKERS = ("end of hold at load index", "end of hold index")
 
 
 class CurveReadError(ValueError):
@@ -36,6 +40,32 @@ def _as_readonly_float_array(values, label: str) -> np.ndarray:
         raise ValueError(f"{label} must be one-dimensional, got shape {array.shape}")
     array.setflags(write=False)
     return array
+
+
+def _readonly_channel(values, label: str, size: int) -> np.ndarray:
+    array = np.array(values, copy=True)
+    if array.dtype.kind not in "biufUSO":
+        raise ValueError(f"channel {label} must hold numbers or labels, got dtype {array.dtype}")
+    if array.shape != (size,):
+        raise ValueError(f"channel {label} must have one value per point ({size}), got shape "
+                         f"{array.shape}")
+    array.setflags(write=False)
+    return array
+
+
+def _marker_segments(curve: MeasuredCurve) -> list[Segment]:
+    """KLA-style markers as file segments: surface..end of loading, then the hold."""
+    start = curve.marker(*_SURFACE_MARKERS)
+    end = curve.marker(*_END_OF_LOADING_MARKERS)
+    if end is None or (start is not None and end <= start):
+        return []
+    start = 0 if start is None else start
+    segments = [Segment("loading", start, end + 1, "file", "Surface Index..End Of Loading Index")]
+    hold_end = curve.marker(*_END_OF_HOLD_MARKERS)
+    if hold_end is not None and hold_end > end + 1:
+        segments.append(Segment("hold", end + 1, hold_end + 1, "file",
+                                "End Of Loading Index..End Of Hold At Load Index"))
+    return segments
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,6 +88,22 @@ class MeasuredCurve:
         Where the curve came from, e.g. ``"Tungsten_TipRadius.xlsx#Test 3"``.
     name : str
         Short label, e.g. ``"Test 3"``.
+    segments : tuple of Segment, optional
+        Approach, loading, holds, unloadings... covering the rows. When not given they
+        are resolved on construction: from `file_segments` and the KLA markers where
+        present (checked against the data), detected from the load otherwise. Given
+        segments that do not fit the arrays are resolved again.
+    info : InstrumentInfo
+        Typed facts from the file (area function, Poisson ratio, frame stiffness,
+        drift flag, the instrument's own E and H).
+    channels : dict of str to array
+        Further per-point columns, e.g. ``"harmonic_stiffness_mN_per_nm"``,
+        ``"modulus_GPa"``, ``"hardness_GPa"``, ``"segment"`` (labels). Read-only copies.
+    notes : tuple of str
+        What the reader or the segment check had to report (e.g. a surface marker
+        overridden because it contradicts the data).
+    file_segments : sequence of Segment, init only
+        Segments the file states (``source="file"``), to check and complete.
 
     Raises
     ------
@@ -73,8 +119,13 @@ class MeasuredCurve:
     metadata: Mapping[str, object] = field(default_factory=dict)
     source: str = ""
     name: str = ""
+    segments: tuple[Segment, ...] | None = None
+    info: InstrumentInfo = field(default_factory=InstrumentInfo)
+    channels: Mapping[str, np.ndarray] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    file_segments: InitVar[Sequence[Segment]] = ()
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, file_segments: Sequence[Segment] = ()) -> None:
         where = f" ({self.source})" if self.source else ""
         depth = _as_readonly_float_array(self.depth_nm, "depth_nm" + where)
         load = _as_readonly_float_array(self.load_mN, "load_mN" + where)
@@ -113,6 +164,24 @@ class MeasuredCurve:
         object.__setattr__(self, "time_s", time)
         object.__setattr__(self, "markers", markers)
         object.__setattr__(self, "metadata", dict(self.metadata))
+        if not isinstance(self.info, InstrumentInfo):
+            raise ValueError(f"info must be an InstrumentInfo{where}, got {type(self.info)}")
+        channels = {
+            str(key): _readonly_channel(value, f"{key!r}{where}", depth.size)
+            for key, value in dict(self.channels).items()
+        }
+        object.__setattr__(self, "channels", channels)
+        object.__setattr__(self, "notes", tuple(str(note) for note in self.notes))
+        segments = None if self.segments is None else tuple(self.segments)
+        if segments is not None and not all(
+            isinstance(s, Segment) and s.stop <= depth.size for s in segments
+        ):
+            segments = None  # e.g. arrays replaced by shorter ones: resolve again
+        if segments is None:
+            given = [*file_segments, *(() if file_segments else _marker_segments(self))]
+            segments, notes = resolve_segments(self, given)
+            object.__setattr__(self, "notes", self.notes + notes)
+        object.__setattr__(self, "segments", segments)
 
     def __len__(self) -> int:
         return int(self.depth_nm.size)
@@ -137,12 +206,27 @@ class MeasuredCurve:
                 return index
         return None
 
+    @property
+    def cycles(self) -> tuple[Cycle, ...]:
+        """Load cycles (loading, optional hold, unloading) from :attr:`segments`."""
+        return cycles_from_segments(self.segments or ())
+
+    def segments_of(self, kind: str) -> tuple[Segment, ...]:
+        """The segments of one kind ("loading", "hold", ...), in order."""
+        return tuple(s for s in self.segments or () if s.kind == kind)
+
     def take(self, start: int, stop: int, *, note: str | None = None) -> MeasuredCurve:
-        """Rows ``start:stop`` as a new curve, markers re-indexed (those outside dropped)."""
+        """Rows ``start:stop`` as a new curve, markers, segments and channels re-indexed."""
         start, stop, _ = slice(start, stop).indices(len(self))
         markers = {
             key: index - start for key, index in self.markers.items() if start <= index < stop
         }
+        segments = tuple(
+            Segment(s.kind, max(s.start, start) - start, min(s.stop, stop) - start,
+                    s.source, s.label)
+            for s in self.segments or ()
+            if s.start < stop and s.stop > start
+        )
         metadata = dict(self.metadata)
         if note:
             metadata["history"] = [*metadata.get("history", []), note]
@@ -153,20 +237,23 @@ class MeasuredCurve:
             time_s=None if self.time_s is None else self.time_s[start:stop],
             markers=markers,
             metadata=metadata,
+            segments=segments or None,
+            channels={key: value[start:stop] for key, value in self.channels.items()},
         )
 
     # ------------------------------------------------------------------ public API
     def loading_segment(self) -> MeasuredCurve:
-        """The loading part: from the surface marker to the end-of-loading marker.
+        """The first loading segment, from the contact to the end of loading.
 
-        Without a surface marker the segment starts at the first row; without an
-        end-of-loading marker it ends at the maximum load (inclusive).
+        Taken from :attr:`segments` (the file's surface / end-of-loading markers where
+        they agree with the data, else detected), so an approach before contact and
+        later unload-reload cycles are left out.
         """
-        start = self.marker(*_SURFACE_MARKERS)
-        start = 0 if start is None else start
-        end = self.marker(*_END_OF_LOADING_MARKERS)
-        if end is None or end <= start:
-            end = start + int(np.argmax(self.load_mN[start:]))
+        loading = next((s for s in self.segments or () if s.kind == "loading"), None)
+        if loading is None:
+            peak = int(np.argmax(self.load_mN))
+            loading = Segment("loading", 0, peak + 1)
+        start, end = loading.start, loading.stop - 1
         return self.take(start, end + 1, note=f"loading segment rows {start}..{end}")
 
     def shifted(self, h0_nm: float) -> MeasuredCurve:
