@@ -74,22 +74,10 @@ class ReproductionReport:
         }
 
 
-def _figure():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams.update({"font.size": 11, "axes.grid": True, "grid.alpha": 0.3})
-    return plt
-
-
 def _save(ctx, fig, name):
-    import matplotlib.pyplot as plt
+    from .plotting import save_figure
 
-    fig.tight_layout()
-    fig.savefig(ctx["out"] / name, dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx["out"] / name, dpi=110, bbox_inches=None)
     ctx["files"].append(name)
 
 
@@ -130,26 +118,13 @@ def _step_table1(ctx):
 
 
 def _step_fig2(ctx):
-    plt = _figure()
+    from .plotting import plot_p0_and_deviation
+
     table = load_table("berkovich")
     h = np.linspace(0.01, 1.0, 200)
-    fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11, 4.5))
-    for nu in POISSONS:
-        p0 = table(h, nu)
-        (line,) = ax_a.plot(h, p0, label=f"ν = {nu:.1f}")
-        dev = (p0 - table.P0_half) / p0
-        ax_b.plot(h, 100 * dev, color=line.get_color(), label=f"ν = {nu:.1f}")
-        row = next((r for r in ctx.get("table1", []) if r.poisson == nu), None)
-        if row is not None:
-            ax_a.plot(row.h_over_d, row.P0, "o", color=line.get_color(), ms=5)
-    ax_a.set_xlabel("h / d")
-    ax_a.set_ylabel("dimensionless load P0")
-    ax_a.set_title("(a) P0 against depth (lines: table, points: BEM)")
-    ax_a.legend(fontsize=9)
-    ax_b.set_xlabel("h / d")
-    ax_b.set_ylabel("relative deviation dev (%)  (eq. 8)")
-    ax_b.set_title("(b) load deviation when TD is neglected")
-    ax_b.legend(fontsize=9)
+    points = {r.poisson: (r.h_over_d, r.P0) for r in ctx.get("table1", [])}
+    fig = plot_p0_and_deviation(h, {nu: table(h, nu) for nu in POISSONS}, table.P0_half,
+                                points=points)
     _save(ctx, fig, "fig2.png")
     dev_1 = float((table(1.0, 0.0) - table.P0_half) / table(1.0, 0.0))
     ctx["comparisons"].append(Comparison(
@@ -158,32 +133,14 @@ def _step_fig2(ctx):
 
 
 def _step_fig3(ctx):
-    plt = _figure()
+    from .plotting import plot_deformed_surface
+
     tip = BluntedBerkovich()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ModelValidityWarning)
         td = solve(tip, 1.0, 0.0, tol=ctx["tol"])
         no_td = solve(tip, 1.0, 0.0, tangential=False, tol=ctx["tol"])
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
-    for ax, axis, title in zip(axes, ("x1", "x2"), ("(a) section through Ox1 (face)",
-                                                     "(b) section through Ox2")):
-        for solution, style, label in ((td, "o-", "with TD"), (no_td, "o--", "without TD")):
-            prof = solution.profiles[axis]
-            face = "k" if solution.tangential else "none"
-            ax.plot(prof.deformed_position, -prof.surface_depth, style, color="k", ms=3,
-                    mfc=face, lw=0.8, label=f"surface, {label}")
-        prof = td.profiles[axis]
-        x = prof.coordinate
-        ax.plot(x, -(1 - tip.gap(*( (x, 0 * x) if axis == "x1" else (0 * x, x)), 1.0)),
-                color="tab:red", lw=1.5, label="tip")
-        ax.axhline(0.0, color="grey", ls=":", lw=1, label="surface before deformation")
-        ax.set_xlabel(f"{axis} / sqrt(2hd)")
-        ax.set_title(title)
-        ax.set_ylim(-1.2, 0.3)
-    axes[0].set_ylabel("height / h")
-    axes[0].legend(fontsize=8, loc="lower right")
-    fig.suptitle("Deformed surface at h = d, ν = 0 (paper's Fig. 3)")
-    _save(ctx, fig, "fig3.png")
+    _save(ctx, plot_deformed_surface(td, no_td, tip.gap, h_over_d=1.0, poisson=0.0), "fig3.png")
     ctx["comparisons"].append(Comparison(
         "max tangential displacement / h at h = d, nu = 0", td.max_tangential_over_h, 0.21, 0.015,
         "Hertz-like closed form 2/(3 pi) = 0.212 at the contact edge"))
@@ -213,27 +170,11 @@ def _paper_curves(ctx):
 
 
 def _step_fig4_6(ctx):
-    plt = _figure()
+    from .plotting import plot_paper_curves
+
     curves = ctx.setdefault("curves", _paper_curves(ctx))
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    for ax, (sample, pair) in zip(axes, curves.items()):
-        td, no_td = pair[True], pair[False]
-        ax.loglog(td.depth_nm, td.load_mN, "o", color="k", ms=4, label="with TD")
-        ax.loglog(no_td.depth_nm, no_td.load_mN, "o", color="k", mfc="none", ms=6,
-                  label="without TD")
-        ax.set_xlabel("displacement h (nm)")
-        ax.set_ylabel("load P (mN)")
-        ax.set_title(f"{sample} (paper's presets), d = {td.bluntness_nm:g} nm")
-        twin = ax.twinx()
-        dev = 100 * (td.load_mN - no_td.load_mN) / td.load_mN
-        twin.semilogx(td.depth_nm, dev, "--", color="tab:blue", label="deviation (%)")
-        twin.set_ylabel("relative deviation (%)", color="tab:blue")
-        twin.grid(False)
-        handles = ax.get_legend_handles_labels()
-        extra = twin.get_legend_handles_labels()
-        ax.legend(handles[0] + extra[0], handles[1] + extra[1], loc="upper left", fontsize=9)
-    fig.suptitle("Simulated loading curves (paper's Figs. 4 and 6)")
-    _save(ctx, fig, "fig4_6.png")
+    pairs = {sample: (pair[True], pair[False]) for sample, pair in curves.items()}
+    _save(ctx, plot_paper_curves(pairs), "fig4_6.png")
 
 
 def _step_bias(ctx):
@@ -265,7 +206,7 @@ def _step_table2_fig5(ctx):
     """Table 2's effect: curves made by the TD model, fitted with and without TD (Fig. 5)."""
     from .fitting import fit_bluntness
     from .indentation import load_curve
-    from .plotting import plot_bluntness_vs_depth
+    from .plotting import plot_bluntness_vs_depth, save_figure
 
     depths = np.arange(7.5, 25.01, 0.5 if not ctx["quick"] else 2.5)  # the paper's fit range
     series, rows = [], []
@@ -308,9 +249,9 @@ def _step_table2_fig5(ctx):
     path = ctx["out"] / "table2.json"
     path.write_text(json.dumps(rows, indent=1))
     ctx["files"].append(path.name)
-    figure = plot_bluntness_vs_depth(series, ctx["out"] / "fig5.png",
-                                     title="Pointwise bluntness of TD-made curves (Fig. 5)")
-    ctx["files"].append(Path(figure).name)
+    fig = plot_bluntness_vs_depth(series, title="Pointwise bluntness of TD-made curves (Fig. 5)")
+    save_figure(fig, ctx["out"] / "fig5.png")
+    ctx["files"].append("fig5.png")
 
 
 def _step_tungsten(ctx):
@@ -396,8 +337,8 @@ STEPS = (
 )
 
 
-def reproduce(out_dir="results", *, quick: bool = False, progress: bool = True,
-              extra_steps=()) -> ReproductionReport:
+def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = False,
+              progress: bool = True, extra_steps=()) -> ReproductionReport:
     """Run every step and write the files into ``out_dir``."""
     start = time.perf_counter()
     out = Path(out_dir)
@@ -414,10 +355,15 @@ def reproduce(out_dir="results", *, quick: bool = False, progress: bool = True,
         from tqdm.auto import tqdm
 
         iterator = tqdm(steps, desc="reproduce", unit="step")
+    import matplotlib
+
+    from .plotting import PAPER_STYLE
+
     for name, step in iterator:
         if progress:
             iterator.set_postfix_str(name)
-        step(ctx)
+        with matplotlib.rc_context(PAPER_STYLE):
+            step(ctx)
     _write_report(ctx, time.perf_counter() - start)
     return ReproductionReport(out, tuple(ctx["comparisons"]), tuple(ctx["files"]),
                               time.perf_counter() - start, quick, tuple(ctx["notes"]))

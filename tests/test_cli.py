@@ -27,13 +27,14 @@ def test_solve_no_tangential_and_paraboloid(capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["solve", "--poisson", "0.6"], "poisson"),
-    (["solve", "--poisson", "0.3", "--h-over-d", "-1"], "h_over_d"),
+    (["solve", "--poisson", "0.3", "--h-over-d", "-1"], "--h-over-d must be positive"),
     (["solve", "--poisson", "0.3", "--tip", "spoon"], "unknown tip"),
 ])
 def test_bad_input_is_one_line_error(capsys, argv, message):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_table1_json(capsys):

@@ -103,9 +103,8 @@ def test_errors_are_one_line(capsys, argv, message):
 
 
 def test_argparse_errors(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["curve", *LIF, "--n-points", "1"])
-    assert info.value.code == 2
-    assert "at least 2" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["curve", *LIF, "--method", "fast"])
+    assert main(["curve", *LIF, "--n-points", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--n-points must be at least 2, got 1" in err and len(err.splitlines()) == 1
+    assert main(["curve", *LIF, "--method", "fast"]) == 2
+    assert "invalid choice: 'fast'" in capsys.readouterr().err

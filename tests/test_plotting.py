@@ -1,23 +1,10 @@
-"""Paper-style figures: files written, units on every axis, TD filled / no-TD open."""
+"""Paper-style figures: Figure objects, units on every axis, TD filled / no-TD open; saving."""
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
 from nanoindent_ase import load_curve, plotting
-
-
-@pytest.fixture
-def figures(monkeypatch):
-    """Keep the figures each plot function saves, to inspect them."""
-    kept = []
-    original = plotting._finish
-
-    def finish(fig, path):
-        kept.append(fig)
-        return original(fig, path)
-
-    monkeypatch.setattr(plotting, "_finish", finish)
-    return kept
 
 
 @pytest.fixture(scope="module")
@@ -34,10 +21,11 @@ def _has_unit(label):
     return "(" in label and label.rstrip().endswith(")")
 
 
-def test_load_curves_figure(curves, figures, tmp_path):
-    path = plotting.plot_load_curves(curves, tmp_path / "sub" / "fig4.png")
+def test_load_curves_figure(curves, tmp_path):
+    fig = plotting.plot_load_curves(curves)
+    assert isinstance(fig, Figure)
+    path = plotting.save_figure(fig, tmp_path / "sub" / "fig4.png")
     assert path.is_file() and path.stat().st_size > 10_000
-    fig = figures[0]
     ax, ax2 = fig.axes
     assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
     for axis_label in (ax.get_xlabel(), ax.get_ylabel(), ax2.get_ylabel()):
@@ -58,12 +46,12 @@ def test_load_curves_figure(curves, figures, tmp_path):
     assert any("with TD" in t for t in legend) and any("without TD" in t for t in legend)
 
 
-def test_load_curves_linear_without_deviation(curves, figures, tmp_path):
-    plotting.plot_load_curves(curves[:1], tmp_path / "a.pdf", loglog=False, deviation=False,
-                              labels=["refined model"],
-                              experiments=[{"depth_nm": [1, 10, 30], "load_mN": [0.01, 0.1, 0.6],
-                                            "label": "measured"}])
-    fig = figures[0]
+def test_load_curves_linear_without_deviation(curves, tmp_path):
+    fig = plotting.plot_load_curves(
+        curves[:1], loglog=False, deviation=False, labels=["refined model"],
+        experiments=[{"depth_nm": [1, 10, 30], "load_mN": [0.01, 0.1, 0.6],
+                      "label": "measured"}])
+    assert plotting.save_figure(fig, tmp_path / "a.pdf").read_bytes()[:4] == b"%PDF"
     assert len(fig.axes) == 1 and fig.axes[0].get_xscale() == "linear"
     legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert legend == ["refined model", "measured"]
@@ -72,33 +60,34 @@ def test_load_curves_linear_without_deviation(curves, figures, tmp_path):
 def test_mappings_work_as_curves(tmp_path):
     data = {"depth_nm": np.linspace(1, 30, 10), "load_mN": np.linspace(1, 30, 10) ** 1.5,
             "tangential": False, "material": "X"}
-    assert plotting.plot_load_curves([data], tmp_path / "m.png").is_file()
+    fig = plotting.plot_load_curves([data])
+    assert plotting.save_figure(fig, tmp_path / "m.png").is_file()
 
 
 def test_load_curve_input_errors(curves, tmp_path):
     with pytest.raises(ValueError, match="nothing to plot"):
-        plotting.plot_load_curves([], tmp_path / "x.png")
+        plotting.plot_load_curves([])
     with pytest.raises(ValueError, match="labels"):
-        plotting.plot_load_curves(curves, tmp_path / "x.png", labels=["one"])
+        plotting.plot_load_curves(curves, labels=["one"])
 
 
-def test_bluntness_vs_depth(figures, tmp_path):
+def test_bluntness_vs_depth(tmp_path):
     h = np.arange(2.5, 26, 2.5)
     series = [{"depth_nm": h, "bluntness_nm": 31.7 + 5 / h, "tangential": True,
                "label": "LiF, with TD", "group": "LiF"},
               {"depth_nm": h, "bluntness_nm": 33.4 + 0.05 * h, "tangential": False,
                "label": "LiF, without TD", "group": "LiF"}]
-    path = plotting.plot_bluntness_vs_depth(series, tmp_path / "fig5.png", limit_depth_nm=5)
-    assert path.is_file()
-    ax = figures[0].axes[0]
+    fig = plotting.plot_bluntness_vs_depth(series, limit_depth_nm=5)
+    assert plotting.save_figure(fig, tmp_path / "fig5.png").is_file()
+    ax = fig.axes[0]
     assert _has_unit(ax.get_xlabel()) and _has_unit(ax.get_ylabel())
     faces = [line.get_markerfacecolor() for line in ax.lines[:2]]
     assert faces[0] != "none" and faces[1] == "none"
     with pytest.raises(ValueError):
-        plotting.plot_bluntness_vs_depth([], tmp_path / "x.png")
+        plotting.plot_bluntness_vs_depth([])
 
 
-def test_p0_vs_h_over_d(figures, tmp_path):
+def test_p0_vs_h_over_d(tmp_path):
     from nanoindent_ase.model.universal import formula_for, table_for
     from nanoindent_ase.tips import BluntedBerkovich
 
@@ -107,9 +96,8 @@ def test_p0_vs_h_over_d(figures, tmp_path):
     x = np.linspace(0.05, 1.0, 12)
     series = [{"h_over_d": x, "P0": table(x, nu), "label": f"nu = {nu}",
                "fit": lambda h, nu=nu: formula(h, nu)} for nu in (0.0, 0.2, 0.4)]
-    path = plotting.plot_p0_vs_h_over_d(series, tmp_path / "fig2a.svg",
-                                        reference_P0=table.P0_half)
-    assert path.is_file()
-    ax = figures[0].axes[0]
+    fig = plotting.plot_p0_vs_h_over_d(series, reference_P0=table.P0_half)
+    assert plotting.save_figure(fig, tmp_path / "fig2a.svg").read_text().lstrip().startswith("<")
+    ax = fig.axes[0]
     assert _has_unit(ax.get_xlabel()) and _has_unit(ax.get_ylabel())
     assert len(ax.get_legend().get_texts()) == 4

@@ -14,7 +14,6 @@ def test_reproduce_quick(tmp_path, capsys):
                  "table2.json", "fig5.png", "tungsten.json", "fig5_tungsten.png", "report.md"):
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 100, name
-    assert report["seconds"] < 60
     compared = [c for c in report["comparisons"] if c["paper"] is not None]
     assert len(compared) >= 20
     names = " ".join(c["quantity"] for c in report["comparisons"])

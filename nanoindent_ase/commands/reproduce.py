@@ -4,22 +4,30 @@ from __future__ import annotations
 
 from pathlib import Path
 
+__all__ = ["register", "run"]
 
-def _run(args):
-    from ..cli import _emit
+
+def run(args) -> None:
+    from ..cli.output import check_output_path, emit
     from ..reproduce import reproduce
 
-    report = reproduce(args.out, quick=args.quick, progress=not args.json)
+    out_dir = check_output_path(args.out, "--out", folder=True)
+    report = reproduce(out_dir, quick=args.quick, from_scratch=args.from_scratch,
+                       progress=not args.json)
     failed = [c.quantity for c in report.comparisons if c.within_tolerance is False]
     text = (f"wrote {len(report.files)} files to {report.out_dir} in {report.seconds:.1f} s; "
             f"{len(report.comparisons)} numbers compared with the paper"
             + (f"; outside tolerance: {', '.join(failed)}" if failed else ""))
-    _emit(report.to_dict(), args.json, text)
+    emit(report.to_dict(), args.json, text)
 
 
-def register(subparsers):
+def register(subparsers) -> None:
     p = subparsers.add_parser("reproduce", help="reproduce the paper's tables and figures")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    p.add_argument("--quick", action="store_true", help="coarse grids, under 30 s")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=_run)
+    p.add_argument("--quick", action="store_true",
+                   help="coarser grids and fewer points (a check, not the paper's numbers)")
+    p.add_argument("--from-scratch", action="store_true",
+                   help="recompute every BEM number instead of using the shipped converged "
+                        "tables where their stored error is below the comparison's tolerance")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    p.set_defaults(func=run)

@@ -1,75 +1,38 @@
-"""Figures in the style of the paper (matplotlib, Agg backend; files only, no windows).
+"""Load curves, pointwise bluntness and P0 in the style of the paper (Figs. 2a, 4-6).
 
-Conventions, as in the paper's Figs. 4-6: simulations *with* tangential displacements are
+Conventions (as in the paper's Figs. 4-6): simulations *with* tangential displacements are
 filled markers, those *without* are open markers of the same colour and shape; measured
 curves are lines; the relative deviation ``dev = (P - P_noTD)/P`` is dashed on a right-hand
-axis. Every axis carries its unit. Each function saves one figure to ``path`` (format from
-the suffix: .png, .pdf, .svg), closes it and returns the path.
+axis. Every axis carries its unit. Each function returns a
+:class:`matplotlib.figure.Figure`; :func:`nanoindent_ase.plotting.save_figure` writes it.
 
-Inputs are plain: :class:`~nanoindent_ase.model.curves.LoadCurve` objects, or series given
-as mappings (or objects with the same attributes), so other modules can reuse these
+Inputs are plain: :class:`~nanoindent_ase.model.LoadCurve` objects, or series given as
+mappings (or objects with the same attributes), so other modules can reuse these
 functions without building special types.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from pathlib import Path
+from collections.abc import Sequence
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
+from .style import COLORS, get_field, new_figure, td_style
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-__all__ = [
-    "plot_load_curves", "plot_bluntness_vs_depth", "plot_p0_vs_h_over_d", "td_style",
-    "COLORS", "MARKERS",
-]
-
-#: Colour per series (material), in order.
-COLORS = ("#1f4e9c", "#c0392b", "#2e8b57", "#8e44ad", "#d35400", "#2c3e50")
-#: Marker per series, in order.
-MARKERS = ("o", "s", "^", "D", "v", "P")
-
-
-def td_style(tangential: bool, index: int = 0) -> dict:
-    """Marker style for a simulation: filled with TD, open without (paper's convention)."""
-    color = COLORS[index % len(COLORS)]
-    return {
-        "marker": MARKERS[index % len(MARKERS)], "linestyle": "none", "markersize": 5.5,
-        "markeredgecolor": color, "markeredgewidth": 1.1,
-        "markerfacecolor": color if tangential else "none", "color": color,
-    }
-
-
-def _get(item, key, default=None):
-    if isinstance(item, Mapping):
-        return item.get(key, default)
-    return getattr(item, key, default)
-
+__all__ = ["plot_load_curves", "plot_bluntness_vs_depth", "plot_p0_vs_h_over_d"]
 
 def _label(curve) -> str:
-    parts = [str(_get(curve, "material") or "sample")]
-    d = _get(curve, "bluntness_nm")
+    parts = [str(get_field(curve, "material") or "sample")]
+    d = get_field(curve, "bluntness_nm")
     if d is not None:
         parts.append(f"d = {d:g} nm")
-    parts.append("with TD" if _get(curve, "tangential", True) else "without TD")
+    parts.append("with TD" if get_field(curve, "tangential", True) else "without TD")
     return ", ".join(parts)
 
 
 def _group_key(curve):
-    return (_get(curve, "material"), _get(curve, "bluntness_nm"),
-            _get(curve, "reduced_modulus_GPa"))
-
-
-def _finish(fig, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return (get_field(curve, "material"), get_field(curve, "bluntness_nm"),
+            get_field(curve, "reduced_modulus_GPa"))
 
 
 def _marker_indices(depth: np.ndarray, max_markers: int, *, log: bool) -> np.ndarray:
@@ -85,9 +48,9 @@ def _marker_indices(depth: np.ndarray, max_markers: int, *, log: bool) -> np.nda
     return np.unique(np.abs(grid[:, None] - targets[None, :]).argmin(axis=0))
 
 
-def plot_load_curves(curves: Sequence, path, *, loglog: bool = True, deviation: bool = True,
+def plot_load_curves(curves: Sequence, *, loglog: bool = True, deviation: bool = True,
                      labels: Sequence[str] | None = None, experiments: Sequence | None = None,
-                     title: str | None = None, max_markers: int = 25) -> Path:
+                     title: str | None = None, max_markers: int = 25):
     """Load-displacement curves (paper Figs. 4 and 6).
 
     Parameters
@@ -95,8 +58,6 @@ def plot_load_curves(curves: Sequence, path, *, loglog: bool = True, deviation: 
     curves : sequence of LoadCurve (or mappings with ``depth_nm``, ``load_mN``,
         ``tangential``, ``material``, ``bluntness_nm``)
         Curves of the same sample share a colour; TD filled, no-TD open markers.
-    path : str or Path
-        Output file.
     loglog : bool
         Logarithmic axes, as in Fig. 4.
     deviation : bool
@@ -109,21 +70,25 @@ def plot_load_curves(curves: Sequence, path, *, loglog: bool = True, deviation: 
     max_markers : int
         At most this many markers per curve (data points spread evenly in h, or log h with
         ``loglog``); a TD / no-TD pair of one sample shares them alternately.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     curves = list(curves)
     if not curves and not experiments:
         raise ValueError("nothing to plot: give at least one curve")
     if labels is not None and len(labels) != len(curves):
         raise ValueError(f"{len(labels)} labels for {len(curves)} curves")
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    fig, ax = new_figure((6.4, 4.6))
     groups: dict = {}
     for curve in curves:
         groups.setdefault(_group_key(curve), len(groups))
     paired = _td_pairs(curves)
     for k, curve in enumerate(curves):
-        depth = np.asarray(_get(curve, "depth_nm"), dtype=float)
-        load = np.asarray(_get(curve, "load_mN"), dtype=float)
-        tangential = bool(_get(curve, "tangential", True))
+        depth = np.asarray(get_field(curve, "depth_nm"), dtype=float)
+        load = np.asarray(get_field(curve, "load_mN"), dtype=float)
+        tangential = bool(get_field(curve, "tangential", True))
         style = td_style(tangential, groups[_group_key(curve)])
         if _group_key(curve) in paired:
             # TD and no-TD loads differ by a few per cent: markers on top of each other
@@ -133,9 +98,9 @@ def plot_load_curves(curves: Sequence, path, *, loglog: bool = True, deviation: 
             cut = _marker_indices(depth, max_markers, log=loglog)
         ax.plot(depth[cut], load[cut], label=labels[k] if labels else _label(curve), **style)
     for j, exp in enumerate(experiments or ()):
-        ax.plot(np.asarray(_get(exp, "depth_nm"), float), np.asarray(_get(exp, "load_mN"), float),
+        ax.plot(np.asarray(get_field(exp, "depth_nm"), float), np.asarray(get_field(exp, "load_mN"), float),
                 "-", color="0.35" if j == 0 else COLORS[(j + 3) % len(COLORS)], lw=1.2,
-                label=_get(exp, "label", "experiment"))
+                label=get_field(exp, "label", "experiment"))
     if loglog:
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -147,19 +112,19 @@ def plot_load_curves(curves: Sequence, path, *, loglog: bool = True, deviation: 
         if paired:
             ax2 = ax.twinx()
             for key, (td, no_td) in paired.items():
-                depth = np.asarray(_get(td, "depth_nm"), dtype=float)
-                p, q = (np.asarray(_get(c, "load_mN"), dtype=float) for c in (td, no_td))
+                depth = np.asarray(get_field(td, "depth_nm"), dtype=float)
+                p, q = (np.asarray(get_field(c, "load_mN"), dtype=float) for c in (td, no_td))
                 color = COLORS[groups[key] % len(COLORS)]
                 (line,) = ax2.plot(depth, 100.0 * (p - q) / p, "--", color=color, lw=1.2)
                 handles.append(line)
-                names.append(f"dev, {_get(td, 'material') or 'sample'} (right axis)")
+                names.append(f"dev, {get_field(td, 'material') or 'sample'} (right axis)")
             ax2.set_ylabel(r"Relative deviation $(P - P_{noTD})/P$ (%)")
             top = ax2.get_ylim()[1]
             ax2.set_ylim(0, 2.0 * top)  # keep the dashed curves below the load markers
     ax.legend(handles, names, loc="upper left", fontsize=8, frameon=True, framealpha=0.9)
     if title:
         ax.set_title(title)
-    return _finish(fig, path)
+    return fig
 
 
 def _td_pairs(curves) -> dict:
@@ -167,19 +132,19 @@ def _td_pairs(curves) -> dict:
     by_key: dict = {}
     for curve in curves:
         slot = by_key.setdefault(_group_key(curve), {})
-        slot.setdefault(bool(_get(curve, "tangential", True)), curve)
+        slot.setdefault(bool(get_field(curve, "tangential", True)), curve)
     pairs = {}
     for key, slot in by_key.items():
         if True in slot and False in slot:
-            a = np.asarray(_get(slot[True], "depth_nm"), dtype=float)
-            b = np.asarray(_get(slot[False], "depth_nm"), dtype=float)
+            a = np.asarray(get_field(slot[True], "depth_nm"), dtype=float)
+            b = np.asarray(get_field(slot[False], "depth_nm"), dtype=float)
             if a.shape == b.shape and np.allclose(a, b):
                 pairs[key] = (slot[True], slot[False])
     return pairs
 
 
-def plot_bluntness_vs_depth(series: Sequence, path, *, title: str | None = None,
-                            limit_depth_nm: float | None = None) -> Path:
+def plot_bluntness_vs_depth(series: Sequence, *, title: str | None = None,
+                            limit_depth_nm: float | None = None):
     """Pointwise fitted bluntness against displacement (paper Fig. 5).
 
     Parameters
@@ -189,19 +154,23 @@ def plot_bluntness_vs_depth(series: Sequence, path, *, title: str | None = None,
         same group share a colour; default: the label without "with/without TD").
     limit_depth_nm : float, optional
         Draw the limit displacement (below it the smooth-cap model fails) as a dotted line.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     series = list(series)
     if not series:
         raise ValueError("nothing to plot: give at least one series")
-    fig, ax = plt.subplots(figsize=(6.0, 4.4))
+    fig, ax = new_figure((6.0, 4.4))
     groups: dict = {}
     for k, item in enumerate(series):
-        tangential = bool(_get(item, "tangential", True))
-        label = _get(item, "label") or ("with TD" if tangential else "without TD")
-        group = _get(item, "group", _get(item, "material", k))
+        tangential = bool(get_field(item, "tangential", True))
+        label = get_field(item, "label") or ("with TD" if tangential else "without TD")
+        group = get_field(item, "group", get_field(item, "material", k))
         index = groups.setdefault(group, len(groups))
-        ax.plot(np.asarray(_get(item, "depth_nm"), float),
-                np.asarray(_get(item, "bluntness_nm"), float),
+        ax.plot(np.asarray(get_field(item, "depth_nm"), float),
+                np.asarray(get_field(item, "bluntness_nm"), float),
                 label=label, **{**td_style(tangential, index), "linestyle": "-",
                                 "linewidth": 0.6})
     if limit_depth_nm is not None:
@@ -213,11 +182,11 @@ def plot_bluntness_vs_depth(series: Sequence, path, *, title: str | None = None,
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title)
-    return _finish(fig, path)
+    return fig
 
 
-def plot_p0_vs_h_over_d(series: Sequence, path, *, title: str | None = None,
-                        reference_P0: float | None = None) -> Path:
+def plot_p0_vs_h_over_d(series: Sequence, *, title: str | None = None,
+                        reference_P0: float | None = None):
     """Dimensionless force ``P0`` against ``h/d`` (paper Fig. 2a).
 
     Parameters
@@ -227,17 +196,21 @@ def plot_p0_vs_h_over_d(series: Sequence, path, *, title: str | None = None,
         of ``h_over_d`` drawn as a line, such as the Table-1 fit).
     reference_P0 : float, optional
         Horizontal line for the no-TD value (the paper's 1.277).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     series = list(series)
     if not series:
         raise ValueError("nothing to plot: give at least one series")
-    fig, ax = plt.subplots(figsize=(6.0, 4.4))
+    fig, ax = new_figure((6.0, 4.4))
     for k, item in enumerate(series):
-        x = np.asarray(_get(item, "h_over_d"), float)
-        y = np.asarray(_get(item, "P0"), float)
-        style = td_style(bool(_get(item, "tangential", True)), k)
-        ax.plot(x, y, label=_get(item, "label") or f"series {k + 1}", **style)
-        fit = _get(item, "fit")
+        x = np.asarray(get_field(item, "h_over_d"), float)
+        y = np.asarray(get_field(item, "P0"), float)
+        style = td_style(bool(get_field(item, "tangential", True)), k)
+        ax.plot(x, y, label=get_field(item, "label") or f"series {k + 1}", **style)
+        fit = get_field(item, "fit")
         if callable(fit):
             xs = np.linspace(x.min(), x.max(), 200)
             ax.plot(xs, fit(xs), "-", color=style["color"], lw=1.0)
@@ -250,4 +223,4 @@ def plot_p0_vs_h_over_d(series: Sequence, path, *, title: str | None = None,
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title)
-    return _finish(fig, path)
+    return fig

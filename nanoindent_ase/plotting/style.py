@@ -1,0 +1,52 @@
+"""The paper's plotting conventions and a Figure factory that touches no global state.
+
+With TD: filled markers; without TD: open markers of the same colour and shape; measured
+curves: lines; the relative deviation: dashed, on a right-hand axis. Figures are built
+with :class:`matplotlib.figure.Figure` directly (no pyplot, no backend switch), so they
+work in scripts, notebooks and servers alike and never open a window.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+__all__ = ["COLORS", "MARKERS", "PAPER_STYLE", "td_style", "new_figure", "get_field"]
+
+#: Colour per series (material), in order.
+COLORS = ("#1f4e9c", "#c0392b", "#2e8b57", "#8e44ad", "#d35400", "#2c3e50")
+#: Marker per series, in order.
+MARKERS = ("o", "s", "^", "D", "v", "P")
+#: matplotlib rc settings of the figures ``nanoindent reproduce`` writes; applied with
+#: ``matplotlib.rc_context(PAPER_STYLE)`` around the drawing, never set globally.
+PAPER_STYLE = {"font.size": 11, "axes.grid": True, "grid.alpha": 0.3}
+
+
+def td_style(tangential: bool, index: int = 0) -> dict:
+    """Marker style for a simulation: filled with TD, open without (paper's convention)."""
+    color = COLORS[index % len(COLORS)]
+    return {
+        "marker": MARKERS[index % len(MARKERS)], "linestyle": "none", "markersize": 5.5,
+        "markeredgecolor": color, "markeredgewidth": 1.1,
+        "markerfacecolor": color if tangential else "none", "color": color,
+    }
+
+
+def get_field(item: Any, key: str, default: Any = None) -> Any:
+    """``item[key]`` for mappings, ``item.key`` for objects (plain inputs either way)."""
+    if isinstance(item, Mapping):
+        return item.get(key, default)
+    return getattr(item, key, default)
+
+
+def new_figure(figsize: tuple[float, float], **subplots: Any):
+    """A new ``Figure`` of ``figsize`` inches and its axes (``Figure.subplots`` arguments).
+
+    Returns
+    -------
+    (matplotlib.figure.Figure, Axes or array of Axes)
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(**subplots)
