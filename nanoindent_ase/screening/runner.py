@@ -1,0 +1,399 @@
+"""The screening run: items in, chunks to the computation, rows into the store.
+
+* All settings are validated and the database opened (its lock and folder checked)
+  before any worker process starts.
+* Only the main process writes, one transaction per chunk (:class:`ScreenStore`), so an
+  interrupted run loses at most the chunk being written and a rerun resumes.
+* Worker processes of the local pool die with their parent (``PR_SET_PDEATHSIG`` on
+  Linux, and a thread that watches the parent's pid everywhere); a worker that dies
+  ends the run with :class:`WorkerDiedError`, which says that a rerun resumes.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+from concurrent.futures.process import BrokenProcessPool
+import ctypes
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model.universal import table_for
+from ..validation import as_bool, as_int
+from .compute import run_chunk
+from .inputs import ScreenItem, item_key, iter_items
+from .settings import ScreenSettings, make_settings
+from .store import ScreenStore
+
+__all__ = ["screen", "ScreenSummary", "WorkerDiedError"]
+
+#: Environment variables that pin BLAS/OpenMP pools to one thread in worker processes.
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")
+_PR_SET_PDEATHSIG = 1
+#: Most items per chunk: one transaction each, below ase.db's intermediate commit (5000).
+MAX_CHUNK = 4000
+
+
+class WorkerDiedError(BrokenProcessPool):
+    """A worker process died mid-run; what was written is kept and a rerun resumes."""
+
+
+@dataclass(frozen=True)
+class ScreenSummary:
+    """Counts of one :func:`screen` call.
+
+    Attributes
+    ----------
+    n_done, n_skipped, n_failed : int
+        Rows written ok, items skipped (already done, or written meanwhile by another
+        process on the same database, or merged), rows written failed.
+    failures : tuple of (label, message)
+    seconds : float
+    throughput : float
+        Processed items per second (done + failed, database writes included).
+    db : str or None
+    merged : tuple of (item, into)
+        Items that had the key of an earlier item of this run (same label, same tensor,
+        same settings) and were not written again: ``into`` names the item whose row they
+        share. Each is also counted in ``n_skipped``.
+    """
+
+    n_done: int
+    n_skipped: int
+    n_failed: int
+    failures: tuple = field(default=())
+    seconds: float = 0.0
+    throughput: float = 0.0
+    db: str | None = None
+    merged: tuple = field(default=())
+
+    def to_dict(self) -> dict:
+        """Plain dict (JSON-able)."""
+        return {"n_done": self.n_done, "n_skipped": self.n_skipped, "n_failed": self.n_failed,
+                "failures": [list(f) for f in self.failures], "seconds": self.seconds,
+                "throughput": self.throughput, "db": self.db,
+                "merged": [list(m) for m in self.merged]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "ScreenSummary":
+        """Inverse of :meth:`to_dict`."""
+        return cls(int(data["n_done"]), int(data["n_skipped"]), int(data["n_failed"]),
+                   tuple(tuple(f) for f in data.get("failures", ())),
+                   float(data.get("seconds", 0.0)), float(data.get("throughput", 0.0)),
+                   data.get("db"), tuple(tuple(m) for m in data.get("merged", ())))
+
+
+# ---------------------------------------------------------------------- worker processes
+def _die_with_parent(parent_pid: int) -> None:
+    """Make this worker exit when ``parent_pid`` dies (also by SIGKILL)."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass  # the watching thread below still works
+    if os.getppid() != parent_pid:  # the parent died before prctl
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True,
+                     name="nanoindent-watch-parent").start()
+
+
+def _watch_parent(parent_pid: int, interval_s: float = 0.5) -> None:
+    while True:
+        time.sleep(interval_s)
+        if os.getppid() != parent_pid:  # re-parented: the parent is gone
+            os._exit(1)
+
+
+def _init_worker(parent_pid: int) -> None:
+    for var in _THREAD_VARS:
+        os.environ[var] = "1"
+    _die_with_parent(parent_pid)
+
+
+def _noop(x):
+    return x
+
+
+def _make_pool(workers: int) -> cf.ProcessPoolExecutor:
+    import multiprocessing
+
+    # 'spawn' children read the one-thread BLAS settings at start-up (a forked child has
+    # the parent's pools already); the variables are set only while the pool starts.
+    saved = {var: os.environ.get(var) for var in _THREAD_VARS}
+    for var in _THREAD_VARS:
+        os.environ[var] = "1"
+    try:
+        pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                                      initargs=(os.getpid(),),
+                                      mp_context=multiprocessing.get_context("spawn"))
+        list(pool.map(_noop, range(workers)))  # start every worker now
+    finally:
+        for var, value in saved.items():
+            if value is None:
+                os.environ.pop(var, None)
+            else:
+                os.environ[var] = value
+    return pool
+
+
+# ---------------------------------------------------------------------- one run
+def _message(error: BaseException) -> str:
+    return str(error) or type(error).__name__
+
+
+def _failure_row(item: ScreenItem, key: str, settings: ScreenSettings, message: str):
+    kv = _common_kv(item, key, settings.identifier)
+    kv["status"] = "failed"
+    kv["error"] = _text((str(message) or "unknown error")[:500])
+    return key, item.atoms, kv, {"input_kind": item.kind}, "failed"
+
+
+def _common_kv(item: ScreenItem, key: str, settings_id: str) -> dict:
+    kv = {"screen_key": key, "name": _text(item.label), "settings": settings_id}
+    if item.source:
+        kv["source"] = _text(str(item.source)[:200])
+    return kv
+
+
+def _text(text: str) -> str:
+    """ase.db refuses strings that read as numbers or booleans: quote them."""
+    try:
+        float(text)
+    except ValueError:
+        if text.lower() not in ("true", "false"):
+            return text
+    return "'" + text
+
+
+class _Run:
+    """State of one :func:`screen` call (counts, the chunk being filled, futures)."""
+
+    def __init__(self, store, settings, batch, executor, chunk_size, limit, resume, bar,
+                 on_chunk):
+        self.store, self.settings, self.batch = store, settings, batch
+        self.executor, self.chunk_size, self.limit = executor, chunk_size, limit
+        self.resume, self.bar, self.on_chunk = resume, bar, on_chunk
+        self.counts = {"done": 0, "skipped": 0, "failed": 0}
+        self.failures: list = []
+        self.merged: list = []
+        self.seen: dict = {}
+        self.buffer: list = []
+        self.pending: dict = {}
+
+    def add(self, item: ScreenItem) -> None:
+        key = item_key(item, self.settings.text)
+        first = self.seen.get(key)
+        if first is not None:
+            self.merged.append((item.describe(), first))
+            self._tick(skipped=1)
+            return
+        self.seen[key] = item.describe()
+        self.buffer.append((key, item))
+        if len(self.buffer) >= self.chunk_size:
+            self.flush()
+
+    def flush(self) -> None:
+        buffer, self.buffer = self.buffer, []
+        if not buffer:
+            return
+        known = self.store.lookup(k for k, _ in buffer) if self.resume else {}
+        chunk, meta, bad = [], {}, []
+        for key, item in buffer:
+            if known.get(key, (None, None))[1] == "ok":
+                self._tick(skipped=1)
+                continue
+            meta[key] = item
+            if item.constants is None:
+                bad.append((key, item.error or "unreadable item"))
+            else:
+                c = item.constants
+                chunk.append((key, c.voigt_GPa.tolist(), c.name, c.zener_ratio))
+        if not chunk:
+            if bad:
+                self.write(bad, meta)
+        elif self.executor is None:
+            self.write(run_chunk(chunk, self.settings, self.batch)[0] + bad, meta)
+        else:
+            future = self.executor.submit(run_chunk, chunk, self.settings, self.batch)
+            self.pending[future] = (chunk, meta, bad)
+            self.drain(self.limit)
+
+    def drain(self, limit: int) -> None:
+        """Write finished chunks until at most ``limit`` are in flight."""
+        while len(self.pending) > limit:
+            done, _ = cf.wait(list(self.pending), return_when=cf.FIRST_COMPLETED)
+            for future in done:
+                chunk, meta, bad = self.pending.pop(future)
+                error = future.exception()
+                if isinstance(error, BrokenProcessPool):
+                    raise WorkerDiedError(
+                        f"a worker process died (killed or out of memory) while screening "
+                        f"into {self.store.path}; the {self.counts['done']} rows written so "
+                        "far are kept: rerun to resume") from error
+                if error is not None:
+                    results = [(c[0], f"{type(error).__name__}: {_message(error)}")
+                               for c in chunk]
+                else:
+                    results = future.result()[0]
+                self.write(results + bad, meta)
+
+    def write(self, results: list, meta: dict) -> None:
+        settings, rows = self.settings, []
+        for key, result in results:
+            item = meta[key]
+            if isinstance(result, str):
+                rows.append(_failure_row(item, key, settings, result))
+                continue
+            kv, data = result
+            kv.update(_common_kv(item, key, settings.identifier))
+            kv["status"] = "ok"
+            data["voigt_GPa"] = np.asarray(item.constants.voigt_GPa)
+            data["input_kind"] = item.kind
+            rows.append((key, item.atoms, kv, data, "ok"))
+        written = self.store.write(rows, replace_ok=not self.resume)
+        n_ok = n_bad = n_not = 0
+        for row, was_written in zip(rows, written):
+            if not was_written:
+                n_not += 1  # another process wrote this key meanwhile
+            elif row[4] == "ok":
+                n_ok += 1
+            else:
+                n_bad += 1
+                self.failures.append((meta[row[0]].label, row[2]["error"].lstrip("'")))
+        self._tick(done=n_ok, failed=n_bad, skipped=n_not)
+        if self.on_chunk is not None:
+            self.on_chunk(len(rows))
+
+    def _tick(self, done=0, failed=0, skipped=0) -> None:
+        self.counts["done"] += done
+        self.counts["failed"] += failed
+        self.counts["skipped"] += skipped
+        if self.bar is not None:
+            self.bar.update(done + failed + skipped)
+            self.bar.set_postfix(refresh=False, **self.counts)
+
+
+def _progress_bar(progress: bool, total: int | None):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(desc="screen", unit="item", total=total, dynamic_ncols=True, smoothing=0.1)
+
+
+def _count(items: Any) -> int | None:
+    if isinstance(items, (list, tuple)) and not any(
+            isinstance(x, (str, Path)) and (str(x).lower() == "all" or os.path.exists(str(x)))
+            for x in items):
+        return len(items)
+    return None
+
+
+def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen.db",
+           executor=None, resume=True, workers=None, method="auto", tol=1e-4, n_points=12,
+           hf_nm=0.0, surface_normal=None, chunk_size=None, progress=True,
+           on_chunk=None) -> ScreenSummary:
+    """Screen crystals for the TD effect; results go into the ase.db ``db``.
+
+    Parameters
+    ----------
+    items : iterable or path
+        Material names, ``ElasticConstants``, pymatgen ``ElasticTensor`` / ``Structure``,
+        ASE ``Atoms``, MP elasticity documents (dicts, or a JSON / JSON-lines file or a
+        folder of them), ase.db rows, an ase.db path, or ``"all"`` (shipped materials).
+    bluntness_nm, depth_nm : float, float or sequence
+        Tip bluntness and the requested depths (nm).
+    tip, indenter : optional
+        A Tip or tip name (default the blunted Berkovich); an Indenter or preset name.
+    db : str, Path, ase.db SQLite database or ScreenStore
+        Where the rows go (a :class:`ScreenStore` sets the lock timeout). Two processes
+        may screen into one file at once: each key is written once.
+    executor : concurrent.futures.Executor, optional
+        Where the chunks run, e.g. ``dask.distributed.Client(...).get_executor()``. Not
+        shut down here.
+    workers : int, optional
+        Without ``executor``: number of local worker processes (one BLAS thread each;
+        default the CPU count). ``workers=0`` computes in the main process, which is the
+        default for the table method (vectorised batches, faster than processes).
+    resume : bool
+        Skip items whose key already has an ``ok`` row (failed rows are retried and
+        overwritten). ``False`` recomputes and overwrites every item in place.
+    method, tol, n_points, hf_nm, surface_normal
+        As for ``load_curve``; ``n_points`` depths up to ``max(depth_nm)`` for the
+        curves in ``data``; ``hf_nm`` the final depth of the unloading for the bias.
+    chunk_size : int, optional
+        Items per task and per database transaction (default 512 for the table method,
+        1 otherwise; at most 4000).
+    progress : bool
+        A tqdm progress bar.
+    on_chunk : callable, optional
+        Called with the number of rows of each committed chunk.
+
+    Returns
+    -------
+    ScreenSummary
+
+    Raises
+    ------
+    ValueError
+        Bad settings (before any work starts).
+    DatabaseLockedError
+        Another process held the database's write lock beyond the timeout.
+    WorkerDiedError
+        A worker process died; rerun to resume.
+    """
+    start = time.perf_counter()
+    settings = make_settings(bluntness_nm=bluntness_nm, depth_nm=depth_nm, tip=tip,
+                             indenter=indenter, method=method, tol=tol, n_points=n_points,
+                             hf_nm=hf_nm, surface_normal=surface_normal)
+    resume, progress = as_bool(resume, "resume"), as_bool(progress, "progress")
+    # "auto" takes the vectorised table path whenever the tip has a table that meets tol
+    # (items beyond its range fall back to the BEM one by one).
+    table = table_for(settings.tip)
+    batch = settings.method == "table" or (
+        settings.method == "auto" and table is not None and table.error_estimate <= tol)
+    chunk_size = as_int((512 if batch else 1) if chunk_size is None else chunk_size,
+                        "chunk_size", minimum=1, maximum=MAX_CHUNK)
+    if workers is not None:
+        workers = as_int(workers, "workers", minimum=0)
+    if db is None:
+        raise ValueError("db is required: the path of the ase.db file for the results")
+    store = db if isinstance(db, ScreenStore) else ScreenStore(db)
+    store.open()
+    store.record_settings(settings.identifier, settings.fingerprint())
+    own_pool = None
+    if executor is None:
+        if workers is None:
+            workers = 0 if batch else (os.cpu_count() or 1)
+        if workers > 0:
+            own_pool = executor = _make_pool(workers)
+    limit = 2 * max(1, workers or 2) if executor is not None else 0
+    bar = _progress_bar(progress, _count(items))
+    run = _Run(store, settings, batch, executor, chunk_size, limit, resume, bar, on_chunk)
+    try:
+        for item in iter_items(items):
+            run.add(item)
+        run.flush()
+        run.drain(0)
+    finally:
+        if own_pool is not None:
+            own_pool.shutdown(wait=True, cancel_futures=True)
+        if bar is not None:
+            bar.close()
+        store.close()
+    seconds = time.perf_counter() - start
+    counts = run.counts
+    processed = counts["done"] + counts["failed"]
+    return ScreenSummary(counts["done"], counts["skipped"], counts["failed"],
+                         tuple(run.failures), seconds,
+                         processed / seconds if seconds > 0 else 0.0, str(store.path),
+                         tuple(run.merged))
