@@ -1,0 +1,213 @@
+"""Shared pieces of the analysis: settings, moduli from stiffness, indenter and area choice."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..materials import Indenter
+from ..tips import Cone, Paraboloid, Pyramid, Sphere, Tip
+from .area import AreaFunction, ideal_area_function
+from .gamma import GammaModel, check_gamma, hbp_gamma, sharp_tip
+
+__all__ = [
+    "MN_PER_NM2_IN_GPA",
+    "Settings",
+    "as_indenter",
+    "choose_area",
+    "choose_compliance",
+    "default_beta",
+    "plane_modulus",
+    "reduced_modulus",
+]
+
+#: 1 mN/nm^2 in GPa.
+MN_PER_NM2_IN_GPA = 1e6
+
+
+def default_beta(tip: Tip) -> float:
+    """King's beta: 1.034 for three-sided pyramids (Berkovich), 1.012 for Vickers, 1 for
+    axisymmetric tips."""
+    if isinstance(tip, (Cone, Paraboloid, Sphere)):
+        return 1.0
+    if isinstance(tip, Pyramid) and tip.faces == 4:
+        return 1.012
+    return 1.034
+
+
+def as_indenter(indenter) -> Indenter:
+    """An :class:`Indenter`, a preset name, or None (diamond)."""
+    if indenter is None:
+        return Indenter.diamond()
+    if isinstance(indenter, Indenter):
+        return indenter
+    return Indenter.from_name(str(indenter))
+
+
+def reduced_modulus(stiffness, area, beta, gamma):
+    """``Er = sqrt(pi) S / (2 beta gamma sqrt(A))`` in GPa (S in mN/nm, A in nm^2)."""
+    return (
+        np.sqrt(np.pi)
+        * np.asarray(stiffness)
+        / (2.0 * beta * np.asarray(gamma) * np.sqrt(np.asarray(area)))
+        * MN_PER_NM2_IN_GPA
+    )
+
+
+def plane_modulus(er_GPa, poisson: float, indenter: Indenter):
+    """Sample E from ``1/Er = (1 - nu^2)/E + (1 - nu_i^2)/E_i`` (inf where Er reaches the tip's)."""
+    er = np.asarray(er_GPa, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denominator = 1.0 / er - indenter.compliance_term
+        return np.where(denominator > 0, (1.0 - poisson**2) / denominator, np.inf)
+
+
+@dataclass(frozen=True, eq=False)
+class Settings:
+    """Everything the per-cycle and CSM analyses share (resolved once per call)."""
+
+    poisson: float
+    tip: Tip
+    bluntness_nm: float | None
+    indenter: Indenter
+    beta: float
+    epsilon: object  # 0.75-like float or "auto"
+    gamma: object  # "refined", "hbp" or a float
+    gamma_hbp: float
+    gamma_model: GammaModel | None
+
+    @classmethod
+    def create(
+        cls, poisson, *, tip, bluntness_nm, indenter, beta, epsilon, gamma, gamma_model=None
+    ) -> Settings:
+        from ..validation import check_poisson
+
+        nu = check_poisson(poisson, "poisson")
+        tip = sharp_tip(tip, bluntness_nm)
+        if isinstance(epsilon, str):
+            if epsilon.strip().lower() != "auto":
+                raise ValueError(f"epsilon must be a number or 'auto' (from m), got {epsilon!r}")
+            epsilon = "auto"
+        else:
+            epsilon = float(epsilon)
+            if not 0.5 <= epsilon <= 1.0:
+                raise ValueError(
+                    f"epsilon must be between 0.5 and 1 (0.75 for a paraboloid), got {epsilon}"
+                )
+        beta = default_beta(tip) if beta is None else float(beta)
+        if not 0.8 <= beta <= 1.3:
+            raise ValueError(f"beta must be between 0.8 and 1.3, got {beta}")
+        return cls(
+            nu,
+            tip,
+            None if bluntness_nm is None else float(bluntness_nm),
+            as_indenter(indenter),
+            beta,
+            epsilon,
+            check_gamma(gamma),
+            hbp_gamma(tip, nu),
+            gamma_model,
+        )
+
+    def with_gamma_model(self, hc_max_nm: float) -> Settings:
+        """These settings with a refined-gamma model covering ``hc_max_nm`` (built if missing)."""
+        if self.gamma_model is not None:
+            return self
+        model = GammaModel.create(
+            self.poisson, tip=self.tip, bluntness_nm=self.bluntness_nm, hc_max_nm=hc_max_nm
+        )
+        return Settings(
+            self.poisson,
+            self.tip,
+            self.bluntness_nm,
+            self.indenter,
+            self.beta,
+            self.epsilon,
+            self.gamma,
+            self.gamma_hbp,
+            model,
+        )
+
+    def gammas(self, hc_nm, epsilon, area: AreaFunction):
+        """(gamma used, gamma HBP, gamma refined) at ``hc_nm``."""
+        hc = np.asarray(hc_nm, dtype=float)
+        refined = self.gamma_model.gamma(hc, epsilon=epsilon, area_log_slope=area.log_slope(hc))
+        hbp = np.full(hc.shape, self.gamma_hbp)
+        if self.gamma == "refined":
+            used = refined
+        elif self.gamma == "hbp":
+            if not np.isfinite(self.gamma_hbp):
+                raise ValueError(f"no Hay-Bolshakov-Pharr gamma for tip {self.tip.label()}")
+            used = hbp
+        else:
+            used = np.full(hc.shape, float(self.gamma))
+        return used, hbp, refined
+
+    def to_dict(self) -> dict:
+        """Plain-type summary (JSON-ready)."""
+        return {
+            "poisson": self.poisson,
+            "tip": self.tip.label(),
+            "bluntness_nm": self.bluntness_nm,
+            "indenter": {
+                "name": self.indenter.name,
+                "E_GPa": self.indenter.E_GPa,
+                "poisson": self.indenter.poisson,
+            },
+            "beta": self.beta,
+            "epsilon": self.epsilon,
+            "gamma": self.gamma,
+            "gamma_hbp": self.gamma_hbp,
+            "gamma_model": None
+            if self.gamma_model is None
+            else {
+                "tip": self.gamma_model.tip,
+                "method": self.gamma_model.method,
+                "error_estimate": self.gamma_model.error_estimate,
+                "constant": self.gamma_model.constant,
+                "notes": list(self.gamma_model.notes),
+            },
+        }
+
+
+def choose_area(area, calibration, curve, tip: Tip) -> tuple[AreaFunction, str | None]:
+    """Area function by priority: ``area`` > calibration > the file's > the tip's ideal one.
+
+    Returns the function and a warning when the ideal one had to be assumed.
+    """
+    if area is not None:
+        return (
+            area if isinstance(area, AreaFunction) else AreaFunction(tuple(area), source="user")
+        ), None
+    if calibration is not None:
+        return calibration.area, None
+    info = getattr(curve, "info", None)
+    coefficients = getattr(info, "area_coefficients_nm", None) if info is not None else None
+    if coefficients:
+        return AreaFunction(tuple(coefficients), source="file"), None
+    ideal = ideal_area_function(tip if not tip.has_length_parameter else None)
+    if isinstance(tip, (Cone, Pyramid)):
+        ideal = ideal_area_function(tip)
+    return ideal, (
+        f"no area function given or in the file: the ideal A = "
+        f"{ideal.coefficients[0]:.4g} hc^2 is used"
+    )
+
+
+def choose_compliance(frame_compliance, calibration, curve) -> tuple[float, str]:
+    """Frame compliance (nm/mN) by priority: argument > calibration > the file's (when its
+    depths are not already corrected) > 0; with its source."""
+    if frame_compliance is not None:
+        value = float(frame_compliance)
+        if not np.isfinite(value):
+            raise ValueError(f"frame_compliance_nm_per_mN must be finite, got {frame_compliance!r}")
+        return value, "user"
+    if calibration is not None:
+        return float(calibration.frame_compliance_nm_per_mN), "calibration"
+    info = getattr(curve, "info", None)
+    if info is not None and not getattr(info, "frame_corrected", False):
+        value = getattr(info, "frame_compliance_nm_per_mN", None)
+        if value is not None and np.isfinite(value) and value > 0:
+            return float(value), "file"
+    return 0.0, "none"

@@ -1,0 +1,350 @@
+"""``oliver_pharr``: modulus and hardness from every unloading cycle of measured curves.
+
+Per cycle: the power law ``P = B (h - h_f)^m`` over a fraction of the unloading (default
+20-95 % of Pmax), ``S = dP/dh`` at Pmax (optionally Feng-Ngan creep-corrected), the frame
+compliance removed (``1/S - C_f``, ``h - C_f P``), ``hc = hmax - eps Pmax/S``, ``A(hc)``,
+``Er = sqrt(pi) S / (2 beta gamma sqrt(A))``, E from Er and the indenter, ``H = Pmax/A``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ._common import Settings, choose_area, choose_compliance, plane_modulus, reduced_modulus
+from ._cycles import CycleData, curve_cycles, expand_sources, zeroed_depth
+from .area import AreaFunction
+from .csm import csm_profile, has_csm
+from .results import CycleResult, OliverPharrResult
+from .unloading import DEFAULT_FIT_RANGE, check_fit_range, creep_term, epsilon_from_m, fit_unloading
+
+__all__ = ["oliver_pharr"]
+
+#: A creep term above this fraction of the measured 1/S flags the cycle ``creep``.
+CREEP_FLAG_FRACTION = 0.05
+#: A fit whose rms residual exceeds this fraction of Pmax is flagged ``fit_rms_high``.
+RMS_FLAG = 0.01
+#: Outlier test: depth at Pmax off the median of comparable cycles by more than this many
+#: robust standard deviations and more than :data:`OUTLIER_MIN_RELATIVE` of the median.
+OUTLIER_Z = 3.5
+OUTLIER_MIN_RELATIVE = 0.02
+
+
+def _first_pass(
+    item,
+    data: CycleData,
+    *,
+    settings: Settings,
+    area: AreaFunction,
+    compliance: float,
+    fit_range,
+    creep_correction: bool,
+    depth_zero: str,
+    warnings: list,
+) -> dict:
+    """Everything up to hc (no gamma yet); raises ValueError for a cycle that cannot be analysed."""
+    fit = fit_unloading(data.unload_depth_nm, data.unload_load_mN, fit_range=fit_range)
+    flags = []
+    if fit.m_at_bound:
+        flags.append("m_at_bound")
+    if fit.rms_relative > RMS_FLAG:
+        flags.append("fit_rms_high")
+    if float(np.min(data.unload_load_mN)) > 1.02 * fit.fit_range[0] * fit.Pmax_mN:
+        flags.append("partial_fit_range")
+    compliance_measured = 1.0 / fit.S_mN_per_nm
+    term, rate = float("nan"), float("nan")
+    if (
+        data.hold_depth_nm is not None
+        and data.hold_time_s is not None
+        and data.unload_time_s is not None
+    ):
+        term, rate = creep_term(
+            data.hold_time_s, data.hold_depth_nm, data.unload_time_s, data.unload_load_mN
+        )
+        if np.isfinite(term) and term > CREEP_FLAG_FRACTION * compliance_measured:
+            flags.append("creep")
+    corrected = bool(creep_correction and np.isfinite(term))
+    if corrected:
+        compliance_measured += term
+    if compliance >= compliance_measured:
+        raise ValueError(
+            f"frame compliance {compliance:.4g} nm/mN is not below this cycle's measured 1/S = "
+            f"{compliance_measured:.4g} nm/mN: refused for this cycle"
+        )
+    stiffness = 1.0 / (compliance_measured - compliance)
+    hmax = fit.hmax_nm - compliance * fit.Pmax_mN
+    eps = epsilon_from_m(fit.m) if settings.epsilon == "auto" else float(settings.epsilon)
+    hc = hmax - eps * fit.Pmax_mN / stiffness
+    if not hc > 0:
+        raise ValueError(
+            f"contact depth hc = {hc:.4g} nm is not positive (hmax {hmax:.4g} nm, "
+            f"Pmax/S {fit.Pmax_mN / stiffness:.4g} nm): is the depth zeroed at the surface?"
+        )
+    where = area.first_non_monotonic(hc)
+    if where is not None:
+        raise ValueError(
+            f"area function {list(np.round(area.coefficients, 4))} is not monotonic "
+            f"below hc = {hc:.4g} nm (A not positive and rising at {where:.4g} nm)"
+        )
+    # S error scaled like S by the frame correction: dS_s/dS = (S_s/S)^2.
+    s_err = fit.S_err_mN_per_nm * (stiffness / fit.S_mN_per_nm) ** 2
+    return dict(
+        file=item.file,
+        test=item.test,
+        cycle=data.index,
+        Pmax_mN=fit.Pmax_mN,
+        hmax_nm=hmax,
+        hc_nm=hc,
+        S_mN_per_nm=stiffness,
+        S_err_mN_per_nm=s_err,
+        S_measured_mN_per_nm=fit.S_mN_per_nm,
+        m=fit.m,
+        m_err=fit.m_err,
+        hf_nm=fit.hf_nm,
+        epsilon=eps,
+        fit_low=fit.fit_range[0],
+        fit_high=fit.fit_range[1],
+        fit_points=fit.n_points,
+        fit_rms_relative=fit.rms_relative,
+        frame_compliance_nm_per_mN=compliance,
+        creep_term_nm_per_mN=term,
+        creep_rate_nm_per_s=rate,
+        creep_corrected=corrected,
+        area_source=area.source,
+        depth_zero=depth_zero,
+        flags=tuple(flags),
+        _area=area,
+    )
+
+
+def _finish(core: dict, settings: Settings, calibration) -> CycleResult:
+    """Area, gammas, moduli, hardness and their errors."""
+    area: AreaFunction = core.pop("_area")
+    hc, S, P, eps = core["hc_nm"], core["S_mN_per_nm"], core["Pmax_mN"], core["epsilon"]
+    A = float(area(hc))
+    used, hbp, refined = (float(g) for g in settings.gammas(hc, eps, area))
+    er = float(reduced_modulus(S, A, settings.beta, used))
+    nu, tip = settings.poisson, settings.indenter
+    E = float(plane_modulus(er, nu, tip))
+    e_of = {
+        g: float(plane_modulus(reduced_modulus(S, A, settings.beta, g), nu, tip))
+        for g in (1.0, hbp, refined)
+        if np.isfinite(g)
+    }
+    # Errors: S moves hc (and so A) with it; the area function's own covariance on top.
+    dA_dhc = float(area.derivative(hc))
+    dS = core["S_err_mN_per_nm"]
+    dhc_dS = eps * P / S**2
+    rel_er_S = dS * (1.0 / S - 0.5 * dA_dhc * dhc_dS / A)
+    rel_A_coef = float(area.error(hc)) / A
+    rel_er = float(np.hypot(rel_er_S, 0.5 * rel_A_coef))
+    area_err = float(np.hypot(dA_dhc * dhc_dS * dS, rel_A_coef * A))
+    dE_dEr = E**2 / ((1.0 - nu**2) * er**2) if np.isfinite(E) else float("nan")
+    H = P / A * 1e6
+    flags = list(core.pop("flags"))
+    if area.source == "ideal":
+        flags.append("ideal_area")
+    if calibration is not None:
+        low, high = calibration.depth_range_nm
+        if not (0.9 * low <= hc <= 1.1 * high):
+            flags.append("outside_calibration")
+    if settings.gamma_model is not None and not bool(settings.gamma_model.covers(hc)):
+        flags.append("gamma_extrapolated")
+    return CycleResult(
+        **core,
+        area_nm2=A,
+        area_err_nm2=area_err,
+        Er_GPa=er,
+        Er_err_GPa=rel_er * er,
+        E_GPa=E,
+        E_err_GPa=rel_er * er * dE_dEr,
+        H_GPa=H,
+        H_err_GPa=H * area_err / A,
+        gamma=used,
+        gamma_hbp=hbp,
+        gamma_refined=refined,
+        E_gamma1_GPa=e_of.get(1.0, float("nan")),
+        E_hbp_GPa=e_of.get(hbp, float("nan")),
+        E_refined_GPa=e_of.get(refined, float("nan")),
+        flags=tuple(flags),
+    )
+
+
+def _flag_outliers(rows: list[CycleResult]) -> list[CycleResult]:
+    """Flag ``outlier_hmax`` on cycles whose depth at Pmax is far from comparable ones'
+    (same file, Pmax within 10 %; at least 3 of them)."""
+    out = list(rows)
+    good = [i for i, r in enumerate(rows) if r.ok]
+    for i in good:
+        peers = [
+            j
+            for j in good
+            if rows[j].file == rows[i].file
+            and abs(rows[j].Pmax_mN - rows[i].Pmax_mN) <= 0.1 * rows[i].Pmax_mN
+        ]
+        if len(peers) < 3:
+            continue
+        depths = np.array([rows[j].hmax_nm for j in peers])
+        median = float(np.median(depths))
+        spread = 1.4826 * float(np.median(np.abs(depths - median)))
+        deviation = abs(rows[i].hmax_nm - median)
+        if deviation > OUTLIER_Z * spread and deviation > OUTLIER_MIN_RELATIVE * median:
+            out[i] = dataclasses.replace(rows[i], flags=(*rows[i].flags, "outlier_hmax"))
+    return out
+
+
+def oliver_pharr(
+    source,
+    *,
+    poisson,
+    calibration=None,
+    area=None,
+    frame_compliance_nm_per_mN=None,
+    gamma="refined",
+    bluntness_nm=None,
+    tip=None,
+    indenter=None,
+    beta=None,
+    epsilon=0.75,
+    fit_range=DEFAULT_FIT_RANGE,
+    creep_correction=False,
+    csm=True,
+    gamma_model=None,
+) -> OliverPharrResult:
+    """Oliver-Pharr modulus and hardness of every unloading cycle in ``source``.
+
+    Parameters
+    ----------
+    source : path, MeasuredCurve or list of them
+        Instrument files (read with :func:`nanoindent_ase.io.read_curves`) or curves.
+    poisson : float
+        Sample Poisson ratio (E from Er, and the TD correction).
+    calibration : Calibration, optional
+        Frame compliance and area function from :func:`calibrate` (or
+        ``Calibration.from_json``).
+    area : sequence of float or AreaFunction, optional
+        ``C0, C1, ...`` in nm units for ``A = sum C_i hc^(2^(1-i))``; overrides the
+        calibration's. Without either, the file's coefficients, else the tip's ideal area.
+    frame_compliance_nm_per_mN : float, optional
+        Overrides the calibration's. Subtracted from ``1/S`` and ``C_f P`` from the depth.
+    gamma : {"refined", "hbp"} or float
+        The factor used for ``E_GPa``; E for gamma = 1, HBP and refined is in every row.
+    bluntness_nm : float, optional
+        Tip bluntness d: the refined gamma is then the exact blunted Berkovich's at the
+        measured hc/d (else the ideal pyramid's).
+    tip : Tip, optional
+        The tip (default: ideal Berkovich pyramid, or the exact blunted Berkovich with
+        ``bluntness_nm``).
+    indenter : Indenter or str, optional
+        Tip material (default diamond, 1141 GPa, 0.07).
+    beta : float, optional
+        Shape factor (default 1.034 for Berkovich, 1 for axisymmetric tips).
+    epsilon : float or "auto"
+        0.75 (paraboloid), or "auto": Pharr-Bolshakov's from the fitted m.
+    fit_range : (float, float)
+        Fractions of Pmax bounding the fitted unloading (default 0.20, 0.95).
+    creep_correction : bool
+        Apply Feng-Ngan's creep term ``hdot/|Pdot|`` to 1/S (it is computed and flagged
+        either way).
+    csm : bool
+        Also compute E(h), H(h) profiles where the curve has harmonic stiffness.
+    gamma_model : GammaModel, optional
+        A refined-gamma model built beforehand (saves its BEM time on repeated calls).
+
+    Returns
+    -------
+    OliverPharrResult
+        ``.cycles`` (one :class:`CycleResult` per cycle, failures as rows with ``error``),
+        ``.profiles`` (CSM), ``.warnings``, ``.settings``.
+    """
+    fit_range = check_fit_range(fit_range)
+    settings = Settings.create(
+        poisson,
+        tip=tip,
+        bluntness_nm=bluntness_nm,
+        indenter=indenter,
+        beta=beta if beta is not None else (calibration.beta if calibration is not None else None),
+        epsilon=epsilon,
+        gamma=gamma,
+        gamma_model=gamma_model,
+    )
+    if area is not None and not isinstance(area, AreaFunction):
+        area = AreaFunction(tuple(area), source="user")
+    warnings: list[str] = []
+    if calibration is not None and str(calibration.gamma) != str(settings.gamma):
+        warnings.append(
+            f"the calibration was made with gamma={calibration.gamma}, this analysis "
+            f"uses gamma={settings.gamma}: E scales with their ratio"
+        )
+    if frame_compliance_nm_per_mN is not None and float(frame_compliance_nm_per_mN) < 0:
+        warnings.append(
+            f"negative frame compliance {float(frame_compliance_nm_per_mN):.4g} nm/mN "
+            "applied because it was given explicitly (it is unphysical: it usually "
+            "absorbs creep or a size effect)"
+        )
+    cores: list = []
+    csm_inputs: list = []
+    for item in expand_sources(source):
+        if item.curve is None:
+            cores.append(CycleResult(item.file, item.test, error=item.error))
+            continue
+        try:
+            depth, depth_zero = zeroed_depth(item.curve)
+            cycle_area, note = choose_area(area, calibration, item.curve, settings.tip)
+            compliance, _ = choose_compliance(frame_compliance_nm_per_mN, calibration, item.curve)
+            cycles = curve_cycles(item.curve, depth)
+        except ValueError as error:
+            cores.append(CycleResult(item.file, item.test, error=str(error)))
+            continue
+        if note and note not in warnings:
+            warnings.append(note)
+        if not cycles:
+            cores.append(CycleResult(item.file, item.test, error="no unloading in this test"))
+        for data in cycles:
+            try:
+                cores.append(
+                    _first_pass(
+                        item,
+                        data,
+                        settings=settings,
+                        area=cycle_area,
+                        compliance=compliance,
+                        fit_range=fit_range,
+                        creep_correction=creep_correction,
+                        depth_zero=depth_zero,
+                        warnings=warnings,
+                    )
+                )
+            except ValueError as error:
+                cores.append(CycleResult(item.file, item.test, data.index, error=str(error)))
+        if csm and has_csm(item.curve):
+            csm_inputs.append((item, depth, cycle_area, compliance))
+    hc_values = [c["hc_nm"] for c in cores if isinstance(c, dict)]
+    hc_max = max(hc_values, default=1.0)
+    for _, depth, _, _ in csm_inputs:
+        hc_max = max(hc_max, float(np.max(depth)))
+    settings = settings.with_gamma_model(hc_max)
+    rows = [c if isinstance(c, CycleResult) else _finish(c, settings, calibration) for c in cores]
+    rows = _flag_outliers(rows)
+    profiles = []
+    for item, depth, cycle_area, compliance in csm_inputs:
+        try:
+            profiles.append(
+                csm_profile(item, depth, settings=settings, area=cycle_area, compliance=compliance)
+            )
+        except ValueError as error:
+            warnings.append(f"{item.file}#{item.test}: no CSM profile: {error}")
+    warnings.extend(f"refined gamma: {n}" for n in settings.gamma_model.notes)
+    failed = sum(1 for r in rows if not r.ok)
+    if failed:
+        warnings.append(f"{failed} of {len(rows)} cycles could not be analysed (see their 'error')")
+    info = settings.to_dict()
+    info.update(
+        fit_range=list(fit_range),
+        creep_correction=bool(creep_correction),
+        frame_compliance_nm_per_mN=frame_compliance_nm_per_mN,
+        area_coefficients=None if area is None else list(area.coefficients),
+        calibration=None if calibration is None else calibration.summary(),
+    )
+    return OliverPharrResult(tuple(rows), tuple(warnings), tuple(profiles), info)

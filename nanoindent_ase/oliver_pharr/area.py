@@ -1,0 +1,226 @@
+"""The tip-area function ``A(hc) = sum_i C_i hc^(2^(1-i))`` (hc in nm, A in nm^2).
+
+``C0`` multiplies ``hc^2`` (24.494 for an ideal Berkovich, ``pi tan^2(psi)`` for a cone),
+``C1`` is in nm (``2 pi R`` for a paraboloid of radius ``R``), ``C2`` in nm^(3/2), and so
+on: the convention of Oliver and Pharr and of the Agilent/KLA and Hysitron software.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..tips import BluntedBerkovich, Cone, Paraboloid, Pyramid, Sphere, Tip
+
+__all__ = [
+    "BERKOVICH_C0",
+    "AreaFunction",
+    "area_exponents",
+    "fit_area_function",
+    "ideal_area_function",
+]
+
+#: Oliver and Pharr's ideal Berkovich ``C0`` (``3 sqrt(3) tan^2(65.27 deg) = 24.49``).
+BERKOVICH_C0 = 24.5
+
+
+def area_exponents(n_terms: int) -> np.ndarray:
+    """Exponents ``2, 1, 1/2, 1/4, ...`` of the first ``n_terms`` terms."""
+    return 2.0 ** (1 - np.arange(int(n_terms), dtype=float))
+
+
+@dataclass(frozen=True)
+class AreaFunction:
+    """An area function with its coefficients and (optionally) their covariance.
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        ``C0, C1, ...`` in nm units.
+    covariance : array, optional
+        Covariance of the coefficients (for error propagation).
+    source : str
+        Where they came from: ``"user"``, ``"calibration"``, ``"file"``, ``"ideal"``.
+    """
+
+    coefficients: tuple[float, ...]
+    covariance: tuple[tuple[float, ...], ...] | None = None
+    source: str = "user"
+
+    def __post_init__(self) -> None:
+        try:
+            coefficients = tuple(float(c) for c in self.coefficients)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"area coefficients must be numbers C0, C1, ... (nm units), got "
+                f"{self.coefficients!r}"
+            ) from None
+        if not coefficients or not all(np.isfinite(coefficients)):
+            raise ValueError(f"area coefficients must be finite and not empty, got {coefficients}")
+        if coefficients[0] < 0:
+            raise ValueError(
+                f"area coefficient C0 (of hc^2) must not be negative, got {coefficients[0]}"
+            )
+        object.__setattr__(self, "coefficients", coefficients)
+        if self.covariance is not None:
+            cov = np.asarray(self.covariance, dtype=float)
+            if cov.shape != (len(coefficients), len(coefficients)):
+                raise ValueError(
+                    f"area covariance must be {len(coefficients)} x "
+                    f"{len(coefficients)}, got shape {cov.shape}"
+                )
+            object.__setattr__(self, "covariance", tuple(tuple(row) for row in cov))
+
+    @property
+    def errors(self) -> tuple[float, ...] | None:
+        """Standard errors of the coefficients (None without a covariance)."""
+        if self.covariance is None:
+            return None
+        return tuple(float(np.sqrt(max(v, 0.0))) for v in np.diag(self.covariance))
+
+    def _powers(self, hc) -> np.ndarray:
+        hc = np.clip(np.asarray(hc, dtype=float), 0.0, None)
+        return hc[..., None] ** area_exponents(len(self.coefficients))
+
+    def __call__(self, hc_nm) -> np.ndarray:
+        """``A(hc)`` in nm^2 (hc below zero taken as zero)."""
+        return self._powers(hc_nm) @ np.asarray(self.coefficients)
+
+    def derivative(self, hc_nm) -> np.ndarray:
+        """``dA/dhc`` in nm."""
+        hc = np.clip(np.asarray(hc_nm, dtype=float), 1e-12, None)
+        k = area_exponents(len(self.coefficients))
+        return (k * hc[..., None] ** (k - 1.0)) @ np.asarray(self.coefficients)
+
+    def log_slope(self, hc_nm) -> np.ndarray:
+        """``d ln A / d ln hc``: 1 for a paraboloid, 2 for a cone or an ideal pyramid."""
+        hc = np.asarray(hc_nm, dtype=float)
+        return hc * self.derivative(hc) / self(hc)
+
+    def error(self, hc_nm) -> np.ndarray:
+        """Standard error of ``A(hc)`` from the coefficients' covariance (0 without one)."""
+        if self.covariance is None:
+            return np.zeros_like(np.asarray(hc_nm, dtype=float))
+        g = self._powers(hc_nm)
+        cov = np.asarray(self.covariance)
+        return np.sqrt(np.clip(np.einsum("...i,ij,...j->...", g, cov, g), 0.0, None))
+
+    def first_non_monotonic(self, hc_max_nm: float, n: int = 400) -> float | None:
+        """Smallest ``hc`` in ``(0, hc_max]`` where ``A`` is not positive and rising, or None."""
+        hc = np.linspace(hc_max_nm / n, hc_max_nm, n)
+        bad = (self.derivative(hc) <= 0) | (self(hc) <= 0)
+        return float(hc[np.argmax(bad)]) if np.any(bad) else None
+
+    def check_monotonic(self, hc_max_nm: float, what: str = "area function") -> None:
+        """Raise ValueError if ``A`` is not positive and increasing on ``(0, hc_max]``."""
+        where = self.first_non_monotonic(hc_max_nm)
+        if where is not None:
+            raise ValueError(
+                f"{what} {list(np.round(self.coefficients, 6))} is not monotonic: A(hc) is not "
+                f"positive and increasing at hc = {where:.4g} nm "
+                f"(checked over 0..{hc_max_nm:.4g} nm)"
+            )
+
+    def to_dict(self) -> dict:
+        """Plain-type dictionary (JSON-ready)."""
+        return {
+            "coefficients": list(self.coefficients),
+            "covariance": None if self.covariance is None else [list(r) for r in self.covariance],
+            "errors": None if self.errors is None else list(self.errors),
+            "source": self.source,
+        }
+
+    @classmethod
+    def from_dict(cls, data) -> AreaFunction:
+        """Inverse of :meth:`to_dict`."""
+        return cls(
+            tuple(data["coefficients"]), data.get("covariance"), str(data.get("source", "user"))
+        )
+
+
+def ideal_area_function(tip: Tip | None = None, bluntness_nm: float | None = None) -> AreaFunction:
+    """The geometric area function of an ideal tip (``source="ideal"``).
+
+    Ideal pyramids: their polygon, ``n tan(pi/n) tan^2(theta) hc^2``. Blunted Berkovich
+    (whose faces dominate at depth): ``24.5 hc^2``, plus ``2 pi d hc`` for the paper's cap
+    when ``bluntness_nm`` is given (its paraboloid of radius ``d`` meets the faces). Cones:
+    ``pi tan^2(psi) hc^2``. Paraboloids and spheres of radius ``R``: ``2 pi R hc`` (the
+    sphere's ``- pi hc^2`` is left out: the power series has
+    no negative ``C0``).
+    """
+    tip = tip if tip is not None else Pyramid.berkovich()
+    if isinstance(tip, Cone):
+        return AreaFunction((np.pi * tip.tan_length() ** 2,), source="ideal")
+    if isinstance(tip, Pyramid):
+        # The contact of an ideal pyramid is a polygon of area ~ 3 sqrt(3) tan^2 for Berkovich.
+        n = tip.symmetry_order
+        c0 = n * np.tan(np.pi / n) * (np.tan(np.radians(tip.face_angle))) ** 2 if n else 0.0
+        return AreaFunction((float(c0),), source="ideal")
+    radius = getattr(tip, "radius_nm", None)
+    if isinstance(tip, (Paraboloid, Sphere)):
+        radius = radius if radius is not None else bluntness_nm
+        if radius is None:
+            raise ValueError(f"the area of tip {tip.label()} needs its radius (bluntness_nm)")
+        return AreaFunction((0.0, 2.0 * np.pi * float(radius)), source="ideal")
+    if isinstance(tip, BluntedBerkovich):
+        if bluntness_nm is None:
+            return AreaFunction((BERKOVICH_C0,), source="ideal")
+        return AreaFunction((BERKOVICH_C0, 2.0 * np.pi * float(bluntness_nm)), source="ideal")
+    raise ValueError(f"no ideal area function for tip {tip.label()}; give area coefficients")
+
+
+def fit_area_function(
+    hc_nm, area_nm2, *, n_terms: int = 3, C0: float | None = None, weights: str = "relative"
+) -> AreaFunction:
+    """Least-squares fit of ``A = sum C_i hc^(2^(1-i))`` to (hc, A) pairs.
+
+    Parameters
+    ----------
+    hc_nm, area_nm2 : array_like
+        Contact depths and areas (from a reference of known modulus).
+    n_terms : int
+        Number of terms (``C0`` included), 1 to 8.
+    C0 : float, optional
+        Hold ``C0`` fixed (e.g. :data:`BERKOVICH_C0`); free when None.
+    weights : {"relative", "absolute"}
+        Minimise relative residuals ``(A_fit - A)/A`` (every depth counts alike; the
+        default) or absolute ones (deep points dominate).
+
+    The problem is linear in the coefficients: solved directly, with the covariance from
+    the residual scatter.
+    """
+    hc = np.asarray(hc_nm, dtype=float)
+    area = np.asarray(area_nm2, dtype=float)
+    if not 1 <= int(n_terms) <= 8:
+        raise ValueError(f"n_terms must be 1 to 8, got {n_terms!r}")
+    if weights not in ("relative", "absolute"):
+        raise ValueError(f"weights must be 'relative' or 'absolute', got {weights!r}")
+    ok = np.isfinite(hc) & np.isfinite(area) & (hc > 0) & (area > 0)
+    hc, area = hc[ok], area[ok]
+    free = int(n_terms) - (1 if C0 is not None else 0)
+    if hc.size < free + 1:
+        raise ValueError(
+            f"an area fit with {free} free terms needs more than {free} points "
+            f"with positive hc and A, got {hc.size}"
+        )
+    powers = hc[:, None] ** area_exponents(int(n_terms))
+    target = area.copy()
+    if C0 is not None:
+        target = target - float(C0) * powers[:, 0]
+        powers = powers[:, 1:]
+    w = 1.0 / area if weights == "relative" else np.ones_like(area)
+    a = powers * w[:, None]
+    b = target * w
+    if free == 0:
+        return AreaFunction((float(C0),), np.zeros((1, 1)), source="calibration")
+    solution, *_ = np.linalg.lstsq(a, b, rcond=None)
+    dof = max(hc.size - free, 1)
+    s2 = float(np.sum((a @ solution - b) ** 2)) / dof
+    cov = np.linalg.pinv(a.T @ a) * s2
+    if C0 is not None:
+        solution = np.concatenate([[float(C0)], solution])
+        full = np.zeros((free + 1, free + 1))
+        full[1:, 1:] = cov
+        cov = full
+    return AreaFunction(tuple(float(c) for c in solution), cov, source="calibration")

@@ -1,0 +1,326 @@
+"""Frame compliance and tip-area function from a reference of known modulus (fused silica).
+
+``calibrate`` collects ``(h, P, S)`` triples from every unloading (the power-law stiffness
+at Pmax) and, where the files have it, every CSM point of the loading, then:
+
+1. frame compliance ``C_f``: the intercept of ``1/S = C_f + sqrt(pi H) / (2 beta gamma Er)
+   / sqrt(P)`` over the deeper points (depth above half the deepest, where H and E are
+   constant), with its standard error (method ``"stiffness"``); or Oliver and Pharr's
+   iteration (``"iterative"``): area function and ``C_f`` refitted in turn, ``C_f`` the
+   median of ``1/S - sqrt(pi)/(2 beta gamma Er sqrt(A(hc)))`` over the same points;
+2. area: ``A = pi S^2 / (4 beta^2 gamma^2 Er^2)`` at ``hc = h - C_f P - eps P / S``,
+   fitted by :func:`fit_area_function` (relative residuals, ``n_terms`` terms, C0 free
+   or fixed).
+
+A negative compliance is unphysical (it absorbs creep or a size effect): it is kept in
+``frame_compliance_fit_nm_per_mN``, warned, and not applied (``frame_compliance_nm_per_mN``
+is 0) unless ``allow_negative_compliance=True``. A non-monotonic area function is refused.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ._common import MN_PER_NM2_IN_GPA, Settings
+from ._cycles import curve_cycles, expand_sources, zeroed_depth
+from .area import AreaFunction, fit_area_function
+from .csm import csm_points, has_csm
+from .unloading import DEFAULT_FIT_RANGE, epsilon_from_m, fit_unloading
+
+__all__ = ["Calibration", "calibrate"]
+
+#: Points deeper than this fraction of the deepest enter the compliance fit.
+COMPLIANCE_DEPTH_FRACTION = 0.5
+#: Points kept in the saved calibration for plots.
+MAX_SAVED_POINTS = 2000
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A frame compliance and an area function, with how they were obtained.
+
+    ``area_coefficients`` are ``C0, C1, ...`` in nm units (``A = sum C_i hc^(2^(1-i))``);
+    ``depth_range_nm`` is the contact-depth range of the data the area was fitted to.
+    """
+
+    frame_compliance_nm_per_mN: float
+    frame_compliance_err_nm_per_mN: float
+    frame_compliance_fit_nm_per_mN: float
+    compliance_method: str
+    frame_compliance_stiffness_nm_per_mN: float
+    frame_compliance_iterative_nm_per_mN: float
+    area_coefficients: tuple[float, ...]
+    area_coefficient_errors: tuple[float, ...]
+    area_covariance: tuple[tuple[float, ...], ...]
+    depth_range_nm: tuple[float, float]
+    modulus_GPa: float
+    poisson: float
+    reduced_modulus_GPa: float
+    beta: float
+    epsilon: object
+    gamma: object
+    tip: str
+    bluntness_nm: float | None
+    n_points: int
+    n_tests: int
+    area_rms_relative: float
+    warnings: tuple[str, ...] = ()
+    points: dict | None = None
+
+    @property
+    def area(self) -> AreaFunction:
+        """The area function as an :class:`AreaFunction` (source ``"calibration"``)."""
+        return AreaFunction(self.area_coefficients, self.area_covariance, source="calibration")
+
+    def summary(self) -> dict:
+        """The numbers without the saved points."""
+        out = self.to_dict()
+        out.pop("points", None)
+        return out
+
+    def to_dict(self) -> dict:
+        """Plain-type dictionary (JSON-ready)."""
+        out = asdict(self)
+        for key in ("area_coefficients", "area_coefficient_errors", "depth_range_nm", "warnings"):
+            out[key] = list(out[key])
+        out["area_covariance"] = [list(r) for r in self.area_covariance]
+        return out
+
+    @classmethod
+    def from_dict(cls, data) -> Calibration:
+        """Inverse of :meth:`to_dict`; refuses a non-monotonic area function."""
+        values = dict(data)
+        for key in ("area_coefficients", "area_coefficient_errors", "depth_range_nm", "warnings"):
+            values[key] = tuple(values[key])
+        values["area_covariance"] = tuple(tuple(r) for r in values["area_covariance"])
+        calibration = cls(**values)
+        calibration.area.check_monotonic(calibration.depth_range_nm[1], "calibrated area function")
+        return calibration
+
+    def to_json(self, path) -> None:
+        """Save as JSON (see :meth:`from_json`)."""
+        with open(path, "w", encoding="utf-8") as handle:
+            json.dump(self.to_dict(), handle, indent=1)
+
+    @classmethod
+    def from_json(cls, path) -> Calibration:
+        """Load a calibration saved by :meth:`to_json`."""
+        try:
+            with open(path, encoding="utf-8") as handle:
+                data = json.load(handle)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path}: not a calibration JSON file ({error})") from None
+        try:
+            return cls.from_dict(data)
+        except (KeyError, TypeError) as error:
+            raise ValueError(
+                f"{path}: not a calibration file (missing or bad field {error})"
+            ) from None
+
+
+def _collect(sources, use_csm: bool, use_unloading: bool, fit_range, epsilon):
+    """(h, P, S, eps, kind, test) arrays from every unloading and CSM point; and notes."""
+    h, p, s, eps, kind, tests, notes = [], [], [], [], [], set(), []
+    for item in expand_sources(sources):
+        if item.curve is None:
+            notes.append(f"{item.file}#{item.test}: skipped: {item.error}")
+            continue
+        try:
+            depth, _ = zeroed_depth(item.curve)
+        except ValueError as error:
+            notes.append(f"{item.file}#{item.test}: skipped: {error}")
+            continue
+        if use_unloading:
+            for data in curve_cycles(item.curve, depth):
+                try:
+                    fit = fit_unloading(
+                        data.unload_depth_nm, data.unload_load_mN, fit_range=fit_range
+                    )
+                except ValueError as error:
+                    notes.append(f"{item.file}#{item.test} cycle {data.index}: skipped: {error}")
+                    continue
+                h.append([fit.hmax_nm])
+                p.append([fit.Pmax_mN])
+                s.append([fit.S_mN_per_nm])
+                eps.append([epsilon_from_m(fit.m) if epsilon == "auto" else float(epsilon)])
+                kind.append(["unloading"])
+                tests.add((item.file, item.test))
+        if use_csm and has_csm(item.curve):
+            _, dh, dp, ds = csm_points(item.curve, depth)
+            h.append(dh)
+            p.append(dp)
+            s.append(ds)
+            eps.append(np.full(dh.size, 0.75))
+            kind.append(["csm"] * dh.size)
+            tests.add((item.file, item.test))
+    if not h:
+        raise ValueError(
+            "calibration: no unloading or CSM point could be used"
+            + (f" ({notes[0]})" if notes else "")
+        )
+    cat = np.concatenate
+    return cat(h), cat(p), cat(s), cat(eps), cat(kind), len(tests), notes
+
+
+def _line_intercept(x, y):
+    """Intercept, its standard error and the slope of a straight line through (x, y)."""
+    if x.size < 3:
+        raise ValueError(f"the compliance fit needs at least 3 points, got {x.size}")
+    coefficients, cov = np.polyfit(x, y, 1, cov=True)
+    return float(coefficients[1]), float(np.sqrt(max(cov[1, 1], 0.0))), float(coefficients[0])
+
+
+def calibrate(
+    sources,
+    *,
+    modulus_GPa,
+    poisson,
+    n_terms=3,
+    C0=None,
+    gamma="refined",
+    bluntness_nm=None,
+    tip=None,
+    indenter=None,
+    beta=None,
+    epsilon=0.75,
+    compliance_method="stiffness",
+    allow_negative_compliance=False,
+    use_csm=True,
+    use_unloading=True,
+    fit_range=DEFAULT_FIT_RANGE,
+    min_depth_nm=0.0,
+) -> Calibration:
+    """Frame compliance and area function from reference measurements of known E and nu.
+
+    Parameters
+    ----------
+    sources : path, MeasuredCurve or list of them
+        The reference tests (e.g. fused silica, E = 72 GPa, nu = 0.18).
+    modulus_GPa, poisson : float
+        The reference's Young's modulus and Poisson ratio.
+    n_terms : int
+        Terms of the area function (3: ``C0 hc^2 + C1 hc + C2 hc^(1/2)``).
+    C0 : float, optional
+        Hold ``C0`` at this value (e.g. 24.5); free by default.
+    gamma, bluntness_nm, tip, indenter, beta, epsilon
+        As in :func:`oliver_pharr`; the same choices must be used when applying it.
+    compliance_method : {"stiffness", "iterative"}
+        Which frame compliance is applied (both are computed and reported).
+    allow_negative_compliance : bool
+        Apply a negative fitted compliance (it is otherwise reported and set to 0).
+    use_csm, use_unloading : bool
+        Which stiffness data enter.
+    min_depth_nm : float
+        Leave out points shallower than this (near-surface CSM noise).
+
+    Raises
+    ------
+    ValueError
+        No usable data, too few points for the fits, or a non-monotonic area function.
+    """
+    if compliance_method not in ("stiffness", "iterative"):
+        raise ValueError(
+            f"compliance_method must be 'stiffness' or 'iterative', got {compliance_method!r}"
+        )
+    from ..validation import check_modulus_GPa
+
+    modulus = check_modulus_GPa(modulus_GPa, "modulus_GPa")
+    settings = Settings.create(
+        poisson,
+        tip=tip,
+        bluntness_nm=bluntness_nm,
+        indenter=indenter,
+        beta=beta,
+        epsilon=epsilon,
+        gamma=gamma,
+    )
+    er = settings.indenter.reduced_modulus(modulus, settings.poisson)
+    er_mn = er / MN_PER_NM2_IN_GPA
+    h, p, s, eps, kind, n_tests, notes = _collect(
+        sources, use_csm, use_unloading, fit_range, settings.epsilon
+    )
+    keep = h >= float(min_depth_nm)
+    h, p, s, eps, kind = h[keep], p[keep], s[keep], eps[keep], kind[keep]
+    settings = settings.with_gamma_model(float(h.max()))
+    warnings = list(notes)
+    deep = h >= COMPLIANCE_DEPTH_FRACTION * h.max()
+    cf_stiff, cf_stiff_err, _ = _line_intercept(1.0 / np.sqrt(p[deep]), 1.0 / s[deep])
+
+    def area_fit(cf):
+        ok = 1.0 / s > cf
+        ss = 1.0 / (1.0 / s[ok] - cf)
+        hc = h[ok] - cf * p[ok] - eps[ok] * p[ok] / ss
+        use = hc > 0
+        hc, ss = hc[use], ss[use]
+        area = None
+        g = np.ones_like(hc)
+        for _ in range(3):  # gamma depends on hc and the area's log slope
+            A = np.pi * ss**2 / (4.0 * settings.beta**2 * g**2 * er_mn**2)
+            area = fit_area_function(hc, A, n_terms=n_terms, C0=C0)
+            g, _, _ = settings.gammas(hc, 0.75, area)
+        return area, hc, A, ok
+
+    cf_iter = cf_stiff
+    for _ in range(50):
+        area, hc, A, ok = area_fit(cf_iter)
+        sel = deep & ok
+        hc_deep = h[sel] - cf_iter * p[sel] - eps[sel] * p[sel] / (1.0 / (1.0 / s[sel] - cf_iter))
+        g, _, _ = settings.gammas(hc_deep, 0.75, area)
+        predicted = np.sqrt(np.pi) / (2.0 * settings.beta * g * er_mn * np.sqrt(area(hc_deep)))
+        new = float(np.median(1.0 / s[sel] - predicted)) + cf_iter
+        if abs(new - cf_iter) < 1e-5:
+            cf_iter = new
+            break
+        cf_iter = new
+    else:
+        warnings.append("the iterative compliance did not settle in 50 rounds")
+    fitted = cf_stiff if compliance_method == "stiffness" else cf_iter
+    applied = fitted
+    if fitted < 0:
+        warnings.append(
+            f"negative frame compliance {fitted:.4g} nm/mN from the {compliance_method} "
+            "method is unphysical (creep or a size effect?): "
+            + ("applied as asked" if allow_negative_compliance else "not applied (0 used)")
+        )
+        if not allow_negative_compliance:
+            applied = 0.0
+    area, hc, A, _ = area_fit(applied)
+    area.check_monotonic(float(hc.max()), "calibrated area function")
+    rms = float(np.sqrt(np.mean((area(hc) / A - 1.0) ** 2)))
+    step = max(1, hc.size // MAX_SAVED_POINTS)
+    points = {
+        "hc_nm": hc[::step].tolist(),
+        "area_nm2": A[::step].tolist(),
+        "inv_sqrt_P": (1.0 / np.sqrt(p[::step])).tolist(),
+        "inv_S": (1.0 / s[::step]).tolist(),
+        "deep": deep[::step].tolist(),
+    }
+    cov = np.asarray(area.covariance)
+    return Calibration(
+        frame_compliance_nm_per_mN=float(applied),
+        frame_compliance_err_nm_per_mN=cf_stiff_err,
+        frame_compliance_fit_nm_per_mN=float(fitted),
+        compliance_method=compliance_method,
+        frame_compliance_stiffness_nm_per_mN=cf_stiff,
+        frame_compliance_iterative_nm_per_mN=cf_iter,
+        area_coefficients=area.coefficients,
+        area_coefficient_errors=tuple(area.errors),
+        area_covariance=tuple(tuple(float(v) for v in r) for r in cov),
+        depth_range_nm=(float(hc.min()), float(hc.max())),
+        modulus_GPa=modulus,
+        poisson=settings.poisson,
+        reduced_modulus_GPa=float(er),
+        beta=settings.beta,
+        epsilon=settings.epsilon,
+        gamma=settings.gamma,
+        tip=settings.tip.label(),
+        bluntness_nm=settings.bluntness_nm,
+        n_points=int(hc.size),
+        n_tests=n_tests,
+        area_rms_relative=rms,
+        warnings=tuple(warnings),
+        points=points,
+    )
