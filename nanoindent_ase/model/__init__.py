@@ -1,5 +1,33 @@
-"""The model layer: dimensionless solutions, load curves, stiffness and modulus bias."""
+"""The model layer: dimensionless solutions, P0 models, load curves, stiffness and bias.
 
-from .contact import ContactSolution, ModelValidityWarning, SurfaceProfile, solve
+Import from here (``from nanoindent_ase.model import solve``), not from the modules.
+"""
 
-__all__ = ["ContactSolution", "SurfaceProfile", "ModelValidityWarning", "solve"]
+from .contact import (
+    ContactSolution,
+    ModelValidityWarning,
+    SurfaceProfile,
+    SweepResult,
+    solve,
+    solve_sweep,
+    td_epsilon,
+)
+from .curves import (
+    LoadCurve,
+    ModulusBias,
+    RelativeDeviation,
+    load_curve_from_modulus,
+    modulus_bias,
+    relative_deviation,
+    stiffness_eq9,
+)
+from .load import NM2_GPA_TO_MN, load_and_stiffness
+from .p0 import P0_METHODS, P0Evaluation, P0Model, evaluate_P0
+
+__all__ = [
+    "ContactSolution", "SurfaceProfile", "ModelValidityWarning", "SweepResult", "solve",
+    "solve_sweep", "td_epsilon", "LoadCurve", "ModulusBias", "RelativeDeviation",
+    "load_curve_from_modulus", "modulus_bias", "relative_deviation", "stiffness_eq9",
+    "NM2_GPA_TO_MN", "load_and_stiffness", "P0_METHODS", "P0Evaluation", "P0Model",
+    "evaluate_P0",
+]

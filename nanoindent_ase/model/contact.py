@@ -15,7 +15,9 @@ import numpy as np
 
 from ..bem import ConvergenceError, FFTOperator, Grid, make_operator, solve_contact
 from ..bem.operators import transfer
-from ..tips import Tip, check_h_over_d
+from ..tips import Tip, as_tip, check_h_over_d
+from ..validation import check_poisson as _check_poisson
+from ..validation import check_tol
 
 __all__ = [
     "ContactSolution", "SurfaceProfile", "solve", "check_poisson", "td_epsilon",
@@ -36,16 +38,9 @@ class ModelValidityWarning(UserWarning):
 
 
 def check_poisson(poisson) -> float:
-    """Validate a Poisson ratio: ``-1 < nu <= 0.5`` for a stable isotropic solid."""
-    try:
-        nu = float(poisson)
-    except (TypeError, ValueError):
-        raise ValueError(f"poisson ratio must be a number, got {poisson!r}") from None
-    if not np.isfinite(nu) or nu <= -1.0 or nu > 0.5:
-        raise ValueError(
-            f"poisson ratio must be in (-1, 0.5] for a stable isotropic solid, got {poisson!r}"
-        )
-    return nu
+    """Validate a Poisson ratio, ``-1 < nu <= 0.5``: a thin re-export of
+    :func:`nanoindent_ase.validation.check_poisson` for the modules that import it here."""
+    return _check_poisson(poisson, "poisson")
 
 
 def td_epsilon(poisson: float) -> float:
@@ -152,6 +147,13 @@ class ContactSolution:
     seconds: float
     operator: str
     method: str = "bem"
+
+    def counterpart(self) -> ContactSolution:
+        """The same problem in the other model (without TD for a TD solution, and the
+        reverse), solved on the same number of cells: what a tip's ``family_report``
+        compares against."""
+        return solve(self.tip, self.h_over_d, self.poisson, tangential=not self.tangential,
+                     grid=self.cells)
 
     @property
     def contact_radius(self) -> float:
@@ -393,12 +395,13 @@ def solve(
         the contact reaches the domain edge on a fixed grid.
     """
     start = time.perf_counter()
-    if not isinstance(tip, Tip):
-        raise ValueError(f"tip must be a Tip (e.g. BluntedBerkovich()), got {tip!r}")
+    tip = as_tip(tip)
     h_over_d = check_h_over_d(h_over_d)
     nu = check_poisson(poisson)
-    if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be positive, got {tol!r}")
+    tol = check_tol(tol)
+    refusal = tip.depth_limit_error(h_over_d)
+    if refusal:
+        raise ValueError(refusal)
     message = tip.validity_warning(h_over_d)
     if message:
         warnings.warn(message, ModelValidityWarning, stacklevel=2)
@@ -579,14 +582,15 @@ def solve_sweep(tip: Tip, h_over_d, poisson: float, *, tangential: bool = True,
     shallowest depths; the depths between carry the largest of those estimates.
     """
     start = time.perf_counter()
-    if not isinstance(tip, Tip):
-        raise ValueError(f"tip must be a Tip (e.g. BluntedBerkovich()), got {tip!r}")
+    tip = as_tip(tip)
     nu = check_poisson(poisson)
     h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
     if h.ndim != 1 or h.size == 0 or np.any(~np.isfinite(h)) or np.any(h <= 0):
         raise ValueError("h_over_d must be a 1-D array of positive, finite depths")
-    if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be positive, got {tol!r}")
+    tol = check_tol(tol)
+    refusal = tip.depth_limit_error(float(h.max()))
+    if refusal:
+        raise ValueError(refusal)
     eps = td_epsilon(nu) if tangential else 0.0
     order = np.argsort(h)[::-1]
     deepest = float(check_h_over_d(h[order[0]]))

@@ -12,104 +12,26 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..tips import BluntedBerkovich, Tip
-from .contact import ModelValidityWarning, check_poisson, solve, solve_sweep
-from .universal import coupling_strength, formula_for, table_for
+from ..tips import BluntedBerkovich, Tip, as_tip
+from ..validation import (
+    METHODS,
+    as_float,
+    check_length_nm,
+    check_lengths_nm,
+    check_modulus_GPa,
+    check_n_points,
+    check_poisson,
+)
+from .contact import ModelValidityWarning
+from .load import NM2_GPA_TO_MN, load_and_stiffness
+from .p0 import P0Evaluation, P0Model, evaluate_P0
+from .universal import formula_for
 
 __all__ = [
     "LoadCurve", "P0Evaluation", "evaluate_P0", "load_curve_from_modulus", "ModulusBias",
     "modulus_bias", "RelativeDeviation", "relative_deviation", "stiffness_eq9", "METHODS",
     "NM2_GPA_TO_MN",
 ]
-
-#: nm^2 * GPa in mN.
-NM2_GPA_TO_MN = 1e-6
-METHODS = ("auto", "table", "formula", "bem", "paper")
-
-
-@dataclass(frozen=True)
-class P0Evaluation:
-    """P0 at a set of depths, with the method that produced it and its error estimate."""
-
-    h_over_d: np.ndarray
-    P0: np.ndarray
-    method: str
-    error_estimate: float
-    dP0_dh_over_d: np.ndarray | None = None
-
-
-def _check_method(method: str) -> str:
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    return method
-
-
-def _table_derivative(fn, h, poisson, tangential):
-    step = 1e-5 * h
-    return (fn(h + step, poisson, tangential=tangential)
-            - fn(h - step, poisson, tangential=tangential)) / (2 * step)
-
-
-def evaluate_P0(tip: Tip, h_over_d, poisson, *, tangential=True, method="auto", tol=1e-4,
-                progress=False) -> P0Evaluation:
-    """P0 at each ``h_over_d`` by the cheapest method that meets ``tol`` (``method="auto"``).
-
-    ``table`` and ``formula`` serve the tips that have a shipped universal table; ``bem``
-    solves every depth to ``tol``; ``paper`` uses the paper's 32 x 32 grid.
-    """
-    method = _check_method(method)
-    nu = check_poisson(poisson)
-    h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
-    if np.any(~np.isfinite(h)) or np.any(h <= 0):
-        raise ValueError("depths must be positive and finite")
-    table = table_for(tip)
-    if method == "auto":
-        method = "bem"
-        if table is not None and table.error_estimate <= tol:
-            if coupling_strength(h.max(), nu) <= table.q[-1] or not tangential:
-                method = "table"
-    if method in ("table", "formula"):
-        model = table if method == "table" else formula_for(tip)
-        if model is None:
-            raise ValueError(f"no {method} for tip {tip.label()}; use method='bem'")
-        values = model(h, nu, tangential=tangential)
-        return P0Evaluation(h, np.asarray(values, dtype=float), method, model.error_estimate,
-                            _table_derivative(model, h, nu, tangential))
-    grid = "paper" if method == "paper" else "auto"
-    depth_free = not tangential or nu == 0.5 or not tip.has_length_parameter
-    if depth_free and not tip.gap_depends_on_depth:
-        # Without TD (or for a self-similar tip) the dimensionless problem does not depend
-        # on depth: solve once.
-        single = solve(tip, float(h[0]), nu, tangential=tangential, grid=grid, tol=tol)
-        return P0Evaluation(h, np.full(h.shape, single.P0), method, single.error_estimate,
-                            np.zeros_like(h))
-    if method == "paper":
-        iterator = h
-        if progress:
-            from tqdm.auto import tqdm
-
-            iterator = tqdm(h, desc="BEM load curve (paper grid)", unit="depth")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ModelValidityWarning)  # warned once by the caller
-            solutions = [solve(tip, float(x), nu, tangential=tangential, grid=grid, tol=tol)
-                         for x in iterator]
-        values = np.array([s.P0 for s in solutions])
-        error = max(s.error_estimate for s in solutions)
-    else:
-        sweep = solve_sweep(tip, h, nu, tangential=tangential, tol=tol)
-        values, error = sweep.P0, float(np.max(sweep.error_estimate))
-    if not tip.has_length_parameter:
-        derivative = np.zeros_like(values)  # self-similar: P0 does not change with depth
-    elif h.size > 2 and (np.all(np.diff(h) > 0) or np.all(np.diff(h) < 0)):
-        derivative = np.gradient(values, h, edge_order=2)
-    else:
-        # Too few depths for a gradient: central differences on the same grids, where the
-        # discretisation error is nearly the same at both ends and cancels.
-        step = 0.02 * h
-        ends = solve_sweep(tip, np.concatenate([h - step, h + step]), nu,
-                           tangential=tangential, tol=tol).P0
-        derivative = (ends[h.size:] - ends[:h.size]) / (2 * step)
-    return P0Evaluation(h, values, method, error, derivative)
 
 
 @dataclass(frozen=True)
@@ -165,19 +87,15 @@ class LoadCurve:
         np.savetxt(path, data, delimiter=",", header=header, comments="")
 
 
-def _depths(depth_nm, n_points: int) -> np.ndarray:
-    depth = np.asarray(depth_nm, dtype=float)
-    if depth.ndim == 0:
-        if not np.isfinite(depth) or depth <= 0:
-            raise ValueError(f"depth_nm must be positive, got {float(depth)!r}")
-        if n_points < 2:
-            raise ValueError(f"n_points must be at least 2, got {n_points}")
+def _depths(depth_nm, n_points) -> np.ndarray:
+    if np.ndim(depth_nm) == 0 and not isinstance(depth_nm, (list, tuple)):
+        depth = check_length_nm(depth_nm, "depth_nm")
+        n_points = check_n_points(n_points)
+        assert depth is not None
         return np.linspace(depth / n_points, depth, n_points)
-    if depth.ndim != 1 or depth.size == 0:
+    if np.ndim(depth_nm) != 1:
         raise ValueError("depth_nm must be a positive number or a 1-D array of depths")
-    if np.any(~np.isfinite(depth)) or np.any(depth <= 0):
-        raise ValueError(f"depths must be positive and finite (nm), got min {np.nanmin(depth)!r}")
-    return depth
+    return check_lengths_nm(depth_nm, "depth_nm")
 
 
 def load_curve_from_modulus(
@@ -208,9 +126,8 @@ def load_curve_from_modulus(
     depth_nm : float or array
         Maximum depth (then ``n_points`` equally spaced depths) or the depths themselves.
     """
-    tip = tip or BluntedBerkovich()
-    if not (np.isfinite(reduced_modulus_GPa) and reduced_modulus_GPa > 0):
-        raise ValueError(f"reduced modulus must be positive (GPa), got {reduced_modulus_GPa!r}")
+    tip = as_tip(tip, default=BluntedBerkovich())
+    reduced_modulus_GPa = check_modulus_GPa(reduced_modulus_GPa, "reduced_modulus_GPa")
     nu = check_poisson(poisson)
     depth = _depths(depth_nm, n_points)
     h_over_d = tip.h_over_d(depth, bluntness_nm)
@@ -219,22 +136,11 @@ def load_curve_from_modulus(
     if message:
         warnings.warn(message, ModelValidityWarning, stacklevel=3)
         notes.append(message)
-    evaluation = evaluate_P0(tip, h_over_d, nu, tangential=tangential, method=method, tol=tol,
-                             progress=progress)
-    length = tip.length_scale_nm(depth, bluntness_nm)
-    load = np.pi * reduced_modulus_GPa * depth * length * evaluation.P0 * NM2_GPA_TO_MN
-    if evaluation.dP0_dh_over_d is not None:
-        # d/dh [h L(h) P0(h/d)] with L = h / ratio(h/d): differentiate numerically in h for
-        # L (cheap, exact tip formula) and use the P0 derivative from the method.
-        eps = 1e-6 * depth
-        hl = lambda h: h * tip.length_scale_nm(h, bluntness_nm)  # noqa: E731
-        d_hl = (hl(depth + eps) - hl(depth - eps)) / (2 * eps)
-        d_h_over_d = h_over_d / depth
-        dP0 = evaluation.dP0_dh_over_d * d_h_over_d
-        stiffness = np.pi * reduced_modulus_GPa * NM2_GPA_TO_MN * (
-            d_hl * evaluation.P0 + depth * length * dP0)
-    else:
-        stiffness = np.gradient(load, depth)
+    model = P0Model.create(tip, nu, tangential=tangential, method=method, tol=tol,
+                           h_over_d_max=float(h_over_d.max()))
+    evaluation = model.evaluate(h_over_d, progress=progress)
+    load, stiffness = load_and_stiffness(tip, depth, bluntness_nm, reduced_modulus_GPa,
+                                         evaluation)
     for array in (depth, load, stiffness):
         array.setflags(write=False)
     return LoadCurve(
@@ -319,21 +225,28 @@ def modulus_bias(poisson: float, hmax_over_d: float, hf_over_d: float = 0.0, *,
     """
     nu = check_poisson(poisson)
     for name, value in (("hmax_over_d", hmax_over_d), ("hf_over_d", hf_over_d)):
-        if not np.isfinite(value) or value < 0:
+        if as_float(value, name) < 0:
             raise ValueError(f"{name} must be non-negative, got {value!r}")
     x = float(hmax_over_d) - float(hf_over_d)
     if x <= 0:
         raise ValueError(f"hmax_over_d ({hmax_over_d}) must exceed hf_over_d ({hf_over_d})")
     b, _, P0_half = _table1_b(nu)
     unexpanded = (1.5 * P0_half * np.sqrt(x)) / (1.5 * P0_half * np.sqrt(x) + 2.0 * b * x)
-    curves = {}
+    tip = BluntedBerkovich()
+    message = tip.validity_warning(x)
+    if message:
+        warnings.warn(message, ModelValidityWarning, stacklevel=2)
+    stiffness, methods = {}, {}
     for tangential in (True, False):
-        curves[tangential] = load_curve_from_modulus(
-            1.0, nu, bluntness_nm=1.0, depth_nm=np.array([x]), tangential=tangential,
-            method=method, tol=tol)
-    ratio_bem = float(curves[False].stiffness_mN_per_nm[0] / curves[True].stiffness_mN_per_nm[0])
+        # Per unit modulus and bluntness (d = 1 nm, E* = 1 GPa): the ratio is dimensionless.
+        model = P0Model.create(tip, nu, tangential=tangential, method=method, tol=tol,
+                               h_over_d_max=x)
+        evaluation = model.evaluate(np.array([x]))
+        stiffness[tangential] = load_and_stiffness(tip, np.array([x]), 1.0, 1.0, evaluation)[1]
+        methods[tangential] = evaluation.method
+    ratio_bem = float(stiffness[False][0] / stiffness[True][0])
     return ModulusBias(nu, float(hmax_over_d), float(hf_over_d), 1.0 - b * np.sqrt(x),
-                       float(unexpanded), 1.0 - b, ratio_bem, b, curves[True].method)
+                       float(unexpanded), 1.0 - b, ratio_bem, b, methods[True])
 
 
 @dataclass(frozen=True)

@@ -18,21 +18,31 @@ the ``c(M) M0`` of eq. 15. The core never sees anything but these arrays.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 
-__all__ = ["Tip", "check_h_over_d"]
+from ..validation import as_float
+
+__all__ = ["Tip", "check_h_over_d", "as_ratio"]
 
 
-def check_h_over_d(h_over_d) -> float:
-    """Validate a dimensionless depth ``h/d``: positive and finite."""
-    try:
-        value = float(h_over_d)
-    except (TypeError, ValueError):
-        raise ValueError(f"h_over_d must be a positive number, got {h_over_d!r}") from None
+def check_h_over_d(h_over_d: Any) -> float:
+    """Validate a dimensionless depth ``h/d``: a positive, finite number (not a string)."""
+    value = as_float(h_over_d, "h_over_d", finite=False)
     if not np.isfinite(value) or value <= 0:
         raise ValueError(f"h_over_d must be positive and finite, got {h_over_d!r}")
     return value
+
+
+def as_ratio(values: Any) -> Any:
+    """``values`` as a float when a scalar was given, else as a float array.
+
+    The tips' elementwise methods (``depth_over_length``) take one ``h/d`` or an array of
+    them and answer in kind.
+    """
+    array = np.asarray(values, dtype=float)
+    return float(array) if array.ndim == 0 else array
 
 
 class Tip(ABC):
@@ -62,8 +72,11 @@ class Tip(ABC):
         return self.gap(x0, y0, h_over_d), self.gap_gradient(x0, y0, h_over_d)
 
     @abstractmethod
-    def depth_over_length(self, h_over_d: float) -> float:
-        """``h / L``: depth over the length unit of the dimensionless plane."""
+    def depth_over_length(self, h_over_d: Any) -> Any:
+        """``h / L``: depth over the length unit of the dimensionless plane.
+
+        Elementwise: a float for one ``h/d``, an array for an array (no Python loop).
+        """
 
     @abstractmethod
     def overlap_radius(self, h_over_d: float) -> float:
@@ -75,31 +88,48 @@ class Tip(ABC):
     gap_depends_on_depth: bool = False
     #: False for self-similar tips (cones, ideal pyramids), whose P0 has no ``h/d``.
     has_length_parameter: bool = True
+    #: ``k`` in ``L ~ h^k`` where the length scale is a power of the depth (1/2 for
+    #: ``L = sqrt(2 h d)``, 1 for ``L = h tan(theta)``): then ``d(h L)/dh = (1 + k) L``
+    #: exactly. None: the model differentiates ``h L(h)`` numerically.
+    length_exponent: float | None = None
 
     def characteristic_length_nm(self, bluntness_nm: float | None) -> float | None:
         """The tip's own length ``d`` in nm: the bluntness given by the caller for blunted
         tips; tips that carry a radius return it; self-similar tips return None."""
         return bluntness_nm
 
-    def h_over_d(self, depth_nm, bluntness_nm: float | None):
-        """Dimensionless depth for physical depths (1 for self-similar tips, where unused)."""
+    def h_over_d(self, depth_nm: Any, bluntness_nm: float | None) -> np.ndarray:
+        """Dimensionless depth for physical depths (1 for self-similar tips, where unused).
+
+        Elementwise over ``depth_nm`` (any shape).
+        """
         depth_nm = np.asarray(depth_nm, dtype=float)
         if not self.has_length_parameter:
             return np.ones_like(depth_nm)
         length = self.characteristic_length_nm(bluntness_nm)
-        if length is None or not np.isfinite(length) or length <= 0:
+        if length is None or isinstance(length, (str, bytes)) \
+                or not np.isfinite(length) or length <= 0:
             raise ValueError(
                 f"{self.label()} needs a positive bluntness/radius in nm, got {length!r}")
         return depth_nm / length
 
-    def length_scale_nm(self, depth_nm, bluntness_nm: float | None = None):
-        """``L`` in nm, the length unit of the dimensionless plane, at each depth."""
+    def length_scale_nm(self, depth_nm: Any, bluntness_nm: float | None = None) -> np.ndarray:
+        """``L`` in nm, the length unit of the dimensionless plane, at each depth.
+
+        Vectorised: one array expression for any number of depths.
+        """
         depth_nm = np.asarray(depth_nm, dtype=float)
-        ratio = np.vectorize(self.depth_over_length)(self.h_over_d(depth_nm, bluntness_nm))
+        ratio = self.depth_over_length(self.h_over_d(depth_nm, bluntness_nm))
         return depth_nm / ratio
 
     def validity_warning(self, h_over_d: float) -> str | None:
         """A message when ``h_over_d`` lies outside the tip model's validity, else None."""
+        return None
+
+    def depth_limit_error(self, h_over_d: float) -> str | None:
+        """A message when no contact of this tip can exist at ``h_over_d`` (the solve is
+        refused with it, before any work), else None. E.g. a sphere pushed deeper than
+        its radius."""
         return None
 
     def label(self) -> str:

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Tip
+from ..validation import as_float, check_length_nm
+from .base import Tip, as_ratio
 from .pyramid import BERKOVICH_FACE_ANGLE_DEG, face_azimuth
 
 __all__ = ["BluntedBerkovich", "Paraboloid", "BERKOVICH_FACE_ANGLE_DEG"]
@@ -74,6 +75,8 @@ class BluntedBerkovich(Tip):
         return self.shape == "exact"
 
     def __post_init__(self):
+        object.__setattr__(self, "face_angle", as_float(self.face_angle, "face_angle"))
+        object.__setattr__(self, "orientation", as_float(self.orientation, "orientation"))
         if not (0.0 < self.face_angle < 90.0):
             raise ValueError(f"face_angle must be between 0 and 90 degrees, got {self.face_angle}")
         if self.shape not in _SHAPES:
@@ -156,8 +159,10 @@ class BluntedBerkovich(Tip):
         return (np.where(on_cap, cap_x, slope * np.cos(normal)),
                 np.where(on_cap, cap_y, slope * np.sin(normal)))
 
+    length_exponent = 0.5  # L = sqrt(2 h d)
+
     def depth_over_length(self, h_over_d):
-        return float(np.sqrt(h_over_d / 2.0))  # h / sqrt(2 h d)
+        return as_ratio(np.sqrt(np.asarray(h_over_d, dtype=float) / 2.0))  # h / sqrt(2 h d)
 
     def overlap_radius(self, h_over_d):
         edge = np.radians(self.orientation + 60.0)
@@ -207,8 +212,8 @@ class Paraboloid(Tip):
     name = "paraboloid"
 
     def __post_init__(self):
-        if self.radius_nm is not None and not (np.isfinite(self.radius_nm) and self.radius_nm > 0):
-            raise ValueError(f"radius_nm must be positive, got {self.radius_nm}")
+        object.__setattr__(self, "radius_nm",
+                           check_length_nm(self.radius_nm, "radius_nm", allow_none=True))
 
     def characteristic_length_nm(self, bluntness_nm):
         return self.radius_nm if self.radius_nm is not None else bluntness_nm
@@ -219,8 +224,10 @@ class Paraboloid(Tip):
     def gap_gradient(self, x0, y0, h_over_d):
         return 2.0 * x0, 2.0 * y0
 
+    length_exponent = 0.5  # L = sqrt(2 h d)
+
     def depth_over_length(self, h_over_d):
-        return float(np.sqrt(h_over_d / 2.0))
+        return as_ratio(np.sqrt(np.asarray(h_over_d, dtype=float) / 2.0))
 
     def overlap_radius(self, h_over_d):
         return 1.0

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import as_float
 from .base import Tip
 from .pyramid import SelfSimilarReport
 
@@ -40,6 +41,7 @@ class Cone(SelfSimilarReport, Tip):
     name = "cone"
 
     def __post_init__(self):
+        object.__setattr__(self, "half_angle_deg", as_float(self.half_angle_deg, "half_angle_deg"))
         if not (0.0 < self.half_angle_deg < 90.0):
             raise ValueError(
                 f"cone half-angle must be between 0 and 90 degrees, got {self.half_angle_deg}")

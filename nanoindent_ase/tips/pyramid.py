@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import as_float, as_int
 from .base import Tip
 
 __all__ = [
@@ -71,6 +72,7 @@ class SelfSimilarReport:
     """
 
     has_length_parameter = False
+    length_exponent: float | None = 1.0  # L = h tan(theta)
 
     def tan_length(self) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -93,11 +95,11 @@ class SelfSimilarReport:
         return float(np.pi ** 1.5 * P0 / np.sqrt(contact_area))
 
     def family_report(self, solution, *, other=None) -> dict:
-        from ..model.contact import solve  # the model layer sits above the tips
-
+        """The universal numbers from ``solution`` and ``other``, the same problem in the
+        other model (TD / without TD). Without ``other``, ``solution.counterpart()`` (the
+        model layer's solution object solves it; the tips never call the solver)."""
         if other is None:
-            other = solve(self, solution.h_over_d, solution.poisson,
-                          tangential=not solution.tangential, grid=solution.cells)
+            other = solution.counterpart()
         td, notd = (solution, other) if solution.tangential else (other, solution)
         gamma = td.P0 / notd.P0
         equal_area = gamma * np.sqrt(notd.contact_area / td.contact_area)
@@ -138,8 +140,9 @@ class Pyramid(SelfSimilarReport, Tip):
     name = "pyramid"
 
     def __post_init__(self):
-        if int(self.faces) != self.faces or self.faces < 3:
-            raise ValueError(f"a pyramid needs an integer number of faces >= 3, got {self.faces}")
+        object.__setattr__(self, "faces", as_int(self.faces, "faces", minimum=3))
+        object.__setattr__(self, "face_angle", as_float(self.face_angle, "face_angle"))
+        object.__setattr__(self, "orientation", as_float(self.orientation, "orientation"))
         if not (0.0 < self.face_angle < 90.0):
             raise ValueError(f"face_angle must be between 0 and 90 degrees, got {self.face_angle}")
 

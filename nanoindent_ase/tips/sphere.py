@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from .base import Tip
+from ..validation import check_length_nm
+from .base import Tip, as_ratio
 
 __all__ = ["Sphere", "segedin_sphere", "WALL_SLOPE"]
 
@@ -69,8 +70,8 @@ class Sphere(Tip):
     gap_depends_on_depth = True
 
     def __post_init__(self):
-        if self.radius_nm is not None and not (np.isfinite(self.radius_nm) and self.radius_nm > 0):
-            raise ValueError(f"radius_nm must be positive, got {self.radius_nm}")
+        object.__setattr__(self, "radius_nm",
+                           check_length_nm(self.radius_nm, "radius_nm", allow_none=True))
 
     def characteristic_length_nm(self, bluntness_nm):
         return self.radius_nm if self.radius_nm is not None else bluntness_nm
@@ -100,14 +101,24 @@ class Sphere(Tip):
         safe = np.where(r0 > 0, r0, 1.0)
         return radial * x0 / safe, radial * y0 / safe
 
+    length_exponent = 0.5  # L = sqrt(2 h d)
+
     def depth_over_length(self, h_over_d):
-        return float(np.sqrt(h_over_d / 2.0))
+        return as_ratio(np.sqrt(np.asarray(h_over_d, dtype=float) / 2.0))
 
     def overlap_radius(self, h_over_d):
         delta = float(h_over_d)
         if delta >= 1.0:
             return float(1.0 / np.sqrt(2.0 * delta))  # the equator
         return float(np.sqrt(1.0 - delta / 2.0))  # r^2 = 2 h R - h^2
+
+    def depth_limit_error(self, h_over_d):
+        if h_over_d >= 1.0:
+            return (
+                f"h/R = {h_over_d:.3g} >= 1: a sphere pushed deeper than its radius has no "
+                "contact a half-space model can describe (the tip is vertical at r = R); "
+                "use a deeper-reaching tip model or a smaller depth")
+        return None
 
     def validity_warning(self, h_over_d):
         # Hertz: a^2 ~ h R, so a/R ~ sqrt(h/R); the overlap is sqrt(2 h/R - (h/R)^2).

@@ -1,0 +1,77 @@
+"""Eq. 17 and its derivative, in one place: the load and the contact stiffness of a tip.
+
+``P = pi E* h L(h) P0(h/d)`` (``lambda = 1/(pi E*)``; ``L = sqrt(2 h d)`` for the blunted
+tips, ``h tan(theta)`` for self-similar ones, always ``tip.length_scale_nm``) and
+
+    S = dP/dh = pi E* ( d(h L)/dh P0 + h L dP0/d(h/d) d(h/d)/dh ).
+
+Units: depth and bluntness in nm, E* in GPa, load in mN, stiffness in mN/nm
+(1 nm^2 GPa = 1e-6 mN).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..tips import Tip
+from .p0 import P0Evaluation, P0Model
+
+__all__ = ["load_and_stiffness", "NM2_GPA_TO_MN"]
+
+#: nm^2 * GPa in mN.
+NM2_GPA_TO_MN = 1e-6
+
+
+def load_and_stiffness(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
+                       reduced_modulus_GPa: Any, p0: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(load_mN, stiffness_mN_per_nm)`` of eq. 17, broadcast over depth and modulus.
+
+    Parameters
+    ----------
+    tip : Tip
+    depth_nm : array_like
+        Depths (any shape; validated by the caller).
+    bluntness_nm : float or None
+        The tip's length parameter ``d`` (None for self-similar tips or tips that carry
+        their own radius).
+    reduced_modulus_GPa : float or array_like
+        ``E*``; broadcast against the depths (e.g. shape ``(n_crystals, 1)`` against
+        ``(n_depths,)`` gives ``(n_crystals, n_depths)``).
+    p0 : P0Model, P0Evaluation or (P0, dP0_dh_over_d)
+        A model (evaluated here at the depths' ``h/d``), an evaluation at those depths, or
+        the two arrays already evaluated (broadcastable to the result). A derivative of
+        None gives the stiffness by finite differences of the load along the last axis.
+
+    Returns
+    -------
+    load_mN, stiffness_mN_per_nm : ndarray
+    """
+    depth = np.asarray(depth_nm, dtype=float)
+    h_over_d = tip.h_over_d(depth, bluntness_nm)
+    if isinstance(p0, P0Model):
+        p0 = p0.evaluate(h_over_d.ravel())
+    if isinstance(p0, P0Evaluation):
+        P0 = np.reshape(p0.P0, depth.shape)
+        dP0 = None if p0.dP0_dh_over_d is None else np.reshape(p0.dP0_dh_over_d, depth.shape)
+    else:
+        P0, dP0 = p0
+        P0 = np.asarray(P0, dtype=float)
+    modulus = np.asarray(reduced_modulus_GPa, dtype=float)
+    length = depth / tip.depth_over_length(h_over_d)  # tip.length_scale_nm, h/d known
+    load = np.pi * modulus * depth * length * P0 * NM2_GPA_TO_MN
+    if dP0 is None:
+        return load, np.gradient(load, depth, axis=-1)
+    if tip.length_exponent is not None:
+        d_hl = (1.0 + tip.length_exponent) * length  # L ~ h^k: d(h L)/dh = (1 + k) L
+    else:
+        # d/dh [h L(h)] by central differences of the tip's (vectorised) length scale.
+        step = 1e-6 * depth
+        upper, lower = depth + step, depth - step
+        d_hl = (upper * tip.length_scale_nm(upper, bluntness_nm)
+                - lower * tip.length_scale_nm(lower, bluntness_nm)) / (2 * step)
+    # dP0/dh = dP0/d(h/d) (h/d)/h
+    dP0_dh = np.asarray(dP0, dtype=float) * (h_over_d / depth)
+    stiffness = np.pi * modulus * NM2_GPA_TO_MN * (d_hl * P0 + depth * length * dP0_dh)
+    return load, stiffness

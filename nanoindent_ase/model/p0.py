@@ -1,0 +1,327 @@
+"""One model of ``P0(h/d)``: the shipped table, the eq. 7 formula, the BEM, the paper's
+grid or a BEM spline, chosen in one place.
+
+``P0Model.create(tip, poisson, ...)`` picks the method (``"auto"``: the cheapest that
+meets ``tol`` over the requested range) and returns an object that evaluates ``P0`` and
+``dP0/d(h/d)`` at any array of depths, with its error estimate and the range of ``h/d``
+it covers. The load curve, the fits and screening all evaluate P0 through it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ..tips import Tip, as_tip
+from ..validation import as_bool, as_float, as_int, check_method, check_poisson, check_tol
+from .contact import ModelValidityWarning, solve, solve_sweep
+from .universal import coupling_strength, formula_for, table_for
+
+__all__ = ["P0Evaluation", "P0Model", "evaluate_P0", "P0_METHODS", "DEFAULT_SPLINE_H_OVER_D_MAX"]
+
+#: Every way of computing P0 (``auto`` resolves to one of the others).
+P0_METHODS = ("auto", "table", "formula", "bem", "paper", "spline")
+#: Largest h/d a BEM spline covers when ``h_over_d_max`` is not given (tungsten ~ 7).
+DEFAULT_SPLINE_H_OVER_D_MAX = 8.0
+
+
+@dataclass(frozen=True)
+class P0Evaluation:
+    """P0 at a set of depths, with the method that produced it and its error estimate."""
+
+    h_over_d: np.ndarray
+    P0: np.ndarray
+    method: str
+    error_estimate: float
+    dP0_dh_over_d: np.ndarray | None = None
+
+    def to_dict(self) -> dict:
+        out = {"h_over_d": np.asarray(self.h_over_d).tolist(),
+               "P0": np.asarray(self.P0).tolist(), "method": self.method,
+               "error_estimate": self.error_estimate, "dP0_dh_over_d": None}
+        if self.dP0_dh_over_d is not None:
+            out["dP0_dh_over_d"] = np.asarray(self.dP0_dh_over_d).tolist()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> P0Evaluation:
+        derivative = data.get("dP0_dh_over_d")
+        return cls(np.asarray(data["h_over_d"], dtype=float), np.asarray(data["P0"], dtype=float),
+                   str(data["method"]), float(data["error_estimate"]),
+                   None if derivative is None else np.asarray(derivative, dtype=float))
+
+
+def _table_h_max(table: Any, nu: float, tangential: bool) -> float:
+    """Largest h/d the table covers at ``nu``: its own ``h_over_d_max(nu, tangential)``
+    where it has one, else the q-range of a universal table (``q = eps sqrt(h/d)``)."""
+    own = getattr(table, "h_over_d_max", None)
+    if callable(own):
+        return float(own(nu, tangential))
+    eps = (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu))
+    if not tangential or eps == 0.0:
+        return float("inf")
+    return float((table.q[-1] / eps) ** 2)
+
+
+def _table_covers(table: Any, h_max: float | None, nu: float, tangential: bool) -> bool:
+    if h_max is None or not tangential:
+        return True
+    own = getattr(table, "h_over_d_max", None)
+    if callable(own):
+        return h_max <= float(own(nu, tangential))
+    return bool(coupling_strength(h_max, nu) <= table.q[-1])
+
+
+@dataclass(frozen=True)
+class P0Model:
+    """``P0(h/d)`` of one tip at one Poisson ratio, with or without TD, by one method.
+
+    Build it with :meth:`create`. ``model(h_over_d)`` gives P0, ``model.derivative``
+    ``dP0/d(h/d)``, ``model.evaluate`` both at once (one BEM run for ``bem``/``paper``).
+
+    Attributes
+    ----------
+    tip : Tip
+    poisson : float
+    tangential : bool
+    method : {"table", "formula", "bem", "paper", "spline"}
+    error_estimate : float
+        Relative error of an evaluated P0: the stored error of a table or formula, the
+        BEM error plus interpolation error of a spline, the requested ``tol`` for
+        ``bem`` (each :class:`P0Evaluation` carries the estimate actually reached) and
+        NaN for ``paper`` (known once evaluated).
+    h_over_d_range : tuple of float
+        ``(low, high)``: the depths the model covers (``high`` may be inf).
+    tol : float
+        The tolerance it was created for.
+    nodes_h_over_d, nodes_P0 : ndarray
+        The spline's BEM nodes (empty for the other methods).
+    """
+
+    tip: Tip
+    poisson: float
+    tangential: bool
+    method: str
+    error_estimate: float
+    h_over_d_range: tuple[float, float]
+    tol: float
+    nodes_h_over_d: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
+    nodes_P0: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
+    _source: Any = field(repr=False, compare=False, default=None)
+
+    @classmethod
+    def create(cls, tip: Any, poisson: Any, *, tangential: bool = True, method: str = "auto",
+               tol: float = 1e-4, h_over_d_max: float | None = None,
+               nodes: int = 13) -> P0Model:
+        """The model of ``tip`` at ``poisson`` by ``method``.
+
+        Parameters
+        ----------
+        tip : Tip or str
+            A tip or a tip name (``"berkovich-exact"``, ``"cone:70.3"``).
+        method : {"auto", "table", "formula", "bem", "paper", "spline"}
+            ``auto``: the shipped table where its stored error meets ``tol`` and it covers
+            ``h_over_d_max`` (when given), else the BEM.
+        h_over_d_max : float, optional
+            Deepest h/d the caller needs: decides ``auto``, and the range of a spline
+            (default :data:`DEFAULT_SPLINE_H_OVER_D_MAX`).
+        nodes : int
+            Spline nodes, uniform in ``sqrt(h/d)``.
+        """
+        tip = as_tip(tip)
+        nu = check_poisson(poisson)
+        tangential = as_bool(tangential, "tangential")
+        tol = check_tol(tol)
+        if method != "spline":
+            method = check_method(method)
+        h_max = None if h_over_d_max is None else as_float(h_over_d_max, "h_over_d_max")
+        if h_max is not None and h_max <= 0:
+            raise ValueError(f"h_over_d_max must be positive, got {h_over_d_max!r}")
+        table = table_for(tip)
+        if method == "auto":
+            method = "bem"
+            if table is not None and table.error_estimate <= tol \
+                    and _table_covers(table, h_max, nu, tangential):
+                method = "table"
+        if method in ("table", "formula"):
+            source = table if method == "table" else formula_for(tip)
+            if source is None:
+                raise ValueError(f"no {method} for tip {tip.label()}; use method='bem'")
+            high = _table_h_max(table, nu, tangential) if method == "table" else float("inf")
+            return cls(tip, nu, tangential, method, float(source.error_estimate), (0.0, high),
+                       tol, _source=source)
+        high = _depth_limit(tip)
+        if method == "spline":
+            return _spline_model(cls, tip, nu, tangential, tol, h_max, as_int(
+                nodes, "nodes", minimum=4, maximum=200), high)
+        error = tol if method == "bem" else float("nan")
+        return cls(tip, nu, tangential, method, error, (0.0, high), tol)
+
+    # -- evaluation -------------------------------------------------------------------
+
+    def _depths(self, h_over_d: Any) -> np.ndarray:
+        h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
+        low, high_h = (float(h.min()), float(h.max())) if h.size else (np.nan, np.nan)
+        if not (low > 0 and np.isfinite(high_h)):  # NaN fails both comparisons
+            raise ValueError("depths must be positive and finite")
+        message = self.tip.depth_limit_error(high_h)
+        if message:
+            raise ValueError(message)
+        high = self.h_over_d_range[1]
+        if self.method == "spline" and high_h > high * (1 + 1e-9):
+            raise ValueError(
+                f"h/d = {high_h:.3g} beyond the P0 spline of {self.tip.label()} "
+                f"(h/d <= {high:.3g}); create it with a larger h_over_d_max")
+        return h
+
+    def evaluate(self, h_over_d: Any, *, progress: bool = False) -> P0Evaluation:
+        """P0 and ``dP0/d(h/d)`` at ``h_over_d`` (1-D), with the error estimate reached."""
+        h = self._depths(h_over_d)
+        nu, tangential = self.poisson, self.tangential
+        if self.method in ("table", "formula"):
+            source = self._source
+            together = getattr(source, "value_and_derivative", None)
+            if callable(together):
+                # A table that gives dP0/d(h/d) with P0 in one pass (e.g. from its spline).
+                values, derivative = together(h, nu, tangential=tangential)
+                return P0Evaluation(h, np.asarray(values, dtype=float), self.method,
+                                    self.error_estimate, np.asarray(derivative, dtype=float))
+
+            def fn(x):
+                return source(x, nu, tangential=tangential)
+
+            # P0 and the central differences of its derivative (relative step 1e-5) in
+            # one call: one pass of the source's checks for the three sets of points.
+            step = 1e-5 * h
+            n = h.size
+            both = np.asarray(fn(np.concatenate([h, h + step, h - step])), dtype=float)
+            derivative = (both[n:2 * n] - both[2 * n:]) / (2 * step)
+            return P0Evaluation(h, both[:n], self.method, self.error_estimate, derivative)
+        if self.method == "spline":
+            values, derivative = self._source(h)
+            return P0Evaluation(h, values, "spline", self.error_estimate, derivative)
+        return _bem_evaluation(self.tip, h, nu, tangential, self.method, self.tol, progress)
+
+    def __call__(self, h_over_d: Any) -> np.ndarray:
+        """P0 at ``h_over_d``."""
+        return self.evaluate(h_over_d).P0
+
+    def derivative(self, h_over_d: Any) -> np.ndarray:
+        """``dP0/d(h/d)`` at ``h_over_d``."""
+        derivative = self.evaluate(h_over_d).dP0_dh_over_d
+        assert derivative is not None  # every method gives one
+        return derivative
+
+    def to_dict(self) -> dict:
+        return {
+            "tip": self.tip.label(), "poisson": self.poisson, "tangential": self.tangential,
+            "method": self.method, "error_estimate": self.error_estimate,
+            "h_over_d_range": list(self.h_over_d_range), "tol": self.tol,
+            "nodes_h_over_d": np.asarray(self.nodes_h_over_d).tolist(),
+            "nodes_P0": np.asarray(self.nodes_P0).tolist(),
+        }
+
+
+def _depth_limit(tip: Tip) -> float:
+    """Deepest h/d a tip admits (1 for a sphere, inf for the others)."""
+    return 1.0 if tip.depth_limit_error(1.0) else float("inf")
+
+
+def _depth_free(tip: Tip, nu: float, tangential: bool) -> bool:
+    """P0 is one number at every depth: no TD (or nu = 0.5, or a self-similar tip) and a
+    gap that does not change with depth."""
+    return (not tangential or nu == 0.5 or not tip.has_length_parameter) \
+        and not tip.gap_depends_on_depth
+
+
+def _bem_evaluation(tip: Tip, h: np.ndarray, nu: float, tangential: bool, method: str,
+                    tol: float, progress: bool) -> P0Evaluation:
+    grid = "paper" if method == "paper" else "auto"
+    if _depth_free(tip, nu, tangential):
+        single = solve(tip, float(h[0]), nu, tangential=tangential, grid=grid, tol=tol)
+        return P0Evaluation(h, np.full(h.shape, single.P0), method, single.error_estimate,
+                            np.zeros_like(h))
+    if method == "paper":
+        iterator: Any = h
+        if progress:
+            from tqdm.auto import tqdm
+
+            iterator = tqdm(h, desc="BEM load curve (paper grid)", unit="depth")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ModelValidityWarning)  # warned once by the caller
+            solutions = [solve(tip, float(x), nu, tangential=tangential, grid=grid, tol=tol)
+                         for x in iterator]
+        values = np.array([s.P0 for s in solutions])
+        error = max(s.error_estimate for s in solutions)
+    else:
+        sweep = solve_sweep(tip, h, nu, tangential=tangential, tol=tol)
+        values, error = sweep.P0, float(np.max(sweep.error_estimate))
+    if not tip.has_length_parameter:
+        derivative = np.zeros_like(values)  # self-similar: P0 does not change with depth
+    elif h.size > 2 and (np.all(np.diff(h) > 0) or np.all(np.diff(h) < 0)):
+        derivative = np.gradient(values, h, edge_order=2)
+    else:
+        # Too few depths for a gradient: central differences on the same grids, where the
+        # discretisation error is nearly the same at both ends and cancels.
+        step = 0.02 * h
+        ends = solve_sweep(tip, np.concatenate([h - step, h + step]), nu,
+                           tangential=tangential, tol=tol).P0
+        derivative = (ends[h.size:] - ends[:h.size]) / (2 * step)
+    return P0Evaluation(h, values, method, error, derivative)
+
+
+def _spline_model(cls, tip: Tip, nu: float, tangential: bool, tol: float,
+                  h_max: float | None, nodes: int, limit: float) -> P0Model:
+    """A cubic spline in ``sqrt(h/d)`` through BEM nodes solved in one sweep; its error is
+    the BEM estimate plus the spline's largest error at BEM points between the nodes."""
+    high = DEFAULT_SPLINE_H_OVER_D_MAX if h_max is None else h_max
+    high = min(high, 0.99 * limit) if np.isfinite(limit) else high
+    if _depth_free(tip, nu, tangential):
+        solution = solve(tip, high, nu, tangential=tangential, tol=tol)
+        value = float(solution.P0)
+
+        def constant(x):
+            return np.full(x.shape, value), np.zeros(x.shape)
+
+        return cls(tip, nu, tangential, "spline", float(solution.error_estimate), (0.0, high),
+                   tol, np.array([high]), np.array([value]), constant)
+    t_nodes = np.linspace(0.0, np.sqrt(high), nodes)
+    t_nodes[0] = 1e-3 * t_nodes[1]  # h/d -> 0: the sweep needs a positive depth
+    t_mid = 0.5 * (t_nodes[1:] + t_nodes[:-1])[1::3]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelValidityWarning)
+        sweep = solve_sweep(tip, np.concatenate([t_nodes, t_mid]) ** 2, nu,
+                            tangential=tangential, tol=tol)
+    P0 = sweep.P0[:nodes]
+    spline = CubicSpline(t_nodes, P0)
+    slope = spline.derivative()
+    mid = sweep.P0[nodes:]
+    interpolation = float(np.max(np.abs(spline(t_mid) - mid) / mid)) if mid.size else 0.0
+    error = float(np.max(sweep.error_estimate)) + interpolation
+
+    def evaluate(x):
+        t = np.sqrt(x)
+        return spline(t), slope(t) / (2.0 * t)
+
+    x_nodes = t_nodes ** 2
+    for array in (x_nodes, P0):
+        array.setflags(write=False)
+    return cls(tip, nu, tangential, "spline", error, (0.0, high), tol, x_nodes, P0, evaluate)
+
+
+def evaluate_P0(tip: Tip, h_over_d, poisson, *, tangential=True, method="auto", tol=1e-4,
+                progress=False) -> P0Evaluation:
+    """P0 at each ``h_over_d`` by the cheapest method that meets ``tol`` (``method="auto"``).
+
+    A thin wrapper: ``P0Model.create(..., h_over_d_max=max(h_over_d)).evaluate(h_over_d)``.
+    """
+    h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
+    if np.any(~np.isfinite(h)) or np.any(h <= 0):
+        raise ValueError("depths must be positive and finite")
+    model = P0Model.create(tip, poisson, tangential=tangential, method=method, tol=tol,
+                           h_over_d_max=float(h.max()))
+    return model.evaluate(h, progress=progress)

@@ -1,0 +1,185 @@
+"""The one P0 model and eq. 17: methods, ranges, derivatives, broadcasting, analytic loads."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from nanoindent_ase.model import P0Model, evaluate_P0, load_and_stiffness, load_curve_from_modulus
+from nanoindent_ase.tips import BluntedBerkovich, Cone, Paraboloid, Pyramid, Sphere
+from nanoindent_ase.tips.cone import SNEDDON_P0
+
+HERTZ_P0 = 2 * np.sqrt(2) / (3 * np.pi)  # 0.30011
+
+
+@pytest.fixture(autouse=True)
+def _quiet_validity():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        yield
+
+
+def test_auto_takes_the_table_within_its_range_and_the_bem_beyond():
+    tip = BluntedBerkovich()
+    table = P0Model.create(tip, 0.3, h_over_d_max=1.0)
+    assert table.method == "table" and table.error_estimate < 1e-4
+    low, high = table.h_over_d_range
+    assert low == 0.0 and high > 1.0
+    # q = eps sqrt(h/d) <= 0.75: at nu = 0.3 eps = 2/7, so h/d <= (0.75 * 3.5)^2 = 6.89
+    assert high == pytest.approx((0.75 / (0.4 / 1.4)) ** 2)
+    beyond = P0Model.create(tip, 0.3, h_over_d_max=10.0)
+    assert beyond.method == "bem"
+    tight = P0Model.create(tip, 0.3, tol=1e-6)
+    assert tight.method == "bem"  # the table's stored error does not meet 1e-6
+    assert P0Model.create(Cone(70.3), 0.3).method == "bem"  # no table for a cone
+
+
+def test_table_model_is_the_table_with_a_central_difference_derivative():
+    tip = BluntedBerkovich()
+    model = P0Model.create(tip, 0.2, method="table")
+    h = np.array([0.1, 0.5, 1.0])
+    ev = model.evaluate(h)
+    assert np.array_equal(model(h), ev.P0)
+    # The paper's Table-1 form near h/d = 0.1...1: P0 rises with depth, slope ~ b chi h^(chi-1)
+    assert np.all(np.diff(ev.P0) > 0) and np.all(ev.dP0_dh_over_d > 0)
+    step = 1e-4 * h
+    numeric = (model(h + step) - model(h - step)) / (2 * step)
+    np.testing.assert_allclose(model.derivative(h), numeric, rtol=1e-5)
+
+
+def test_without_td_the_table_is_one_number():
+    model = P0Model.create(BluntedBerkovich(), 0.2, tangential=False)
+    assert model.method == "table" and model.h_over_d_range[1] == np.inf
+    values = model(np.array([0.1, 2.0, 30.0]))
+    assert np.ptp(values) == 0.0
+    assert values[0] == pytest.approx(1.2879, rel=5e-4)  # converged P0 at nu = 0.5 (README)
+
+
+@pytest.mark.slow
+def test_bem_model_matches_the_table():
+    tip = BluntedBerkovich()
+    h = np.array([0.3, 0.6, 0.9])
+    bem = P0Model.create(tip, 0.25, method="bem", tol=1e-4).evaluate(h)
+    table = P0Model.create(tip, 0.25, method="table").evaluate(h)
+    assert bem.method == "bem" and bem.error_estimate <= 1e-4
+    np.testing.assert_allclose(bem.P0, table.P0, rtol=2e-4)
+    # np.gradient over three coarse depths: the slope's sign and size only
+    np.testing.assert_allclose(bem.dP0_dh_over_d, table.dP0_dh_over_d, rtol=0.1)
+
+
+@pytest.mark.slow
+def test_spline_model_against_the_table_and_its_range():
+    tip = Paraboloid()
+    spline = P0Model.create(tip, 0.0, method="spline", tol=1e-4, h_over_d_max=1.0, nodes=7)
+    assert spline.method == "spline" and spline.h_over_d_range == (0.0, 1.0)
+    assert spline.nodes_h_over_d.size == 7 and spline.error_estimate < 2e-3
+    h = np.array([0.05, 0.4, 0.8])
+    table = P0Model.create(tip, 0.0, method="table")
+    np.testing.assert_allclose(spline(h), table(h), rtol=spline.error_estimate + 1e-4)
+    with pytest.raises(ValueError, match="beyond the P0 spline"):
+        spline(np.array([1.5]))
+    data = spline.to_dict()
+    assert data["method"] == "spline" and len(data["nodes_P0"]) == 7
+
+
+def test_self_similar_and_depth_free_models_are_constant():
+    cone = P0Model.create("cone:70.3", 0.5, method="bem")
+    ev = cone.evaluate(np.array([0.5, 1.0, 2.0]))
+    np.testing.assert_allclose(ev.P0, SNEDDON_P0, rtol=1e-3)  # nu = 0.5: no TD, Sneddon
+    assert np.all(ev.dP0_dh_over_d == 0)
+
+
+def test_bad_arguments_are_refused_with_their_name():
+    tip = BluntedBerkovich()
+    with pytest.raises(ValueError, match="tol"):
+        P0Model.create(tip, 0.3, tol="1e-3")
+    with pytest.raises(ValueError, match="method"):
+        P0Model.create(tip, 0.3, method="fast")
+    with pytest.raises(ValueError, match="poisson"):
+        P0Model.create(tip, 0.7)
+    with pytest.raises(ValueError, match="no table"):
+        P0Model.create(Cone(), 0.3, method="table")
+    with pytest.raises(ValueError, match="beyond the table"):
+        P0Model.create(tip, 0.0, method="table")(np.array([10.0]))
+    with pytest.raises(ValueError, match="positive"):
+        evaluate_P0(tip, [0.5, -1.0], 0.3)
+
+
+def test_eq17_is_hertz_for_the_paraboloid_without_td():
+    depth, radius, modulus = np.array([1.0, 4.0, 9.0]), 100.0, 50.0
+    load, stiffness = load_and_stiffness(Paraboloid(), depth, radius, modulus,
+                                         (np.full(3, HERTZ_P0), np.zeros(3)))
+    hertz = 4.0 / 3.0 * modulus * np.sqrt(radius) * depth ** 1.5 * 1e-6  # mN
+    np.testing.assert_allclose(load, hertz, rtol=1e-12)
+    np.testing.assert_allclose(stiffness, 2.0 * modulus * np.sqrt(radius * depth) * 1e-6,
+                               rtol=1e-9)
+
+
+def test_eq17_is_sneddon_for_the_cone():
+    cone, depth, modulus = Cone(70.3), np.array([5.0, 10.0, 20.0]), 80.0
+    load, stiffness = load_and_stiffness(cone, depth, None, modulus,
+                                         (np.full(3, SNEDDON_P0), np.zeros(3)))
+    sneddon = 2.0 / np.pi * modulus * np.tan(np.radians(70.3)) * depth ** 2 * 1e-6
+    np.testing.assert_allclose(load, sneddon, rtol=1e-12)
+    np.testing.assert_allclose(stiffness, 2.0 * load / depth, rtol=1e-9)
+
+
+def test_load_and_stiffness_broadcasts_over_moduli_and_takes_a_model():
+    tip = BluntedBerkovich()
+    depth = np.linspace(1.0, 25.0, 7)
+    moduli = np.array([[50.0], [100.0], [200.0]])
+    model = P0Model.create(tip, 0.2, h_over_d_max=1.0)
+    load, stiffness = load_and_stiffness(tip, depth, 31.7, moduli, model)
+    assert load.shape == stiffness.shape == (3, 7)
+    np.testing.assert_allclose(load[2], 4.0 * load[0], rtol=1e-14)
+    single = load_curve_from_modulus(100.0, 0.2, bluntness_nm=31.7, depth_nm=depth)
+    np.testing.assert_allclose(load[1], single.load_mN, rtol=1e-14)
+    np.testing.assert_allclose(stiffness[1], single.stiffness_mN_per_nm, rtol=1e-14)
+    # The stiffness is the derivative of the load.
+    fine = np.linspace(20.0, 20.002, 3)
+    f_load, f_stiff = load_and_stiffness(tip, fine, 31.7, 100.0, model)
+    assert f_stiff[1] == pytest.approx((f_load[2] - f_load[0]) / 0.002, rel=1e-6)
+
+
+def _old_load_curve(tip, modulus, nu, bluntness, depth):
+    """The path before the model layer was merged: per-depth np.vectorize for L."""
+    def length(x):
+        return x / np.vectorize(tip.depth_over_length)(tip.h_over_d(x, bluntness))
+
+    ev = evaluate_P0(tip, tip.h_over_d(depth, bluntness), nu)
+    L = length(depth)
+    load = np.pi * modulus * depth * L * ev.P0 * 1e-6
+    eps = 1e-6 * depth
+    d_hl = ((depth + eps) * length(depth + eps) - (depth - eps) * length(depth - eps)) / (2 * eps)
+    stiffness = np.pi * modulus * 1e-6 * (
+        d_hl * ev.P0 + depth * L * ev.dP0_dh_over_d * tip.h_over_d(depth, bluntness) / depth)
+    return load, stiffness
+
+
+@pytest.mark.parametrize("tip", [BluntedBerkovich(), Paraboloid()])
+def test_load_curve_equals_the_old_path(tip):
+    depth = np.linspace(0.5, 30.0, 40)
+    curve = load_curve_from_modulus(114.0, 0.2, bluntness_nm=31.7, depth_nm=depth, tip=tip,
+                                    method="table")
+    load, stiffness = _old_load_curve(tip, 114.0, 0.2, 31.7, depth)
+    np.testing.assert_array_equal(curve.load_mN, load)
+    np.testing.assert_allclose(curve.stiffness_mN_per_nm, stiffness, rtol=1e-9)
+
+
+@pytest.mark.parametrize("tip", [BluntedBerkovich(), BluntedBerkovich(shape="exact"),
+                                 Paraboloid(), Sphere(), Cone(60.0), Pyramid.vickers()])
+def test_length_scale_is_vectorised_and_equals_the_scalar_form(tip):
+    depth = np.array([[1.0, 2.0], [5.0, 40.0]])
+    lengths = tip.length_scale_nm(depth, 100.0)
+    assert lengths.shape == depth.shape
+    scalar = [d / tip.depth_over_length(float(tip.h_over_d(d, 100.0))) for d in depth.ravel()]
+    np.testing.assert_allclose(lengths.ravel(), scalar, rtol=1e-15)
+    k = tip.length_exponent
+    np.testing.assert_allclose(lengths[1, 1] / lengths[0, 0], 40.0 ** k, rtol=1e-12)
+
+
+def test_tip_names_accepted_by_the_load_curve():
+    curve = load_curve_from_modulus(100.0, 0.5, bluntness_nm=None, depth_nm=20.0,
+                                    tip="cone:70.3", n_points=3, method="bem", tol=1e-3)
+    assert curve.tip == "cone:70.3"
+    np.testing.assert_allclose(curve.P0, SNEDDON_P0, rtol=2e-3)
