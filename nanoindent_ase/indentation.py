@@ -9,16 +9,16 @@ isotropic, and only the leading normal term is corrected for anisotropy.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
+from typing import Any
 
-import numpy as np
-
-from .materials import ElasticConstants, Indenter, get_material
-from .model.contact import ModelValidityWarning
+from .materials import Indenter, plane_strain_modulus, resolve_material
+from .model import ModelValidityWarning
 from .model.curves import LoadCurve, load_curve_from_modulus
 from .tips import BluntedBerkovich, Tip
+from .validation import check_length_nm, check_lengths_nm, check_vector3
 
 __all__ = ["resolve_material", "resolve_indenter", "SampleModuli", "sample_moduli", "load_curve"]
 
@@ -26,38 +26,16 @@ __all__ = ["resolve_material", "resolve_indenter", "SampleModuli", "sample_modul
 RIGID_TIP_RATIO = 0.25
 
 
-def resolve_material(material) -> ElasticConstants:
-    """Elastic constants from a name, ElasticConstants, pymatgen ElasticTensor, MP document
-    (dict or JSON path) or ASE Atoms."""
-    if isinstance(material, ElasticConstants):
-        return material
-    if isinstance(material, str) and not material.lower().endswith(".json"):
-        return get_material(material)
-    if isinstance(material, (str, Path)):
-        return ElasticConstants.from_mp_doc(material)
-    if isinstance(material, dict):
-        return ElasticConstants.from_mp_doc(material)
-    cls = type(material).__name__
-    if cls == "ElasticTensor":
-        return ElasticConstants.from_pymatgen(material)
-    if cls == "Atoms":
-        return ElasticConstants.from_atoms(material)
-    if cls == "Structure":
-        formula = material.composition.reduced_formula
-        return get_material(formula)
-    raise ValueError(
-        f"cannot read elastic constants from {cls}; give a material name, ElasticConstants, "
-        "pymatgen ElasticTensor or Structure, Materials Project document, or ASE Atoms"
-    )
-
-
-def resolve_indenter(indenter) -> Indenter:
+def resolve_indenter(indenter: Any) -> Indenter:
+    """An :class:`Indenter` from None (diamond), an Indenter, a preset name or its dict."""
     if indenter is None:
         return Indenter.diamond()
     if isinstance(indenter, Indenter):
         return indenter
     if isinstance(indenter, str):
         return Indenter.from_name(indenter)
+    if isinstance(indenter, dict):
+        return Indenter.from_dict(indenter)
     raise ValueError(f"indenter must be an Indenter or a preset name, got {indenter!r}")
 
 
@@ -79,6 +57,7 @@ class SampleModuli:
     indenter: str
 
     def to_dict(self) -> dict:
+        """Plain JSON types."""
         return {
             "name": self.name, "E_GPa": self.E_GPa, "poisson": self.poisson,
             "indentation_modulus_GPa": self.indentation_modulus_GPa,
@@ -88,19 +67,33 @@ class SampleModuli:
         }
 
 
-def sample_moduli(material, *, indenter=None, surface_normal=None) -> SampleModuli:
-    """VRH E and nu, the indentation modulus and the reduced modulus of a sample."""
+    @classmethod
+    def from_dict(cls, data: dict) -> "SampleModuli":
+        """Inverse of :meth:`to_dict`."""
+        normal = data.get("surface_normal")
+        return cls(data.get("name"), float(data["E_GPa"]), float(data["poisson"]),
+                   float(data["indentation_modulus_GPa"]), float(data["reduced_modulus_GPa"]),
+                   None if normal is None else tuple(float(c) for c in normal),
+                   data.get("zener_ratio"), data["indenter"])
+
+
+def sample_moduli(material: Any, *, indenter: Any = None,
+                  surface_normal: Any = None) -> SampleModuli:
+    """VRH E and nu, the indentation modulus and the reduced modulus of a sample.
+
+    ``material``: anything :func:`resolve_material` takes. ``surface_normal``: the
+    Vlassak-Nix indentation modulus of that surface; None uses the isotropic VRH
+    ``E/(1 - nu^2)``.
+    """
     constants = resolve_material(material)
     tip = resolve_indenter(indenter)
-    E = constants.youngs_modulus_vrh
-    nu = constants.poisson_vrh
+    bounds = constants.vrh
+    E, nu = float(bounds.youngs), float(bounds.poisson)
     if surface_normal is None:
-        M = E / (1.0 - nu * nu)
+        M = plane_strain_modulus(E, nu)
         normal = None
     else:
-        normal = tuple(float(c) for c in np.asarray(surface_normal, dtype=float).ravel())
-        if len(normal) != 3 or not np.any(normal):
-            raise ValueError(f"surface_normal must be a non-zero 3-vector, got {surface_normal!r}")
+        normal = tuple(float(c) for c in check_vector3(surface_normal, "surface_normal"))
         M = constants.indentation_modulus(normal)
     reduced = tip.reduced_modulus_from_plane_strain(M)
     return SampleModuli(constants.name, float(E), float(nu), float(M), float(reduced), normal,
@@ -108,17 +101,17 @@ def sample_moduli(material, *, indenter=None, surface_normal=None) -> SampleModu
 
 
 def load_curve(
-    material,
+    material: Any,
     *,
     bluntness_nm: float | None,
-    depth_nm,
-    indenter=None,
+    depth_nm: Any,
+    indenter: Any = None,
     tangential: bool = True,
     method: str = "auto",
     tip: Tip | None = None,
     tol: float = 1e-4,
     n_points: int = 50,
-    surface_normal=None,
+    surface_normal: Any = None,
     progress: bool = False,
 ) -> LoadCurve:
     """Elastic loading curve of a crystal under a blunted Berkovich (or other) tip.
@@ -150,7 +143,7 @@ def load_curve(
     _reject_unit_confusion(bluntness_nm, depth_nm)
     moduli = sample_moduli(material, indenter=indenter, surface_normal=surface_normal)
     tip_obj = resolve_indenter(indenter)
-    if np.isfinite(tip_obj.E_GPa) and moduli.E_GPa / tip_obj.E_GPa > RIGID_TIP_RATIO:
+    if math.isfinite(tip_obj.E_GPa) and moduli.E_GPa / tip_obj.E_GPa > RIGID_TIP_RATIO:
         warnings.warn(
             f"E_s/E_i = {moduli.E_GPa / tip_obj.E_GPa:.2f} is not small: the model neglects "
             "the indenter's own tangential displacements", ModelValidityWarning, stacklevel=2)
@@ -162,14 +155,7 @@ def load_curve(
     )
 
 
-def _reject_unit_confusion(bluntness_nm, depth_nm):
-    """Catch lengths given in metres or micrometres where nm are expected."""
-    for name, value in (("bluntness_nm", bluntness_nm), ("depth_nm", depth_nm)):
-        if value is None:
-            continue
-        arr = np.asarray(value, dtype=float)
-        if arr.size and np.nanmax(np.abs(arr)) < 1e-3:
-            raise ValueError(
-                f"{name} = {np.nanmax(arr):g} looks like metres; give lengths in nm "
-                "(e.g. depth_nm=30 for 30 nm)"
-            )
+def _reject_unit_confusion(bluntness_nm: Any, depth_nm: Any) -> None:
+    """Catch lengths given in metres where nm are expected, and strings for numbers."""
+    check_length_nm(bluntness_nm, "bluntness_nm", allow_none=True)
+    check_lengths_nm(depth_nm, "depth_nm", allow_zero=True)

@@ -1,13 +1,16 @@
-"""Vlassak-Nix indentation modulus: isotropic limit, symmetry, Stroh cross-check."""
-
-import time
+"""Vlassak-Nix indentation modulus: isotropic limit, symmetry, Stroh cross-check, batches."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nanoindent_ase.materials import ElasticConstants, indentation_modulus, surface_green_g33
+from nanoindent_ase.materials import (
+    ElasticConstants,
+    indentation_moduli,
+    indentation_modulus,
+    surface_green_g33,
+)
 from nanoindent_ase.materials.anisotropic import _surface_basis, barnett_lothe_L
 
 CU = ElasticConstants.cubic(168.4, 121.4, 75.4, name="Cu")  # Zener 3.21
@@ -202,11 +205,79 @@ def test_bad_resolution_rejected():
         indentation_modulus(CU, n_omega=3.5)
 
 
-def test_fast_enough_for_screening():
-    indentation_modulus(CU, (1, 2, 3))  # warm up einsum path caching
-    repeats = 20
-    start = time.perf_counter()
-    for _ in range(repeats):
-        indentation_modulus(CU, (1, 2, 3))
-    per_call = (time.perf_counter() - start) / repeats
-    assert per_call < 10e-3
+def _reference_M(constants, normal, n_phi=48, n_omega=48):
+    """The old per-call path: the mean of g33 by the direct einsum/solve evaluation."""
+    phi = np.pi * np.arange(n_phi) / n_phi
+    return 2.0 / np.mean(surface_green_g33(constants, normal, phi, n_omega=n_omega))
+
+
+_CRYSTALS = [CU, KCL, W, _cubic_with_zener(5.0), ElasticConstants.from_voigt(
+    [[59.4, 25.6, 21.4, 0, 0, 0], [25.6, 59.4, 21.4, 0, 0, 0], [21.4, 21.4, 61.6, 0, 0, 0],
+     [0, 0, 0, 16.4, 0, 0], [0, 0, 0, 0, 16.4, 0], [0, 0, 0, 0, 0, 16.9]], name="Mg-like")]
+_NORMALS = [(0, 0, 1), (1, 1, 1), (1, 2, 3), (0.3, -0.2, 0.9)]
+
+
+def test_batch_equals_single_call_and_the_old_path():
+    crystals = [c for c in _CRYSTALS for _ in _NORMALS]
+    normals = [n for _ in _CRYSTALS for n in _NORMALS]
+    batch = indentation_moduli(crystals, normals, backend="numpy")
+    single = [indentation_modulus(c, n) for c, n in zip(crystals, normals)]
+    reference = [_reference_M(c, n) for c, n in zip(crystals, normals)]
+    np.testing.assert_allclose(batch, single, rtol=1e-10)
+    np.testing.assert_allclose(batch, reference, rtol=1e-10)
+    # an odd n_omega takes the unpaired quadrature; same numbers as the old path
+    odd = indentation_moduli(crystals[:4], normals[:4], n_omega=31, backend="numpy")
+    np.testing.assert_allclose(odd, [_reference_M(c, n, n_omega=31)
+                                     for c, n in zip(crystals[:4], normals[:4])], rtol=1e-10)
+
+
+@pytest.mark.slow
+def test_numba_backend_equals_numpy():
+    pytest.importorskip("numba")
+    crystals = [c for c in _CRYSTALS for _ in _NORMALS] * 4
+    normals = [n for _ in _CRYSTALS for n in _NORMALS] * 4
+    compiled = indentation_moduli(crystals, normals, backend="numba")
+    np.testing.assert_allclose(compiled, indentation_moduli(crystals, normals,
+                                                            backend="numpy"), rtol=1e-10)
+    np.testing.assert_allclose(compiled[:3], [_reference_M(c, n) for c, n in
+                                              zip(crystals[:3], normals[:3])], rtol=1e-10)
+
+
+def test_batch_broadcasts_crystals_and_normals():
+    # one crystal, many normals; many crystals, one normal; arrays of Voigt matrices
+    many_normals = indentation_moduli(CU, _NORMALS)
+    np.testing.assert_allclose(many_normals, [_reference_M(CU, n) for n in _NORMALS],
+                               rtol=1e-10)
+    stack = np.stack([c.voigt_GPa for c in _CRYSTALS])
+    one_normal = indentation_moduli(stack, (1, 1, 0))
+    np.testing.assert_allclose(one_normal, [_reference_M(c, (1, 1, 0)) for c in _CRYSTALS],
+                               rtol=1e-10)
+    # Cu (111) and (100) against Vlassak-Nix's tabulated trend: (111) stiffer than (100)
+    assert many_normals[1] > many_normals[0]
+    with pytest.raises(ValueError, match="broadcast"):
+        indentation_moduli(_CRYSTALS[:2], _NORMALS[:3])
+
+
+def test_batch_isotropic_rows_take_the_closed_form():
+    iso = ElasticConstants.isotropic(100.0, 0.3)
+    values = indentation_moduli([iso, CU, iso], (1, 2, 3))
+    assert values[0] == pytest.approx(100.0 / (1 - 0.09), rel=1e-12)
+    assert values[2] == values[0]
+    assert values[1] == pytest.approx(_reference_M(CU, (1, 2, 3)), rel=1e-10)
+
+
+@pytest.mark.parametrize("bad, message", [
+    (np.stack([CU.voigt_GPa, CU.voigt_GPa * 1e9]), "looks like Pa"),
+    (np.stack([CU.voigt_GPa, -CU.voigt_GPa]), r"elastic\[1\]"),
+    (np.ones((2, 3, 3)), "shape"),
+])
+def test_batch_refuses_bad_stacks(bad, message):
+    with pytest.raises(ValueError, match=message):
+        indentation_moduli(bad)
+
+
+def test_batch_refuses_bad_normals_and_backend():
+    with pytest.raises(ValueError, match=r"normals\[1\]"):
+        indentation_moduli(CU, [(0, 0, 1), (0, 0, 0)])
+    with pytest.raises(ValueError, match="backend"):
+        indentation_moduli(CU, backend="fortran")

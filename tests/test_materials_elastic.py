@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from nanoindent_ase.materials import ElasticConstants
@@ -48,7 +48,7 @@ def test_negative_modulus_rejected():
 
 @pytest.mark.parametrize("nu", [0.5, 0.7, -1.0, -1.5, float("nan")])
 def test_isotropic_rejects_bad_poisson(nu):
-    with pytest.raises(ValueError, match="poisson ratio must be in"):
+    with pytest.raises(ValueError, match="poisson ratio must be"):
         ElasticConstants.isotropic(100.0, nu)
 
 
@@ -103,6 +103,8 @@ def test_copper_known_values(copper):
 @settings(max_examples=40, deadline=None)
 @given(E=st.floats(1.0, 2000.0), nu=st.floats(-0.95, 0.49))
 def test_isotropic_round_trip_through_vrh(E, nu):
+    # C11 = lambda + 2 mu above 2000 GPa is refused as "looks like Pa" (no solid has it)
+    assume(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) < 1999.0)
     constants = ElasticConstants.isotropic(E, nu)
     assert constants.youngs_modulus_vrh == pytest.approx(E, rel=1e-9)
     assert constants.poisson_vrh == pytest.approx(nu, rel=1e-9, abs=1e-9)
@@ -232,15 +234,21 @@ def test_from_atoms_emt_matches_explicit_strains():
     assert constants.name == "Cu" and "EMT" in constants.source
 
 
-def test_from_atoms_without_calculator_uses_database():
+def test_from_atoms_without_calculator_refuses_rather_than_looking_up():
+    """No silent database fallback (issue 14): the resolver looks up, and says so."""
     from ase.build import bulk
 
+    from nanoindent_ase.materials import LOOKUP_NOTE, resolve_material
+
     salt = bulk("NaCl", "rocksalt", a=5.64)
-    constants = ElasticConstants.from_atoms(salt)
+    with pytest.raises(ValueError, match="needs a calculator with stress.*resolve_material"):
+        ElasticConstants.from_atoms(salt)
+    constants = resolve_material(salt)
     assert constants.name == "NaCl"
     assert constants.voigt_GPa[0, 0] == pytest.approx(49.1)
+    assert constants.source.startswith(LOOKUP_NOTE + " NaCl")
     with pytest.raises(KeyError, match="not in the materials database"):
-        ElasticConstants.from_atoms(bulk("Xe", "fcc", a=6.2))
+        resolve_material(bulk("Xe", "fcc", a=6.2))
     with pytest.raises(ValueError, match="strain"):
         ElasticConstants.from_atoms(salt, strain=-1.0)
 

@@ -1,10 +1,11 @@
 """Indenter presets and reduced modulus."""
 
 import dataclasses
+import json
 import math
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from nanoindent_ase.materials import ElasticConstants, Indenter, reduced_modulus
@@ -41,8 +42,10 @@ def test_paper_kcl_against_diamond_is_close_to_plane_strain_modulus():
 
 
 @settings(max_examples=50, deadline=None)
-@given(E=st.floats(0.5, 3000.0), nu=st.floats(-0.99, 0.5))
+@given(E=st.floats(0.5, 2000.0), nu=st.floats(-0.99, 0.5))
 def test_plane_strain_form_agrees_with_isotropic_form(E, nu):
+    # moduli above 2000 GPa are refused as "looks like Pa" (issue 17)
+    assume(E / (1 - nu**2) <= 2000.0)
     tip = Indenter.paper()
     M = E / (1 - nu**2)
     assert tip.reduced_modulus_from_plane_strain(M) == pytest.approx(
@@ -62,15 +65,15 @@ def test_anisotropic_sample_uses_indentation_modulus():
 
 @pytest.mark.parametrize("nu", [0.7, -1.0, 0.51, float("nan")])
 def test_bad_poisson_rejected(nu):
-    with pytest.raises(ValueError, match=r"poisson ratio must be in \(-1, 0.5\]"):
+    with pytest.raises(ValueError, match=r"indenter poisson must be (in \(-1, 0.5\]|finite)"):
         Indenter("tip", 1000.0, nu)
-    with pytest.raises(ValueError, match="poisson ratio must be in"):
+    with pytest.raises(ValueError, match="sample poisson must be"):
         reduced_modulus(100.0, nu)
 
 
 @pytest.mark.parametrize("E", [0.0, -5.0, float("nan")])
 def test_bad_modulus_rejected(E):
-    with pytest.raises(ValueError, match="must be > 0 GPa"):
+    with pytest.raises(ValueError, match="indenter modulus E_GPa must be a (positive|finite)"):
         Indenter("tip", E, 0.1)
     with pytest.raises(ValueError, match="sample modulus"):
         reduced_modulus(E, 0.3)
@@ -96,3 +99,21 @@ def test_from_name():
     assert set(Indenter.choices()) == {"diamond", "paper", "rigid", "sapphire"}
     with pytest.raises(ValueError, match="unknown indenter 'ruby'; choose one of: diamond"):
         Indenter.from_name("ruby")
+
+
+def test_indenter_in_pa_and_strings_refused():
+    """Issue 17: Indenter("x", 1.141e12, 0.07) is a modulus in Pa; strings are not numbers."""
+    with pytest.raises(ValueError, match="looks like Pa"):
+        Indenter("x", 1.141e12, 0.07)
+    with pytest.raises(ValueError, match="indenter modulus E_GPa must be a number"):
+        Indenter("x", "1141", 0.07)
+    with pytest.raises(ValueError, match="indenter poisson must be a number"):
+        Indenter("x", 1141.0, "0.07")
+    with pytest.raises(ValueError, match="looks like Pa"):
+        reduced_modulus(1.1e11, 0.3)
+
+
+def test_indenter_dict_round_trip():
+    for tip in (Indenter.diamond(), Indenter.rigid(), Indenter("steel", 200.0, 0.3)):
+        data = tip.to_dict()
+        assert Indenter.from_dict(json.loads(json.dumps(data, allow_nan=False))) == tip

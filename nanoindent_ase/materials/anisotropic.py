@@ -41,6 +41,13 @@ The integrand is smooth and pi-periodic, as is g_33(phi), so the trapezoid
 rule on equispaced nodes converges exponentially in both angles. For an
 isotropic solid L.n = mu/(1-nu) n, recovering g_33 = 2(1-nu^2)/E.
 
+Batches
+-------
+:func:`indentation_moduli` (module :mod:`.anisotropic_batch`) evaluates many crystals
+and/or normals in one vectorised (or numba-compiled) call; :func:`indentation_modulus`
+is the batch of one, on the same nodes. :func:`surface_green_g33` keeps the direct
+einsum/solve evaluation, the reference the tests compare the batch with.
+
 References
 ----------
 [1] J. J. Vlassak and W. D. Nix, Phil. Mag. A 67, 1045 (1993).
@@ -55,48 +62,20 @@ from typing import Any
 
 import numpy as np
 
+from ..validation import as_int
+from .anisotropic_batch import (
+    DEFAULT_N_OMEGA,
+    DEFAULT_N_PHI,
+    _as_elastic_constants,
+    _surface_basis,
+    _unit_normal,
+    indentation_moduli,
+)
 from .elastic import ElasticConstants
 
-__all__ = ["indentation_modulus", "surface_green_g33", "barnett_lothe_L"]
+__all__ = ["indentation_modulus", "indentation_moduli", "surface_green_g33",
+           "barnett_lothe_L"]
 
-DEFAULT_N_PHI = 48
-DEFAULT_N_OMEGA = 48
-
-# Exactly isotropic input takes the closed form E/(1-nu^2).
-_ISOTROPY_RTOL = 1e-12
-
-
-def _as_elastic_constants(elastic: Any) -> ElasticConstants:
-    if isinstance(elastic, ElasticConstants):
-        return elastic
-    return ElasticConstants.from_voigt(elastic)
-
-
-def _unit_normal(normal: Any) -> np.ndarray:
-    try:
-        vector = np.asarray(normal, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"surface normal must be a 3-vector of numbers, got {normal!r}") from None
-    if vector.shape != (3,) or not np.all(np.isfinite(vector)):
-        raise ValueError(f"surface normal must be a finite 3-vector, got {normal!r}")
-    length = float(np.linalg.norm(vector))
-    if length == 0.0:
-        raise ValueError("surface normal must be non-zero")
-    return vector / length
-
-
-def _surface_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two orthonormal vectors spanning the surface perpendicular to ``normal``."""
-    helper = np.eye(3)[int(np.argmin(np.abs(normal)))]
-    first = np.cross(normal, helper)
-    first /= np.linalg.norm(first)
-    return first, np.cross(normal, first)
-
-
-def _check_resolution(value: int, what: str) -> int:
-    if int(value) != value or int(value) < 4:
-        raise ValueError(f"{what} must be an integer >= 4, got {value}")
-    return int(value)
 
 
 def _contract(tensor: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -131,7 +110,7 @@ def barnett_lothe_L(
     """
     tensor = _as_elastic_constants(elastic).tensor_GPa
     n = _unit_normal(normal)
-    n_omega = _check_resolution(n_omega, "n_omega")
+    n_omega = as_int(n_omega, "n_omega", minimum=4)
     m = np.asarray(in_plane, dtype=float)
     omega = np.pi * np.arange(n_omega) / n_omega
     cos, sin = np.cos(omega)[:, None], np.sin(omega)[:, None]
@@ -183,14 +162,6 @@ def surface_green_g33(
     return np.einsum("j,...jk,k->...", n, np.linalg.inv(L), n)
 
 
-def _isotropic_plane_strain_modulus(constants: ElasticConstants) -> float:
-    # For an isotropic tensor the Voigt bounds are exact.
-    K, G = constants.bulk_modulus_voigt, constants.shear_modulus_voigt
-    E = 9.0 * K * G / (3.0 * K + G)
-    nu = (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
-    return E / (1.0 - nu**2)
-
-
 def indentation_modulus(
     elastic: ElasticConstants | Any,
     normal: Any = (0.0, 0.0, 1.0),
@@ -202,6 +173,7 @@ def indentation_modulus(
 
     M replaces E/(1-nu^2) of the sample in axisymmetric contact formulas; the
     reduced modulus with an elastic indenter is then 1/E* = 1/M + (1-nu_i^2)/E_i.
+    For many crystals or normals use :func:`indentation_moduli` (one vectorised call).
 
     Parameters
     ----------
@@ -221,10 +193,5 @@ def indentation_modulus(
         M in GPa. For an exactly isotropic tensor, E/(1-nu^2) in closed form.
     """
     constants = _as_elastic_constants(elastic)
-    n = _unit_normal(normal)
-    n_phi = _check_resolution(n_phi, "n_phi")
-    if constants.is_isotropic(_ISOTROPY_RTOL):
-        return _isotropic_plane_strain_modulus(constants)
-    phi = np.pi * np.arange(n_phi) / n_phi  # g_33 is pi-periodic in phi
-    g33 = surface_green_g33(constants, n, phi, n_omega=n_omega)
-    return float(2.0 / np.mean(g33))
+    normal = _unit_normal(normal)
+    return float(indentation_moduli(constants, normal, n_phi=n_phi, n_omega=n_omega)[0])

@@ -10,19 +10,22 @@ Conventions
 * Voigt order 11, 22, 33, 23, 13, 12; engineering shear strains, so the
   elastic energy density is ``0.5 * e @ C @ e``.
 * All moduli in the public API are in GPa; compliances in 1/GPa.
-  Beware pymatgen's ``ElasticTensor.y_mod``, which is in Pa.
+  Beware pymatgen's ``ElasticTensor.y_mod``, which is in Pa. An entry above
+  ``validation.MAX_MODULUS_GPA`` (2000 GPa) is refused as "looks like Pa".
+* The aggregate moduli come from :func:`nanoindent_ase.materials.moduli.vrh`, the
+  one Voigt-Reuss-Hill implementation of the package.
 """
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass
 from os import PathLike
-from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+
+from ..validation import MAX_MODULUS_GPA, as_float, check_modulus_GPa, check_poisson
+from .moduli import VRH, plane_strain_modulus, vrh
 
 __all__ = ["ElasticConstants", "voigt_to_tensor", "tensor_to_voigt"]
 
@@ -33,13 +36,12 @@ _VOIGT_PAIRS = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
 # Relative tolerances (with respect to the largest stiffness entry).
 _SYMMETRY_RTOL = 1e-6
 _STRUCTURE_RTOL = 1e-6
-_FINITE_STRAIN_SYMMETRY_RTOL = 1e-2
 
 
 def voigt_to_tensor(voigt: np.ndarray) -> np.ndarray:
-    """Expand a 6x6 Voigt stiffness matrix into the 3x3x3x3 tensor C_ijkl."""
+    """Expand a 6x6 Voigt stiffness matrix (or a stack ``(..., 6, 6)``) into C_ijkl."""
     voigt = np.asarray(voigt, dtype=float)
-    return voigt[_VOIGT_INDEX[:, :, None, None], _VOIGT_INDEX[None, None, :, :]]
+    return voigt[..., _VOIGT_INDEX[:, :, None, None], _VOIGT_INDEX[None, None, :, :]]
 
 
 def tensor_to_voigt(tensor: np.ndarray) -> np.ndarray:
@@ -67,6 +69,9 @@ def _validated_voigt(voigt: Any) -> np.ndarray:
     scale = float(np.max(np.abs(matrix)))
     if scale == 0.0:
         raise ValueError("elastic tensor is all zeros")
+    if scale > MAX_MODULUS_GPA:
+        row, col = np.unravel_index(int(np.argmax(np.abs(matrix))), matrix.shape)
+        check_modulus_GPa(scale, f"elastic constant C{row + 1}{col + 1}")
     asymmetry = float(np.max(np.abs(matrix - matrix.T)))
     if asymmetry > _SYMMETRY_RTOL * scale:
         raise ValueError(
@@ -90,21 +95,6 @@ def _validated_voigt(voigt: Any) -> np.ndarray:
         )
     matrix.setflags(write=False)
     return matrix
-
-
-def _validate_poisson_open(nu: float) -> float:
-    nu = float(nu)
-    # nu = 0.5 (incompressible) has an infinite Lame constant: no finite stiffness.
-    if not (math.isfinite(nu) and -1.0 < nu < 0.5):
-        raise ValueError(f"poisson ratio must be in (-1, 0.5) for a finite stiffness, got {nu}")
-    return nu
-
-
-def _validate_positive_modulus(value: float, what: str) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{what} must be a positive finite number in GPa, got {value}")
-    return value
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,13 +156,11 @@ class ElasticConstants:
         source: str | None = None,
     ) -> "ElasticConstants":
         """Cubic crystal from its three independent constants (GPa, crystal axes)."""
-        values = {"C11": C11, "C12": C12, "C44": C44}
-        for label, value in values.items():
-            if not math.isfinite(float(value)):
-                raise ValueError(f"{label} must be a finite number in GPa, got {value}")
-        for label in ("C11", "C44"):
-            _validate_positive_modulus(values[label], label)
-        C11, C12, C44 = float(C11), float(C12), float(C44)
+        C11 = check_modulus_GPa(C11, "C11")
+        C44 = check_modulus_GPa(C44, "C44")
+        C12 = as_float(C12, "C12")
+        if abs(C12) > MAX_MODULUS_GPA:
+            check_modulus_GPa(abs(C12), "C12")
         # Born stability of a cubic crystal, checked here for a specific message.
         if not (C11 - C12 > 0.0 and C11 + 2.0 * C12 > 0.0):
             raise ValueError(
@@ -196,8 +184,9 @@ class ElasticConstants:
         source: str | None = None,
     ) -> "ElasticConstants":
         """Isotropic solid from Young's modulus ``E`` (GPa) and Poisson ratio ``nu``."""
-        E = _validate_positive_modulus(E, "Young's modulus E")
-        nu = _validate_poisson_open(nu)
+        E = check_modulus_GPa(E, "Young's modulus E")
+        # nu = 0.5 (incompressible) has an infinite Lame constant: no finite stiffness.
+        nu = check_poisson(nu, "poisson ratio", allow_half=False)
         lame_lambda = E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
         shear = E / (2.0 * (1.0 + nu))
         return cls.cubic(lame_lambda + 2.0 * shear, lame_lambda, shear, name=name, source=source)
@@ -213,7 +202,8 @@ class ElasticConstants:
     def from_pymatgen(
         cls, elastic_tensor: Any, *, name: str | None = None, source: str | None = None
     ) -> "ElasticConstants":
-        """From a pymatgen ``ElasticTensor`` (whose values are in GPa)."""
+        """From a pymatgen ``ElasticTensor`` (whose values are in GPa; a tensor in Pa is
+        refused as "looks like Pa")."""
         voigt = getattr(elastic_tensor, "voigt", None)
         if voigt is None:
             raise ValueError(
@@ -239,48 +229,35 @@ class ElasticConstants:
         ValueError
             If no tensor is found, or the cross-check fails by more than 2 %.
         """
-        doc = _load_mp_doc(doc_or_path)
-        voigt = _find_mp_tensor(doc)
-        name = doc.get("formula_pretty")
-        source = doc.get("material_id")
-        constants = cls(voigt, name=name, source=None if source is None else str(source))
-        _cross_check_young(doc, constants)
-        return constants
+        from .mp import constants_from_mp_doc
+
+        return constants_from_mp_doc(doc_or_path)
 
     @classmethod
     def from_atoms(cls, atoms: Any, *, strain: float = 1e-3) -> "ElasticConstants":
-        """Elastic constants of an ASE ``Atoms`` object.
+        """Finite-strain elastic constants of ASE ``Atoms`` from their own calculator.
 
-        If ``atoms`` has a calculator that implements ``"stress"``, the tensor
-        is obtained by central finite differences of the stress with
-        ``ase.stress.get_elasticity_tensor`` (deformation ``strain``) on a copy
-        of the atoms; ASE returns eV/Å^3, converted here to GPa. The cell
-        should be relaxed (zero stress): residual stress biases the result.
-        Internal relaxations are not performed (clamped-ion constants), which
-        is exact for monatomic Bravais lattices such as fcc/bcc metals.
+        The atoms' calculator must implement ``"stress"``: the tensor is obtained by
+        central finite differences of the stress with ``ase.stress.get_elasticity_tensor``
+        (deformation ``strain``) on a copy of the atoms; ASE returns eV/Å^3, converted
+        here to GPa. The cell should be relaxed (zero stress): residual stress biases the
+        result. Internal relaxations are not performed (clamped-ion constants), which is
+        exact for monatomic Bravais lattices such as fcc/bcc metals.
 
-        Without such a calculator, the reduced formula is looked up in the
-        shipped materials database.
+        There is no silent database fallback: without a stress calculator this raises.
+        :func:`nanoindent_ase.materials.resolve_material` takes atoms too, and looks the
+        formula up in the shipped database (recording it in ``source``) when they carry
+        no elastic data.
 
         Raises
         ------
         ValueError
-            If the strain is not a small positive number, the cell is not fully
-            periodic, or no calculator and no database entry is available.
+            If the strain is not in (0, 0.05], the cell is not fully periodic, or the
+            atoms have no calculator with ``stress``.
         """
-        strain = float(strain)
-        if not (math.isfinite(strain) and 0.0 < strain <= 0.05):
-            raise ValueError(f"strain must be in (0, 0.05], got {strain}")
-        calculator = getattr(atoms, "calc", None)
-        implemented = getattr(calculator, "implemented_properties", ()) or ()
-        if calculator is not None and "stress" in implemented:
-            return _finite_strain_constants(atoms, calculator, strain)
-        from pymatgen.core import Composition
+        from .strain import finite_strain_constants
 
-        from .database import lookup_formula
-
-        formula = Composition(atoms.get_chemical_formula()).reduced_formula
-        return lookup_formula(formula)
+        return finite_strain_constants(atoms, strain=strain)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "ElasticConstants":
@@ -337,53 +314,55 @@ class ElasticConstants:
         return compliance
 
     @property
+    def vrh(self) -> VRH:
+        """Voigt, Reuss and Hill moduli (:func:`nanoindent_ase.materials.moduli.vrh`)."""
+        return vrh(self.voigt_GPa)
+
+    @property
     def bulk_modulus_voigt(self) -> float:
-        C = self.voigt_GPa
-        return float((np.trace(C[:3, :3]) + 2.0 * (C[0, 1] + C[1, 2] + C[0, 2])) / 9.0)
+        """Voigt bulk modulus, GPa."""
+        return float(self.vrh.bulk_voigt)
 
     @property
     def bulk_modulus_reuss(self) -> float:
-        S = self.compliance
-        return float(1.0 / (np.trace(S[:3, :3]) + 2.0 * (S[0, 1] + S[1, 2] + S[0, 2])))
+        """Reuss bulk modulus, GPa."""
+        return float(self.vrh.bulk_reuss)
 
     @property
     def shear_modulus_voigt(self) -> float:
-        C = self.voigt_GPa
-        normal = np.trace(C[:3, :3]) - (C[0, 1] + C[1, 2] + C[0, 2])
-        return float((normal + 3.0 * np.trace(C[3:, 3:])) / 15.0)
+        """Voigt shear modulus, GPa."""
+        return float(self.vrh.shear_voigt)
 
     @property
     def shear_modulus_reuss(self) -> float:
-        S = self.compliance
-        normal = np.trace(S[:3, :3]) - (S[0, 1] + S[1, 2] + S[0, 2])
-        return float(15.0 / (4.0 * normal + 3.0 * np.trace(S[3:, 3:])))
+        """Reuss shear modulus, GPa."""
+        return float(self.vrh.shear_reuss)
 
     @property
     def bulk_modulus_vrh(self) -> float:
         """Voigt-Reuss-Hill bulk modulus, GPa."""
-        return 0.5 * (self.bulk_modulus_voigt + self.bulk_modulus_reuss)
+        return float(self.vrh.bulk)
 
     @property
     def shear_modulus_vrh(self) -> float:
         """Voigt-Reuss-Hill shear modulus, GPa."""
-        return 0.5 * (self.shear_modulus_voigt + self.shear_modulus_reuss)
+        return float(self.vrh.shear)
 
     @property
     def youngs_modulus_vrh(self) -> float:
         """Young's modulus of the VRH aggregate, E = 9KG/(3K+G), GPa."""
-        K, G = self.bulk_modulus_vrh, self.shear_modulus_vrh
-        return 9.0 * K * G / (3.0 * K + G)
+        return float(self.vrh.youngs)
 
     @property
     def poisson_vrh(self) -> float:
         """Poisson ratio of the VRH aggregate, (3K-2G)/(2(3K+G))."""
-        K, G = self.bulk_modulus_vrh, self.shear_modulus_vrh
-        return (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
+        return float(self.vrh.poisson)
 
     @property
     def plane_strain_modulus(self) -> float:
         """E/(1-nu^2) of the VRH aggregate, GPa (isotropic stand-in for M)."""
-        return self.youngs_modulus_vrh / (1.0 - self.poisson_vrh**2)
+        values = self.vrh
+        return float(plane_strain_modulus(values.youngs, values.poisson))
 
     @property
     def is_cubic(self) -> bool:
@@ -439,92 +418,3 @@ class ElasticConstants:
         template[np.arange(3), np.arange(3)] = C11
         template[np.arange(3, 6), np.arange(3, 6)] = C44
         return template
-
-
-# ---------------------------------------------------------------------- helpers
-def _load_mp_doc(doc_or_path: Mapping[str, Any] | str | PathLike) -> Mapping[str, Any]:
-    if isinstance(doc_or_path, (str, PathLike)):
-        path = Path(doc_or_path)
-        if not path.is_file():
-            raise ValueError(f"Materials Project document not found: {path}")
-        try:
-            doc = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path} is not valid JSON: {exc}") from None
-    else:
-        doc = doc_or_path
-    if not isinstance(doc, Mapping):
-        raise ValueError(f"Materials Project document must be a JSON object, got {type(doc)}")
-    data = doc.get("data")
-    if isinstance(data, list):
-        if len(data) != 1:
-            raise ValueError(f"API response holds {len(data)} documents; pass exactly one")
-        doc = data[0]
-    return doc
-
-
-def _is_matrix_6x6(value: Any) -> bool:
-    try:
-        return np.asarray(value, dtype=float).shape == (6, 6)
-    except (TypeError, ValueError):
-        return False
-
-
-def _find_mp_tensor(doc: Mapping[str, Any]) -> np.ndarray:
-    tensor = doc.get("elastic_tensor")
-    if isinstance(tensor, Mapping) and _is_matrix_6x6(tensor.get("ieee_format")):
-        return np.asarray(tensor["ieee_format"], dtype=float)
-    legacy = doc.get("elasticity")
-    if isinstance(legacy, Mapping) and _is_matrix_6x6(legacy.get("elastic_tensor")):
-        return np.asarray(legacy["elastic_tensor"], dtype=float)
-    if _is_matrix_6x6(tensor):
-        return np.asarray(tensor, dtype=float)
-    raise ValueError(
-        "no 6x6 elastic tensor found in Materials Project document (looked for "
-        "'elastic_tensor.ieee_format', 'elasticity.elastic_tensor', 'elastic_tensor')"
-    )
-
-
-def _cross_check_young(doc: Mapping[str, Any], constants: ElasticConstants) -> None:
-    places = [doc, doc.get("elasticity") if isinstance(doc.get("elasticity"), Mapping) else {}]
-    for place in places:
-        for key in ("young_modulus", "youngs_modulus"):
-            value = place.get(key)
-            if value is None:
-                continue
-            reported = float(value)
-            # The MP API stores Young's modulus in SI units (Pa); no solid exceeds 1e5 GPa.
-            reported_GPa = reported / 1e9 if reported > 1e5 else reported
-            expected = constants.youngs_modulus_vrh
-            if abs(reported_GPa - expected) > 0.02 * expected:
-                raise ValueError(
-                    f"document '{key}' = {reported_GPa:.4g} GPa disagrees with the VRH "
-                    f"Young's modulus of its elastic tensor ({expected:.4g} GPa)"
-                )
-
-
-def _finite_strain_constants(atoms: Any, calculator: Any, strain: float) -> ElasticConstants:
-    from ase.stress import get_elasticity_tensor
-    from ase.units import GPa
-    from pymatgen.core import Composition
-
-    if not np.all(atoms.pbc):
-        raise ValueError("from_atoms needs a fully periodic bulk cell (atoms.pbc all True)")
-    strained = atoms.copy()  # ASE strains the cell in place; keep the caller's atoms intact
-    strained.calc = calculator
-    tensor = get_elasticity_tensor(strained, h=strain) / GPa  # eV/Å^3 -> GPa
-    voigt = tensor_to_voigt(tensor)
-    scale = float(np.max(np.abs(voigt)))
-    asymmetry = float(np.max(np.abs(voigt - voigt.T)))
-    if asymmetry > _FINITE_STRAIN_SYMMETRY_RTOL * scale:
-        raise ValueError(
-            f"finite-strain elastic tensor is far from symmetric (max asymmetry "
-            f"{asymmetry:.3g} GPa); is the cell relaxed to zero stress?"
-        )
-    formula = Composition(atoms.get_chemical_formula()).reduced_formula
-    label = type(calculator).__name__
-    return ElasticConstants(
-        0.5 * (voigt + voigt.T),
-        name=formula,
-        source=f"finite strain (h={strain:g}) with ASE calculator {label}",
-    )

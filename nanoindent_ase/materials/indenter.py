@@ -14,22 +14,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..validation import check_modulus_GPa, check_poisson
+from .moduli import plane_strain_modulus, reduced_modulus_from_plane_strain
+
 __all__ = ["Indenter", "reduced_modulus"]
-
-
-def _validate_poisson(nu: float, what: str = "poisson ratio") -> float:
-    nu = float(nu)
-    if not (math.isfinite(nu) and -1.0 < nu <= 0.5):
-        raise ValueError(f"{what} must be in (-1, 0.5], got {nu}")
-    return nu
-
-
-def _validate_modulus(E: float, what: str, *, allow_inf: bool = False) -> float:
-    E = float(E)
-    finite_ok = math.isfinite(E) or (allow_inf and E == math.inf)
-    if not (finite_ok and E > 0.0):
-        raise ValueError(f"{what} must be > 0 GPa, got {E}")
-    return E
 
 
 @dataclass(frozen=True)
@@ -41,7 +29,8 @@ class Indenter:
     name : str
         Label, e.g. ``"diamond"``.
     E_GPa : float
-        Young's modulus in GPa, > 0; ``math.inf`` for a rigid tip.
+        Young's modulus in GPa, > 0 and at most 2000 GPa (a larger number "looks like
+        Pa" and is refused); ``math.inf`` for a rigid tip.
     poisson : float
         Poisson ratio in (-1, 0.5].
     """
@@ -51,11 +40,12 @@ class Indenter:
     poisson: float
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str):
+            raise ValueError(f"indenter name must be a string, got {self.name!r}")
         object.__setattr__(
-            self, "E_GPa", _validate_modulus(self.E_GPa, "indenter modulus", allow_inf=True)
-        )
-        poisson = _validate_poisson(self.poisson, "indenter poisson ratio")
-        object.__setattr__(self, "poisson", poisson)
+            self, "E_GPa", check_modulus_GPa(self.E_GPa, "indenter modulus E_GPa",
+                                             allow_inf=True))
+        object.__setattr__(self, "poisson", check_poisson(self.poisson, "indenter poisson"))
 
     @classmethod
     def diamond(cls) -> "Indenter":
@@ -97,16 +87,32 @@ class Indenter:
         """Names accepted by :meth:`from_name`."""
         return tuple(sorted(_FACTORIES))
 
+    def to_dict(self) -> dict:
+        """``{"name", "E_GPa", "poisson"}``; ``E_GPa`` is the string ``"inf"`` for a rigid
+        tip so the dict stays strict JSON."""
+        E = "inf" if math.isinf(self.E_GPa) else self.E_GPa
+        return {"name": self.name, "E_GPa": E, "poisson": self.poisson}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Indenter":
+        """Inverse of :meth:`to_dict`."""
+        missing = {"name", "E_GPa", "poisson"} - set(data)
+        if missing:
+            raise ValueError(f"indenter dict needs name, E_GPa and poisson "
+                             f"(missing {', '.join(sorted(missing))})")
+        E = math.inf if data["E_GPa"] in ("inf", "Infinity") else data["E_GPa"]
+        return cls(data["name"], E, data["poisson"])
+
     @property
     def compliance_term(self) -> float:
         """(1 - nu_i^2)/E_i in 1/GPa (zero for a rigid tip)."""
-        return (1.0 - self.poisson**2) / self.E_GPa
+        return 1.0 / plane_strain_modulus(self.E_GPa, self.poisson)
 
     def reduced_modulus(self, sample_E_GPa: float, sample_poisson: float) -> float:
         """E* from the sample's isotropic E (GPa) and Poisson ratio."""
-        E_s = _validate_modulus(sample_E_GPa, "sample modulus")
-        nu_s = _validate_poisson(sample_poisson, "sample poisson ratio")
-        return 1.0 / ((1.0 - nu_s**2) / E_s + self.compliance_term)
+        E_s = check_modulus_GPa(sample_E_GPa, "sample modulus")
+        nu_s = check_poisson(sample_poisson, "sample poisson")
+        return self.reduced_modulus_from_plane_strain(plane_strain_modulus(E_s, nu_s))
 
     def reduced_modulus_from_plane_strain(self, M_GPa: float) -> float:
         """E* from a sample indentation (plane-strain) modulus M in GPa.
@@ -114,8 +120,8 @@ class Indenter:
         1/E* = 1/M + (1-nu_i^2)/E_i; use the Vlassak-Nix M of an anisotropic
         sample in place of E_s/(1-nu_s^2).
         """
-        M = _validate_modulus(M_GPa, "sample indentation modulus M")
-        return 1.0 / (1.0 / M + self.compliance_term)
+        M = check_modulus_GPa(M_GPa, "sample indentation modulus M")
+        return float(reduced_modulus_from_plane_strain(M, self.compliance_term))
 
 
 _FACTORIES = {
