@@ -14,7 +14,7 @@ import numpy as np
 
 from ._common import Settings, choose_area, choose_compliance, plane_modulus, reduced_modulus
 from ._cycles import CycleData, curve_cycles, expand_sources, zeroed_depth
-from .area import AreaFunction
+from .area import AreaFunction, format_coefficients
 from .csm import csm_profile, has_csm
 from .results import CycleResult, OliverPharrResult
 from .unloading import DEFAULT_FIT_RANGE, check_fit_range, creep_term, epsilon_from_m, fit_unloading
@@ -84,7 +84,7 @@ def _first_pass(
     where = area.first_non_monotonic(hc)
     if where is not None:
         raise ValueError(
-            f"area function {list(np.round(area.coefficients, 4))} is not monotonic "
+            f"area function {format_coefficients(area.coefficients)} is not monotonic "
             f"below hc = {hc:.4g} nm (A not positive and rising at {where:.4g} nm)"
         )
     # S error scaled like S by the frame correction: dS_s/dS = (S_s/S)^2.

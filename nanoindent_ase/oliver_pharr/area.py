@@ -25,6 +25,11 @@ __all__ = [
 BERKOVICH_C0 = 24.5
 
 
+def format_coefficients(coefficients) -> str:
+    """``[24.5, 812.3, ...]`` with 6 significant digits (for messages)."""
+    return "[" + ", ".join(f"{float(c):.6g}" for c in coefficients) + "]"
+
+
 def area_exponents(n_terms: int) -> np.ndarray:
     """Exponents ``2, 1, 1/2, 1/4, ...`` of the first ``n_terms`` terms."""
     return 2.0 ** (1 - np.arange(int(n_terms), dtype=float))
@@ -58,10 +63,6 @@ class AreaFunction:
             ) from None
         if not coefficients or not all(np.isfinite(coefficients)):
             raise ValueError(f"area coefficients must be finite and not empty, got {coefficients}")
-        if coefficients[0] < 0:
-            raise ValueError(
-                f"area coefficient C0 (of hc^2) must not be negative, got {coefficients[0]}"
-            )
         object.__setattr__(self, "coefficients", coefficients)
         if self.covariance is not None:
             cov = np.asarray(self.covariance, dtype=float)
@@ -117,7 +118,7 @@ class AreaFunction:
         where = self.first_non_monotonic(hc_max_nm)
         if where is not None:
             raise ValueError(
-                f"{what} {list(np.round(self.coefficients, 6))} is not monotonic: A(hc) is not "
+                f"{what} {format_coefficients(self.coefficients)} is not monotonic: A(hc) is not "
                 f"positive and increasing at hc = {where:.4g} nm "
                 f"(checked over 0..{hc_max_nm:.4g} nm)"
             )

@@ -26,7 +26,7 @@ import numpy as np
 
 from ._common import MN_PER_NM2_IN_GPA, Settings
 from ._cycles import curve_cycles, expand_sources, zeroed_depth
-from .area import AreaFunction, fit_area_function
+from .area import AreaFunction, fit_area_function, ideal_area_function
 from .csm import csm_points, has_csm
 from .unloading import DEFAULT_FIT_RANGE, epsilon_from_m, fit_unloading
 
@@ -173,6 +173,26 @@ def _line_intercept(x, y):
     return float(coefficients[1]), float(np.sqrt(max(cov[1, 1], 0.0))), float(coefficients[0])
 
 
+def _iterative_compliance(h, p, s, eps, deep, settings, er_mn, area_fit, warnings) -> float:
+    """Oliver and Pharr's iteration: C_f the intercept of 1/S against 1/(gamma sqrt(A(hc)))
+    over the deep points, with the area function refitted to every point in between."""
+    area = ideal_area_function(settings.tip, settings.bluntness_nm)
+    cf = 0.0
+    for _ in range(100):
+        ok = deep & (1.0 / s > cf)
+        ss = 1.0 / (1.0 / s[ok] - cf)
+        hc = h[ok] - cf * p[ok] - eps[ok] * p[ok] / ss
+        g, _, _ = settings.gammas(hc, 0.75, area)
+        x = 1.0 / (g * np.sqrt(np.clip(area(hc), 1e-12, None)))
+        new, _, _ = _line_intercept(x, 1.0 / s[ok])
+        area = area_fit(new)[0]
+        if abs(new - cf) <= 1e-6 * (1.0 + abs(new)) + 1e-4 * float(np.median(1.0 / s[deep])):
+            return new
+        cf = new
+    warnings.append("the iterative compliance did not settle in 100 rounds")
+    return cf
+
+
 def calibrate(
     sources,
     *,
@@ -246,7 +266,8 @@ def calibrate(
     h, p, s, eps, kind = h[keep], p[keep], s[keep], eps[keep], kind[keep]
     settings = settings.with_gamma_model(float(h.max()))
     warnings = list(notes)
-    deep = h >= COMPLIANCE_DEPTH_FRACTION * h.max()
+    # The deeper half (at least the three deepest points): H and E constant there.
+    deep = h >= min(COMPLIANCE_DEPTH_FRACTION * h.max(), np.sort(h)[-min(3, h.size)])
     cf_stiff, cf_stiff_err, _ = _line_intercept(1.0 / np.sqrt(p[deep]), 1.0 / s[deep])
 
     def area_fit(cf):
@@ -263,20 +284,7 @@ def calibrate(
             g, _, _ = settings.gammas(hc, 0.75, area)
         return area, hc, A, ok
 
-    cf_iter = cf_stiff
-    for _ in range(50):
-        area, hc, A, ok = area_fit(cf_iter)
-        sel = deep & ok
-        hc_deep = h[sel] - cf_iter * p[sel] - eps[sel] * p[sel] / (1.0 / (1.0 / s[sel] - cf_iter))
-        g, _, _ = settings.gammas(hc_deep, 0.75, area)
-        predicted = np.sqrt(np.pi) / (2.0 * settings.beta * g * er_mn * np.sqrt(area(hc_deep)))
-        new = float(np.median(1.0 / s[sel] - predicted)) + cf_iter
-        if abs(new - cf_iter) < 1e-5:
-            cf_iter = new
-            break
-        cf_iter = new
-    else:
-        warnings.append("the iterative compliance did not settle in 50 rounds")
+    cf_iter = _iterative_compliance(h, p, s, eps, deep, settings, er_mn, area_fit, warnings)
     fitted = cf_stiff if compliance_method == "stiffness" else cf_iter
     applied = fitted
     if fitted < 0:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._common import Settings, plane_modulus, reduced_modulus
-from .area import AreaFunction
+from .area import AreaFunction, format_coefficients
 from .results import CsmProfile
 
 __all__ = ["CSM_STIFFNESS", "csm_points", "csm_profile", "has_csm"]
@@ -70,7 +70,7 @@ def csm_profile(
     where = area.first_non_monotonic(float(hc.max()))
     if where is not None:
         raise ValueError(
-            f"area function {list(np.round(area.coefficients, 4))} is not monotonic "
+            f"area function {format_coefficients(area.coefficients)} is not monotonic "
             f"below hc = {hc.max():.4g} nm (at {where:.4g} nm)"
         )
     A = area(hc)
