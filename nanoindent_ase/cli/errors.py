@@ -54,7 +54,14 @@ def _classes(pairs) -> tuple[type, ...]:
 
 
 def _raised_in_numerics(error: BaseException) -> bool:
-    """A TypeError raised inside numpy or scipy (a bad value that reached them)."""
+    """A TypeError raised by numpy or scipy (a bad value that reached them).
+
+    Either its class is numpy's or scipy's (numpy's ufunc errors, raised in C) or the
+    innermost frame of its traceback is in their code; a TypeError of our own code is a
+    bug and keeps its traceback.
+    """
+    if type(error).__module__.split(".")[0] in ("numpy", "scipy"):
+        return True
     tb = error.__traceback__
     last = None
     while tb is not None:

@@ -34,7 +34,8 @@ def atomic_output(path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it replaces ``path``.
 
     The parent folder must exist. On any exception the temporary file is removed and
-    ``path`` is left untouched.
+    ``path`` is left untouched; an OSError on the temporary file is raised naming
+    ``path``.
 
     Examples
     --------
@@ -46,8 +47,14 @@ def atomic_output(path) -> Iterator[Path]:
     os.close(handle)
     tmp = Path(name)
     try:
-        yield tmp
-        os.replace(tmp, path)
+        try:
+            yield tmp
+            os.replace(tmp, path)
+        except OSError as error:
+            if error.filename is None or Path(error.filename) != tmp:
+                raise
+            # name the destination, not the temporary file, in the message
+            raise OSError(error.errno, error.strerror, str(path)) from error
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -1,0 +1,70 @@
+"""The state of one reproduction run and the way its files are written (whole)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..plotting.save import atomic_output
+from .report import Comparison
+
+__all__ = ["RunContext", "table_source"]
+
+
+@dataclass
+class RunContext:
+    """Settings and accumulated results of one run (internal to :func:`reproduce`).
+
+    ``tol`` is the BEM tolerance of the solves that need fields; ``table1_grid`` and
+    ``table1_h`` the same-grid BEM fit of Table 1 with ``from_scratch``.
+    """
+
+    out: Path
+    quick: bool
+    from_scratch: bool
+    tol: float
+    table1_grid: int
+    table1_h: tuple[float, ...]
+    files: list[str] = field(default_factory=list)
+    comparisons: list[Comparison] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    results: dict[str, Any] = field(default_factory=dict)
+
+    def compare(self, *args, **kwargs) -> Comparison:
+        """Record a :class:`Comparison` (same arguments)."""
+        comparison = Comparison(*args, **kwargs)
+        self.comparisons.append(comparison)
+        return comparison
+
+    def write_json(self, name: str, data: Any) -> None:
+        """Write ``data`` as JSON to ``out/name``, whole or not at all."""
+        with atomic_output(self.out / name) as tmp:
+            tmp.write_text(json.dumps(data, indent=1))
+        self.files.append(name)
+
+    def write_text(self, name: str, text: str) -> None:
+        with atomic_output(self.out / name) as tmp:
+            tmp.write_text(text)
+        self.files.append(name)
+
+    def save(self, fig, name: str, **kwargs) -> None:
+        """Save a Figure to ``out/name`` (see :func:`nanoindent_ase.plotting.save_figure`)."""
+        from ..plotting import save_figure
+
+        save_figure(fig, self.out / name, **kwargs)
+        self.files.append(name)
+
+
+def table_source(table, relative_tolerance: float) -> str | None:
+    """The source note if ``table``'s stored error is below ``relative_tolerance``.
+
+    Returns None when the table is missing or not accurate enough (the caller then runs
+    the BEM).
+    """
+    if table is None or not table.error_estimate < relative_tolerance:
+        return None
+    name = getattr(table, "tip_name", None) or type(table).__name__
+    return (f"shipped converged table '{name}' (stored error {table.error_estimate:.1e}, "
+            f"below the tolerance {relative_tolerance:.1e})")

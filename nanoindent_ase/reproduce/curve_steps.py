@@ -1,0 +1,162 @@
+"""Steps on load curves: Figs. 4/6, the modulus bias, Table 2 with Fig. 5, and tungsten."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from ..materials import Indenter, get_material
+from ..model import ModelValidityWarning, modulus_bias
+from ..model.table1 import PAPER_TABLE1
+from .context import RunContext
+
+__all__ = ["PAPER_TABLE2", "PAPER_SAMPLES", "step_fig4_6", "step_bias", "step_table2_fig5",
+           "step_tungsten"]
+
+#: The paper's Table 2: sample -> (d with TD, d without TD, deviation %).
+PAPER_TABLE2 = {"LiF": (31.7, 33.4, 5.1), "KCl": (31.5, 32.9, 4.3)}
+#: The paper's isotropic presets of the samples.
+PAPER_SAMPLES = {"LiF": "LiF-paper", "KCl": "KCl-paper"}
+
+
+def _method(ctx: RunContext) -> str:
+    return "bem" if ctx.from_scratch else "auto"
+
+
+def _paper_curves(ctx: RunContext) -> dict:
+    from ..indentation import load_curve
+
+    depths = np.geomspace(1.0, 30.0, 18)
+    curves = {}
+    for sample, name in PAPER_SAMPLES.items():
+        d = PAPER_TABLE2[sample][0]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ModelValidityWarning)
+            curves[sample] = tuple(
+                load_curve(name, bluntness_nm=d, depth_nm=depths, indenter=Indenter.paper(),
+                           tangential=tangential, method=_method(ctx))
+                for tangential in (True, False))
+    return curves
+
+
+def step_fig4_6(ctx: RunContext) -> None:
+    from ..plotting import plot_paper_curves
+
+    curves = _paper_curves(ctx)
+    methods = sorted({c.method for pair in curves.values() for c in pair})
+    ctx.notes.append(f"Figs. 4 and 6: load curves by method {', '.join(methods)}.")
+    ctx.save(plot_paper_curves(curves), "fig4_6.png", dpi=110, bbox_inches=None)
+
+
+def _paper_b(nu: float) -> float:
+    nus = np.array(sorted(PAPER_TABLE1) + [0.5])
+    bs = np.array([PAPER_TABLE1[n][0] for n in sorted(PAPER_TABLE1)] + [0.0])
+    return float(np.interp(nu, nus, bs))
+
+
+def step_bias(ctx: RunContext) -> None:
+    rows = []
+    for sample, name in PAPER_SAMPLES.items():
+        nu = get_material(name).poisson_vrh
+        bias = modulus_bias(nu, 1.0)
+        rows.append({"sample": sample, "poisson": nu, **bias.to_dict()})
+        ctx.compare(f"modulus bias E_TD/E_noTD (eq. 12), {sample}", bias.ratio_eq12,
+                    1 - _paper_b(nu), 0.005, "eq. 12 with our b(nu) against the paper's b(nu)",
+                    "eq. 12 with b(nu) of the shipped table's fit")
+        ctx.compare(f"modulus bias from BEM stiffness, {sample} (h_max = d)", bias.ratio_bem,
+                    bias.ratio_eq12, 0.02, "direct stiffness ratio vs eq. 12's expansion",
+                    "stiffness of the converged curves")
+    ctx.write_json("modulus_bias.json", rows)
+
+
+def step_table2_fig5(ctx: RunContext) -> None:
+    """Table 2's effect: curves made by the TD model, fitted with and without TD (Fig. 5)."""
+    from ..fitting import fit_bluntness
+    from ..indentation import load_curve
+    from ..plotting import plot_bluntness_vs_depth
+
+    depths = np.arange(7.5, 25.01, 2.5 if ctx.quick else 0.5)  # the paper's fit range
+    series, rows = [], []
+    why = ("pointwise d_i matched within 0.5 % at 7.5-25 nm and averaged over the plateau, "
+           "as in the paper; the curve itself is made by our TD model at the paper's d, so "
+           "the difference tests the TD effect, not the measurement")
+    for sample, name in PAPER_SAMPLES.items():
+        d_td, d_no_td, _ = PAPER_TABLE2[sample]
+        curve = load_curve(name, bluntness_nm=d_td, depth_nm=depths, indenter=Indenter.paper(),
+                           method=_method(ctx))
+        fits = {}
+        for model in ("td", "no-td"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ModelValidityWarning)
+                fits[model] = fit_bluntness((curve.depth_nm, curve.load_mN), name,
+                                            indenter=Indenter.paper(), model=model,
+                                            method="pointwise", fit_contact=False,
+                                            contact_nm=0.0)
+            pw = fits[model].pointwise
+            series.append({"depth_nm": pw.depth_nm, "bluntness_nm": pw.d_nm,
+                           "tangential": model == "td", "group": sample,
+                           "label": f"{sample}, {'with' if model == 'td' else 'without'} TD"})
+        ours_dev = 100 * (fits["no-td"].d_nm - fits["td"].d_nm) / fits["no-td"].d_nm
+        growth = fits["no-td"].pointwise.growth
+        rows.append({"sample": sample, "d_td_nm": fits["td"].d_nm,
+                     "d_no_td_nm": fits["no-td"].d_nm, "deviation_percent": ours_dev,
+                     "no_td_pointwise_growth": growth,
+                     "td_pointwise_growth": fits["td"].pointwise.growth})
+        source = (f"pointwise fits to a {curve.method} curve at {depths.size} depths")
+        ctx.compare(f"Table 2 d without TD, {sample} (nm)", fits["no-td"].d_nm, d_no_td,
+                    0.015 * d_no_td, why, source)
+        ctx.compare(f"Table 2 deviation, {sample} (%)", ours_dev,
+                    100 * (d_no_td - d_td) / d_no_td, 1.0,
+                    "the paper's column 'Deviation' is (d_noTD - d_TD)/d_noTD", source)
+        ctx.compare(f"Fig. 5 growth of pointwise d without TD over 7.5-25 nm, {sample}",
+                    growth, None, None, "grows without TD (paper's Fig. 5)", source)
+        ctx.compare(f"Fig. 5 growth of pointwise d with TD over 7.5-25 nm, {sample}",
+                    fits["td"].pointwise.growth, 0.0, 0.005,
+                    "flat with TD: the curve was made by the same model", source)
+    ctx.write_json("table2.json", rows)
+    fig = plot_bluntness_vs_depth(series, title="Pointwise bluntness of TD-made curves (Fig. 5)")
+    ctx.save(fig, "fig5.png")
+
+
+def step_tungsten(ctx: RunContext) -> None:
+    """The real tungsten calibration: Hertz radius and the bluntness with and without TD."""
+    from ..fitting import fit_bluntness
+    from ..fitting.plots import plot_fits
+    from ..io import read_curves
+    from ..resources import TUNGSTEN_XLSX, data_path
+
+    curves = read_curves(data_path(*TUNGSTEN_XLSX))
+    if ctx.quick:
+        curves = curves[:3]
+    fits: dict[str, list] = {"td": [], "no-td": []}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # h/d ~ 3-4, beyond the cap: noted in the report
+        for curve in curves:
+            for model in fits:
+                fit = fit_bluntness(curve, reduced_modulus_GPa=309.1, poisson=0.28,
+                                    model=model)
+                if fit.pop_in_load_mN is not None:  # test 10 has no pop-in: not Hertz-like
+                    fits[model].append(fit)
+    radius = np.array([f.hertz.radius_nm for f in fits["td"]])
+    d = {m: np.array([f.d_nm for f in fs]) for m, fs in fits.items()}
+    rows = [{"curve": f.curve, "hertz_radius_nm": f.hertz.radius_nm, "d_td_nm": f.d_nm,
+             "d_no_td_nm": g.d_nm, "limit_displacement_nm": f.limit_displacement_nm,
+             "max_h_over_d": f.max_h_over_d} for f, g in zip(fits["td"], fits["no-td"])]
+    ctx.write_json("tungsten.json", rows)
+    plot_fits(fits, ctx.out / "fig5_tungsten.png")
+    ctx.files.append("fig5_tungsten.png")
+    source = f"fits to {radius.size} measured curves (data/tungsten)"
+    ctx.compare("tungsten Hertz-equivalent radius at E* = 309.1 GPa (nm)",
+                float(radius.mean()), 178.0, 0.05 * 178.0,
+                f"mean over {radius.size} tests with a pop-in; published by "
+                "micromechanics/indentationGUI for the same data", source)
+    ctx.compare("tungsten bluntness d with TD (nm)", float(d["td"].mean()), None, None,
+                f"paper's cap at h/d up to {max(f.max_h_over_d for f in fits['td']):.1f},"
+                " beyond its validity (h < d): see the exact tip in the README", source)
+    ctx.compare("tungsten bluntness d without TD (nm)", float(d["no-td"].mean()), None, None,
+                "without TD the fitted tip is blunter, as the paper found for LiF/KCl", source)
+    spread = d["td"].std(ddof=1) if d["td"].size > 1 else 0.0
+    ctx.notes.append(
+        f"Tungsten: {len(curves)} tests read, {radius.size} with a pop-in fitted; d with TD "
+        f"{d['td'].mean():.2f} +- {spread:.2f} nm, without TD {d['no-td'].mean():.2f} nm.")

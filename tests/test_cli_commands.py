@@ -1,0 +1,99 @@
+"""The CLI's explicit command list, the rule for commands still being written, --debug."""
+
+import importlib
+import sys
+
+import pytest
+
+from nanoindent_ase.cli import app, build_parser, main
+from nanoindent_ase.cli.output import emit
+from nanoindent_ase.commands.solve import TIP_HELP
+
+
+def _commands(parser):
+    sub = next(a for a in parser._actions if a.dest == "command")
+    return list(sub.choices)
+
+
+def test_every_listed_command_is_registered_in_order():
+    assert app.COMMANDS == ("solve", "table1", "curve", "modulus", "fit", "op", "calibrate",
+                            "screen", "build-table", "reproduce")
+    present = [name for name in app.COMMANDS if name not in app.PENDING
+               or importlib.util.find_spec(f"nanoindent_ase.commands.{name}") is not None]
+    assert _commands(build_parser()) == present
+
+
+def test_pending_rule_skips_only_a_missing_module(tmp_path, monkeypatch):
+    package = tmp_path / "fakecommands"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "broken.py").write_text("import a_module_that_does_not_exist_anywhere\n")
+    (package / "good.py").write_text("def register(subparsers):\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert app.pending_module("absent", "fakecommands") is None
+    assert app.pending_module("good", "fakecommands").register is not None
+    with pytest.raises(ModuleNotFoundError, match="a_module_that_does_not_exist_anywhere"):
+        app.pending_module("broken", "fakecommands")
+    sys.modules.pop("fakecommands", None)
+
+
+def test_a_register_that_adds_the_wrong_command_is_an_error(monkeypatch):
+    class Wrong:
+        __name__ = "wrong"
+
+        @staticmethod
+        def register(subparsers):
+            subparsers.add_parser("something-else")
+
+    monkeypatch.setattr(app, "command_modules", lambda: (("solve", Wrong),))
+    with pytest.raises(RuntimeError, match="did not add the command 'solve'"):
+        build_parser()
+
+
+def test_tip_help_names_every_tip():
+    from nanoindent_ase.tips import TIP_NAMES
+
+    for name in TIP_NAMES:
+        assert name in TIP_HELP, name
+
+
+def test_help_exits_zero(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for name in ("solve", "curve", "reproduce", "--debug"):
+        assert name in out
+    assert main(["curve", "--help"]) == 0
+    assert "--n-points" in capsys.readouterr().out
+
+
+def test_debug_shows_the_traceback(capsys):
+    argv = ["solve", "--poisson", "0.3", "--tip", "spoon"]
+    assert main(argv) == 2
+    assert "unknown tip" in capsys.readouterr().err
+    for debug in (["--debug", *argv], [*argv, "--debug"]):
+        with pytest.raises(ValueError, match="unknown tip"):
+            main(debug)
+
+
+def test_unexpected_errors_keep_their_traceback(monkeypatch):
+    from nanoindent_ase.commands import modulus
+
+    def bug(args):
+        raise AttributeError("a bug, not a user error")
+
+    monkeypatch.setattr(modulus, "run", bug)
+    with pytest.raises(AttributeError, match="a bug"):
+        main(["modulus", "--material", "LiF"])
+
+
+def test_emit_and_the_legacy_alias(capsys):
+    import numpy as np
+
+    from nanoindent_ase import cli
+
+    assert cli._emit is emit
+    emit({"a": np.float64(1.5), "b": np.array([1, 2]), "c": float("nan"), "d": (np.True_,)},
+         True)
+    assert capsys.readouterr().out.strip() == '{"a": 1.5, "b": [1, 2], "c": null, "d": [true]}'
+    emit({"x": 1}, False, "text")
+    assert capsys.readouterr().out == "text\n"
