@@ -15,8 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .materials import Indenter, plane_strain_modulus, resolve_material
-from .model import ModelValidityWarning
-from .model.curves import LoadCurve, load_curve_from_modulus
+from .model import LoadCurve, ModelValidityWarning, load_curve_from_modulus
 from .tips import BluntedBerkovich, Tip
 from .validation import check_length_nm, check_lengths_nm, check_vector3
 

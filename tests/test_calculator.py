@@ -55,14 +55,14 @@ def test_results_in_ase_units_getters_in_gpa_nm_mn(lif):
     E_ase = calc.get_property("reduced_modulus", lif)
     assert E_ase == pytest.approx(sample_moduli("LiF").reduced_modulus_GPa * units.GPa)
     assert 0.5 < E_ase < 1.0  # ~111 GPa is ~0.69 eV/Å^3, not 111 and not 1.1e11
-    assert calc.get_reduced_modulus() == pytest.approx(E_ase / units.GPa, rel=1e-14)
+    assert calc.get_reduced_modulus_GPa() == pytest.approx(E_ase / units.GPa, rel=1e-14)
     curve = calc.get_load_curve()
     np.testing.assert_allclose(calc.results["depths"], curve.depth_nm * 10.0)
     np.testing.assert_allclose(calc.results["loads"], curve.load_mN * MN_TO_ASE)
     np.testing.assert_allclose(calc.results["load_curve"][:, 1], calc.results["loads"])
     np.testing.assert_allclose(calc.results["stiffness"],
                                curve.stiffness_mN_per_nm * MN_TO_ASE / 10.0)
-    np.testing.assert_allclose(calc.get_stiffness(), curve.stiffness_mN_per_nm)
+    np.testing.assert_allclose(calc.get_stiffness_mN_per_nm(), curve.stiffness_mN_per_nm)
     assert curve.depth_nm[-1] == pytest.approx(25.0)
     assert 0.3 < curve.load_mN[-1] < 0.6  # mN, not N or µN
 
@@ -72,19 +72,29 @@ def test_pymatgen_young_modulus_is_in_pa():
     constants = ElasticConstants.cubic(111.2, 42.0, 62.8)
     tensor = constants.to_pymatgen()
     calc = IndentationCalculator(elastic=tensor)
-    assert calc.get_youngs_modulus() == pytest.approx(tensor.y_mod / 1e9, rel=1e-6)
-    assert calc.get_reduced_modulus() == pytest.approx(
-        IndentationCalculator(elastic=constants).get_reduced_modulus(), rel=1e-12)
+    assert calc.get_youngs_modulus_GPa() == pytest.approx(tensor.y_mod / 1e9, rel=1e-6)
+    assert calc.get_reduced_modulus_GPa() == pytest.approx(
+        IndentationCalculator(elastic=constants).get_reduced_modulus_GPa(), rel=1e-12)
 
 
 @pytest.mark.parametrize("elastic", [
-    {"E_GPa": 114e9, "poisson": 0.2},
-    ElasticConstants.isotropic(114e9, 0.2),
-    np.diag([111.2e9] * 3 + [62.8e9] * 3),
+    lambda: {"E_GPa": 114e9, "poisson": 0.2},
+    lambda: ElasticConstants.isotropic(114e9, 0.2),
+    lambda: np.diag([111.2e9] * 3 + [62.8e9] * 3),
+    lambda: ElasticConstants.cubic(111.2, 42.0, 62.8).to_pymatgen() * 1e9,
+    lambda: ElasticConstants.cubic(1.112e11, 4.2e10, 6.28e10),
 ])
 def test_constants_in_pa_are_rejected(elastic):
-    with pytest.raises(ValueError, match="look like Pa"):
-        IndentationCalculator(elastic=elastic)
+    """Issue 17: moduli in Pa are refused wherever they enter, with "looks like Pa"."""
+    with pytest.raises(ValueError, match="looks like Pa"):
+        IndentationCalculator(elastic=elastic())
+
+
+def test_indenter_in_pa_is_rejected():
+    with pytest.raises(ValueError, match="looks like Pa"):
+        IndentationCalculator(indenter=Indenter("x", 1.141e12, 0.07))
+    with pytest.raises(ValueError, match="looks like Pa"):
+        IndentationCalculator(indenter={"name": "x", "E_GPa": 1.141e12, "poisson": 0.07})
 
 
 # -- ASE behaviour ---------------------------------------------------------------------
@@ -109,8 +119,10 @@ def test_calculate_directly(lif):
     assert "modulus_bias" not in calc.results  # computed only on request
     assert calc.check_state(lif) == []
     assert "cell" in calc.check_state(bulk("KCl", "rocksalt", a=6.293))
-    with pytest.raises(ValueError, match="unknown properties"):
+    with pytest.raises(PropertyNotImplementedError, match="unknown properties"):
         calc.calculate(lif, ["energy"], all_changes)
+    with pytest.raises(ValueError, match="unknown properties"):
+        calc.calculate(lif, ["magmom"], all_changes)
 
 
 def test_set_resets_results_only_on_change(lif):
@@ -128,21 +140,21 @@ def test_set_resets_results_only_on_change(lif):
 
 def test_new_atoms_new_material(lif):
     calc = _calc()
-    E_lif = calc.get_reduced_modulus(lif)
+    E_lif = calc.get_reduced_modulus_GPa(lif)
     kcl = bulk("KCl", "rocksalt", a=6.293)
-    E_kcl = calc.get_reduced_modulus(kcl)
+    E_kcl = calc.get_reduced_modulus_GPa(kcl)
     assert E_lif == pytest.approx(sample_moduli("LiF").reduced_modulus_GPa)
     assert E_kcl == pytest.approx(sample_moduli("KCl").reduced_modulus_GPa)
 
 
 def test_elastic_parameter_overrides_atoms(lif):
     calc = _calc(elastic="LiF-paper", indenter="paper")
-    assert calc.get_reduced_modulus(lif) == pytest.approx(
+    assert calc.get_reduced_modulus_GPa(lif) == pytest.approx(
         sample_moduli("LiF-paper", indenter="paper").reduced_modulus_GPa)
     # no atoms needed at all
-    assert _calc(elastic="LiF-paper").get_reduced_modulus() > 100
+    assert _calc(elastic="LiF-paper").get_reduced_modulus_GPa() > 100
     with pytest.raises(ValueError, match="no elastic constants"):
-        _calc().get_reduced_modulus()
+        _calc().get_reduced_modulus_GPa()
 
 
 def test_from_atoms_never_asks_this_calculator_for_stress():
@@ -150,10 +162,10 @@ def test_from_atoms_never_asks_this_calculator_for_stress():
     copy (formula look-up) or from elastic_calculator on that copy."""
     cu = bulk("Cu", "fcc", a=3.6)
     cu.calc = IndentationCalculator()
-    lookup = cu.calc.get_youngs_modulus(cu)
+    lookup = cu.calc.get_youngs_modulus_GPa(cu)
     assert lookup == pytest.approx(sample_moduli("Cu").E_GPa)
     cu.calc = IndentationCalculator(elastic_calculator=EMT())
-    emt = cu.calc.get_youngs_modulus(cu)
+    emt = cu.calc.get_youngs_modulus_GPa(cu)
     probe = cu.copy()
     probe.calc = EMT()
     assert emt == pytest.approx(ElasticConstants.from_atoms(probe).youngs_modulus_vrh)
@@ -172,7 +184,7 @@ def test_todict_is_json_clean_and_round_trips(lif):
     text = json.dumps(d, allow_nan=False)
     assert d["indenter"] == "rigid" and "tip" not in d  # default tip skipped
     again = IndentationCalculator(**json.loads(text))
-    assert again.get_reduced_modulus() == pytest.approx(calc.get_reduced_modulus())
+    assert again.get_reduced_modulus_GPa() == pytest.approx(calc.get_reduced_modulus_GPa())
     assert json.dumps(IndentationCalculator().todict()) == "{}"
     custom = IndentationCalculator(indenter=Indenter("steel", 200.0, 0.3),
                                    elastic_calculator=EMT(), elastic="KCl-paper")
@@ -238,7 +250,12 @@ def test_unknown_keywords_list_the_valid_ones(kw, message):
     ({"tangential": "no"}, "True or False"),
     ({"max_depth_nm": 30e-9}, "metres"),
     ({"bluntness_nm": -3.0}, "positive"),
-    ({"n_points": 1}, ">= 2"),
+    ({"n_points": 1}, "at least 2"),
+    ({"n_points": 2.5}, "n_points must be a whole number"),
+    ({"tol": "1e-3"}, "tol must be a number"),
+    ({"bluntness_nm": "30"}, "bluntness_nm must be a number"),
+    ({"tip": {"type": "Spoon"}}, "tip spec type"),
+    ({"tip": {"type": "Cone", "angle": 3}}, "unknown fields"),
     ({"method": "fast"}, "unknown method"),
     ({"tip": "spoon"}, "unknown tip"),
     ({"indenter": "steel"}, "unknown indenter"),
@@ -257,7 +274,7 @@ def test_unstable_cubic_constants_rejected():
 
 def test_rejected_set_leaves_parameters_unchanged(lif):
     calc = _calc()
-    calc.get_reduced_modulus(lif)
+    calc.get_reduced_modulus_GPa(lif)
     with pytest.raises(ValueError):
         calc.set(n_points=20, method="fast")
     assert calc.parameters["n_points"] == 5 and "reduced_modulus" in calc.results

@@ -217,18 +217,20 @@ def _atoms_row(row: Any, *, allow_lookup: bool = True) -> ElasticConstants:
     return _atoms(row.toatoms(), allow_lookup=allow_lookup)
 
 
-#: module -> (attribute, handler) registered once the module has been imported.
-_LAZY: dict[str, tuple[str, Callable[..., ElasticConstants]]] = {
-    "pymatgen.analysis.elasticity.elastic": ("ElasticTensor", _elastic_tensor),
-    "pymatgen.core.structure": ("IStructure", _structure),
-    "ase.atoms": ("Atoms", _atoms),
-    "ase.db.row": ("AtomsRow", _atoms_row),
-}
+#: (module, attribute, handler): registered once the module has been imported. pymatgen
+#: moved the elasticity classes to pymatgen-core (``pymatgen.core.elasticity``) in 2025.
+_LAZY: tuple[tuple[str, str, Callable[..., ElasticConstants]], ...] = (
+    ("pymatgen.core.elasticity.elastic", "ElasticTensor", _elastic_tensor),
+    ("pymatgen.analysis.elasticity.elastic", "ElasticTensor", _elastic_tensor),
+    ("pymatgen.core.structure", "IStructure", _structure),
+    ("ase.atoms", "Atoms", _atoms),
+    ("ase.db.row", "AtomsRow", _atoms_row),
+)
 
 
 def _register_loaded_types() -> None:
     """Register the pymatgen/ASE types whose modules the caller has imported."""
-    for module_name, (attribute, handler) in _LAZY.items():
+    for module_name, attribute, handler in _LAZY:
         module = sys.modules.get(module_name)
         if module is None:
             continue
