@@ -152,7 +152,8 @@ def test_non_monotonic_area_is_a_row_error():
 @pytest.mark.slow
 def test_negative_compliance_is_warned_and_not_applied(tmp_path):
     # A negative 'compliance' put into the depths: the fit finds it, it is never applied.
-    curves = [_cone_reference(h, f"ref {h:g}", compliance=-0.2) for h in (100.0, 200.0, 300.0, 400.0)]
+    depths = (100.0, 200.0, 300.0, 400.0)
+    curves = [_cone_reference(h, f"ref {h:g}", compliance=-0.2) for h in depths]
     calibration = calibrate(curves, modulus_GPa=E_STAR * (1 - 0.18 ** 2), poisson=0.18,
                             tip=Cone(70.3), gamma=1.0, n_terms=1, indenter=Indenter.rigid())
     assert calibration.frame_compliance_fit_nm_per_mN == pytest.approx(-0.2, rel=0.05)

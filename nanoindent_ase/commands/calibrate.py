@@ -33,9 +33,9 @@ def register(subparsers) -> None:
                    choices=("stiffness", "iterative"), help="which frame compliance is applied")
     p.add_argument("--allow-negative-compliance", action="store_true",
                    help="apply a negative fitted compliance (otherwise reported, 0 used)")
-    p.add_argument("--min-depth-nm", dest="min_depth_nm", default=0.0,
+    p.add_argument("--min-depth-nm", dest="min_depth_nm", default=None,
                    type=options.length_nm("--min-depth-nm", allow_zero=True),
-                   help="leave out shallower points")
+                   help="leave out shallower points (default 1 %% of the deepest)")
     p.add_argument("--plots", action="store_true", help="also write the calibration figures")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)

@@ -18,6 +18,7 @@ __all__ = [
     "AreaFunction",
     "area_exponents",
     "fit_area_function",
+    "fit_area_points",
     "ideal_area_function",
 ]
 
@@ -107,20 +108,28 @@ class AreaFunction:
         cov = np.asarray(self.covariance)
         return np.sqrt(np.clip(np.einsum("...i,ij,...j->...", g, cov, g), 0.0, None))
 
-    def first_non_monotonic(self, hc_max_nm: float, n: int = 400) -> float | None:
-        """Smallest ``hc`` in ``(0, hc_max]`` where ``A`` is not positive and rising, or None."""
-        hc = np.linspace(hc_max_nm / n, hc_max_nm, n)
+    def first_non_monotonic(self, hc_max_nm: float, hc_min_nm: float | None = None,
+                            n: int = 400) -> float | None:
+        """Smallest ``hc`` in ``[hc_min, hc_max]`` where ``A`` is not positive and rising, or None.
+
+        ``hc_min`` defaults to a tenth of ``hc_max``: an area function must rise over the
+        depths where it is used (instrument area functions with a negative ``C2`` turn
+        down in the first nanometres, where no contact depth lies).
+        """
+        low = 0.1 * hc_max_nm if hc_min_nm is None else float(hc_min_nm)
+        hc = np.geomspace(max(low, 1e-6), hc_max_nm, n)
         bad = (self.derivative(hc) <= 0) | (self(hc) <= 0)
         return float(hc[np.argmax(bad)]) if np.any(bad) else None
 
-    def check_monotonic(self, hc_max_nm: float, what: str = "area function") -> None:
-        """Raise ValueError if ``A`` is not positive and increasing on ``(0, hc_max]``."""
-        where = self.first_non_monotonic(hc_max_nm)
+    def check_monotonic(self, hc_max_nm: float, what: str = "area function",
+                        hc_min_nm: float | None = None) -> None:
+        """Raise ValueError if ``A`` is not positive and increasing on ``[hc_min, hc_max]``."""
+        where = self.first_non_monotonic(hc_max_nm, hc_min_nm)
         if where is not None:
             raise ValueError(
                 f"{what} {format_coefficients(self.coefficients)} is not monotonic: A(hc) is not "
                 f"positive and increasing at hc = {where:.4g} nm "
-                f"(checked over 0..{hc_max_nm:.4g} nm)"
+                f"(checked up to {hc_max_nm:.4g} nm)"
             )
 
     def to_dict(self) -> dict:
@@ -171,9 +180,8 @@ def ideal_area_function(tip: Tip | None = None, bluntness_nm: float | None = Non
     raise ValueError(f"no ideal area function for tip {tip.label()}; give area coefficients")
 
 
-def fit_area_function(
-    hc_nm, area_nm2, *, n_terms: int = 3, C0: float | None = None, weights: str = "relative"
-) -> AreaFunction:
+def fit_area_function(hc_nm, area_nm2, *, n_terms: int = 3, C0: float | None = None,
+                      weights: str = "relative", reject_sigma: float | None = 4.0) -> AreaFunction:
     """Least-squares fit of ``A = sum C_i hc^(2^(1-i))`` to (hc, A) pairs.
 
     Parameters
@@ -187,10 +195,23 @@ def fit_area_function(
     weights : {"relative", "absolute"}
         Minimise relative residuals ``(A_fit - A)/A`` (every depth counts alike; the
         default) or absolute ones (deep points dominate).
+    reject_sigma : float or None
+        Refit without the points whose residual exceeds this many robust standard
+        deviations (1.4826 MAD), until none is left out (at most 10 rounds): near-surface
+        stiffness that is noise, not contact, would otherwise steer a relative fit. None
+        keeps every point.
 
     The problem is linear in the coefficients: solved directly, with the covariance from
-    the residual scatter.
+    the residual scatter of the points kept.
     """
+    return fit_area_points(hc_nm, area_nm2, n_terms=n_terms, C0=C0, weights=weights,
+                           reject_sigma=reject_sigma)[0]
+
+
+def fit_area_points(hc_nm, area_nm2, *, n_terms: int = 3, C0: float | None = None,
+                    weights: str = "relative",
+                    reject_sigma: float | None = 4.0) -> tuple[AreaFunction, np.ndarray]:
+    """:func:`fit_area_function` and the mask of the points it kept (over the input)."""
     hc = np.asarray(hc_nm, dtype=float)
     area = np.asarray(area_nm2, dtype=float)
     if not 1 <= int(n_terms) <= 8:
@@ -201,10 +222,10 @@ def fit_area_function(
     hc, area = hc[ok], area[ok]
     free = int(n_terms) - (1 if C0 is not None else 0)
     if hc.size < free + 1:
-        raise ValueError(
-            f"an area fit with {free} free terms needs more than {free} points "
-            f"with positive hc and A, got {hc.size}"
-        )
+        raise ValueError(f"an area fit with {free} free terms needs more than {free} points "
+                         f"with positive hc and A, got {hc.size}")
+    if free == 0:
+        return AreaFunction((float(C0),), np.zeros((1, 1)), source="calibration"), ok
     powers = hc[:, None] ** area_exponents(int(n_terms))
     target = area.copy()
     if C0 is not None:
@@ -213,15 +234,25 @@ def fit_area_function(
     w = 1.0 / area if weights == "relative" else np.ones_like(area)
     a = powers * w[:, None]
     b = target * w
-    if free == 0:
-        return AreaFunction((float(C0),), np.zeros((1, 1)), source="calibration")
-    solution, *_ = np.linalg.lstsq(a, b, rcond=None)
-    dof = max(hc.size - free, 1)
-    s2 = float(np.sum((a @ solution - b) ** 2)) / dof
-    cov = np.linalg.pinv(a.T @ a) * s2
+    keep = np.ones(hc.size, dtype=bool)
+    for _ in range(10):
+        solution, *_ = np.linalg.lstsq(a[keep], b[keep], rcond=None)
+        residual = a @ solution - b
+        if reject_sigma is None:
+            break
+        spread = 1.4826 * float(np.median(np.abs(residual[keep] - np.median(residual[keep]))))
+        new = np.abs(residual) <= float(reject_sigma) * max(spread, 1e-300)
+        if np.array_equal(new, keep) or np.count_nonzero(new) < free + 1:
+            break
+        keep = new
+    dof = max(int(np.count_nonzero(keep)) - free, 1)
+    s2 = float(np.sum(residual[keep] ** 2)) / dof
+    cov = np.linalg.pinv(a[keep].T @ a[keep]) * s2
     if C0 is not None:
         solution = np.concatenate([[float(C0)], solution])
         full = np.zeros((free + 1, free + 1))
         full[1:, 1:] = cov
         cov = full
-    return AreaFunction(tuple(float(c) for c in solution), cov, source="calibration")
+    kept = np.zeros(ok.size, dtype=bool)
+    kept[np.flatnonzero(ok)[keep]] = True
+    return AreaFunction(tuple(float(c) for c in solution), cov, source="calibration"), kept

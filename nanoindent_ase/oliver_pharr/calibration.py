@@ -26,7 +26,7 @@ import numpy as np
 
 from ._common import MN_PER_NM2_IN_GPA, Settings
 from ._cycles import curve_cycles, expand_sources, zeroed_depth
-from .area import AreaFunction, fit_area_function, ideal_area_function
+from .area import AreaFunction, fit_area_points, ideal_area_function
 from .csm import csm_points, has_csm
 from .unloading import DEFAULT_FIT_RANGE, epsilon_from_m, fit_unloading
 
@@ -34,6 +34,8 @@ __all__ = ["Calibration", "calibrate"]
 
 #: Points deeper than this fraction of the deepest enter the compliance fit.
 COMPLIANCE_DEPTH_FRACTION = 0.5
+#: Default floor of the calibration data, as a fraction of the deepest point.
+MIN_DEPTH_FRACTION = 0.01
 #: Points kept in the saved calibration for plots.
 MAX_SAVED_POINTS = 2000
 
@@ -97,7 +99,8 @@ class Calibration:
             values[key] = tuple(values[key])
         values["area_covariance"] = tuple(tuple(r) for r in values["area_covariance"])
         calibration = cls(**values)
-        calibration.area.check_monotonic(calibration.depth_range_nm[1], "calibrated area function")
+        low, high = calibration.depth_range_nm
+        calibration.area.check_monotonic(high, "calibrated area function", hc_min_nm=low)
         return calibration
 
     def to_json(self, path) -> None:
@@ -211,7 +214,7 @@ def calibrate(
     use_csm=True,
     use_unloading=True,
     fit_range=DEFAULT_FIT_RANGE,
-    min_depth_nm=0.0,
+    min_depth_nm=None,
 ) -> Calibration:
     """Frame compliance and area function from reference measurements of known E and nu.
 
@@ -233,8 +236,11 @@ def calibrate(
         Apply a negative fitted compliance (it is otherwise reported and set to 0).
     use_csm, use_unloading : bool
         Which stiffness data enter.
-    min_depth_nm : float
-        Leave out points shallower than this (near-surface CSM noise).
+    min_depth_nm : float, optional
+        Leave out points shallower than this (nm). Default: 1 % of the deepest point, so
+        the area is calibrated over the upper two decades of depth (the first nanometres
+        of CSM stiffness are noise; what is left is also screened by the area fit's
+        outlier rejection).
 
     Raises
     ------
@@ -262,7 +268,8 @@ def calibrate(
     h, p, s, eps, kind, n_tests, notes = _collect(
         sources, use_csm, use_unloading, fit_range, settings.epsilon
     )
-    keep = h >= float(min_depth_nm)
+    floor = MIN_DEPTH_FRACTION * float(h.max()) if min_depth_nm is None else float(min_depth_nm)
+    keep = h >= floor
     h, p, s, eps, kind = h[keep], p[keep], s[keep], eps[keep], kind[keep]
     settings = settings.with_gamma_model(float(h.max()))
     warnings = list(notes)
@@ -280,9 +287,9 @@ def calibrate(
         g = np.ones_like(hc)
         for _ in range(3):  # gamma depends on hc and the area's log slope
             A = np.pi * ss**2 / (4.0 * settings.beta**2 * g**2 * er_mn**2)
-            area = fit_area_function(hc, A, n_terms=n_terms, C0=C0)
+            area, kept = fit_area_points(hc, A, n_terms=n_terms, C0=C0)
             g, _, _ = settings.gammas(hc, 0.75, area)
-        return area, hc, A, ok
+        return area, hc[kept], A[kept], hc.size
 
     cf_iter = _iterative_compliance(h, p, s, eps, deep, settings, er_mn, area_fit, warnings)
     fitted = cf_stiff if compliance_method == "stiffness" else cf_iter
@@ -295,8 +302,11 @@ def calibrate(
         )
         if not allow_negative_compliance:
             applied = 0.0
-    area, hc, A, _ = area_fit(applied)
-    area.check_monotonic(float(hc.max()), "calibrated area function")
+    area, hc, A, n_candidates = area_fit(applied)
+    if hc.size < n_candidates:
+        warnings.append(f"{n_candidates - hc.size} of {n_candidates} points left out of the area "
+                        "fit (residual above 4 robust standard deviations: near-surface noise)")
+    area.check_monotonic(float(hc.max()), "calibrated area function", hc_min_nm=float(hc.min()))
     rms = float(np.sqrt(np.mean((area(hc) / A - 1.0) ** 2)))
     step = max(1, hc.size // MAX_SAVED_POINTS)
     points = {

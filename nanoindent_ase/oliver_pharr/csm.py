@@ -67,12 +67,14 @@ def csm_profile(
     if not np.any(ok):
         raise ValueError("no CSM point with a positive contact depth")
     rows, h, load, s, hc = rows[ok], h[ok], load[ok], s[ok], hc[ok]
-    where = area.first_non_monotonic(float(hc.max()))
-    if where is not None:
-        raise ValueError(
-            f"area function {format_coefficients(area.coefficients)} is not monotonic "
-            f"below hc = {hc.max():.4g} nm (at {where:.4g} nm)"
-        )
+    rising = (area.derivative(hc) > 0) & (area(hc) > 0)
+    if not np.any(rising):
+        raise ValueError(f"area function {format_coefficients(area.coefficients)} is not "
+                         f"positive and rising at any CSM contact depth")
+    if not np.all(rising):
+        notes.append(f"{int(np.count_nonzero(~rising))} points where the area function is not "
+                     "positive and rising dropped")
+    rows, h, load, s, hc = rows[rising], h[rising], load[rising], s[rising], hc[rising]
     A = area(hc)
     used, hbp, refined = settings.gammas(hc, CSM_EPSILON, area)
     nu, tip, beta = settings.poisson, settings.indenter, settings.beta
