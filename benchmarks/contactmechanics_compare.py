@@ -13,7 +13,7 @@ import numpy as np
 
 from benchmarks._timing import best_of
 from nanoindent_ase.bem import FFTOperator, Grid, solve_contact
-from nanoindent_ase.bem.solvers import solve_coarse_to_fine
+from nanoindent_ase.bem.reference import solve_coarse_to_fine
 
 CELLS = 128
 HALF_WIDTH = 0.9  # in units of sqrt(2 h R): the contact radius is 0.707

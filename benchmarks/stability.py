@@ -27,18 +27,17 @@ import numpy as np
 
 from nanoindent_ase import BluntedBerkovich, ConvergenceError, ModelValidityWarning, solve
 from nanoindent_ase.bem import FFTOperator, Grid, solve_contact
-from nanoindent_ase.bem.solvers import fixed_point_contact, polonsky_keer
-from nanoindent_ase.model.contact import _coupling, _rhs, td_epsilon
+from nanoindent_ase.bem.reference import fixed_point_contact, polonsky_keer
+from nanoindent_ase.model import ContactProblem
 
 TIP = BluntedBerkovich()
 SOLVERS = ("newton", "newton-undamped", "fixed-point", "polonsky-keer")
 
 
 def _run(solver, grid, h_over_d, nu):
-    eps = td_epsilon(nu)
-    coupling = _coupling(TIP, grid, h_over_d, eps)
-    full = FFTOperator(grid, coupling)
-    rhs = _rhs(TIP, grid, h_over_d)
+    problem = ContactProblem.create(TIP, h_over_d, nu)
+    full = FFTOperator(grid, problem.coupling(grid))
+    rhs = problem.rhs(grid)
     options = {"raise_on_failure": False}
     if solver == "newton":
         v, report = solve_contact(full, rhs, **options)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from nanoindent_ase.bem import ConvergenceError, DenseOperator, FFTOperator, Grid, solve_contact
-from nanoindent_ase.bem.solvers import fixed_point_contact
+from nanoindent_ase.bem.reference import fixed_point_contact
 
 
 def _hertz_problem(n=24, hw=1.0):
@@ -67,7 +67,7 @@ def test_fixed_point_agrees_with_newton_for_weak_coupling():
 
 
 def test_polonsky_keer_matches_newton_without_td():
-    from nanoindent_ase.bem.solvers import polonsky_keer
+    from nanoindent_ase.bem.reference import polonsky_keer
 
     grid, rhs = _hertz_problem(24)
     op = FFTOperator(grid)
@@ -78,7 +78,7 @@ def test_polonsky_keer_matches_newton_without_td():
 
 
 def test_polonsky_keer_refuses_td_operator():
-    from nanoindent_ase.bem.solvers import polonsky_keer
+    from nanoindent_ase.bem.reference import polonsky_keer
 
     grid, rhs = _hertz_problem(12)
     x, y = grid.mesh()
@@ -95,7 +95,7 @@ def test_fixed_point_that_stalls_raises():
 
 
 def test_coarse_to_fine_equals_direct_solve():
-    from nanoindent_ase.bem.solvers import solve_coarse_to_fine
+    from nanoindent_ase.bem.reference import solve_coarse_to_fine
 
     def build(g):
         x, y = g.mesh()
@@ -135,14 +135,15 @@ def test_newton_tightens_an_inner_tolerance_too_loose_for_its_own_tol():
     # active set (it did, for 60 iterations, before). The refinement's 96 -> 128 step.
     from nanoindent_ase import BluntedBerkovich
     from nanoindent_ase.bem.operators import transfer
-    from nanoindent_ase.model.contact import _coupling, _tip_fields
+    from nanoindent_ase.model import ContactProblem
 
-    tip, h_over_d, half_width = BluntedBerkovich(), 0.5, 5.404930093048536
+    problem = ContactProblem(BluntedBerkovich(), 0.5, eps=0.5)
+    half_width = 5.404930093048536
     v = previous = None
     for cells in (96, 128):
         grid = Grid(cells, half_width)
-        rhs, gradient = _tip_fields(tip, grid, h_over_d, True)
-        op = FFTOperator(grid, _coupling(tip, grid, h_over_d, 0.5, gradient))
+        rhs, gradient = problem.tip_fields(grid)
+        op = FFTOperator(grid, problem.coupling(grid, gradient))
         initial = None if v is None else transfer(v, previous, grid)
         v, report = solve_contact(op, rhs, initial=initial, inner_rtol=1e-6, tol=2e-6,
                                   max_iterations=15)
@@ -157,14 +158,14 @@ def test_newton_does_not_stall_where_backtracking_on_every_rise_did():
     # only on a cycle (a full step back to a visited active set).
     from nanoindent_ase import Paraboloid
     from nanoindent_ase.bem.operators import transfer
-    from nanoindent_ase.model.contact import _coupling, _tip_fields
+    from nanoindent_ase.model import ContactProblem
 
-    tip, h_over_d, eps = Paraboloid(), 0.3, 0.5
+    problem = ContactProblem(Paraboloid(), 0.3, eps=0.5)
     v = previous = None
     for cells in (192, 320, 384):
         grid = Grid(cells, 0.966)
-        rhs, gradient = _tip_fields(tip, grid, h_over_d, True)
-        op = FFTOperator(grid, _coupling(tip, grid, h_over_d, eps, gradient))
+        rhs, gradient = problem.tip_fields(grid)
+        op = FFTOperator(grid, problem.coupling(grid, gradient))
         initial = None if v is None else transfer(v, previous, grid)
         v, report = solve_contact(op, rhs, initial=initial, max_iterations=15)
         previous = grid
