@@ -17,7 +17,7 @@ import numpy as np
 from benchmarks._timing import best_of
 from nanoindent_ase import BluntedBerkovich, solve
 from nanoindent_ase.bem import Grid
-from nanoindent_ase.model.contact import solve_sweep
+from nanoindent_ase.model import solve_sweep
 
 
 def main():

@@ -25,8 +25,7 @@ import numpy as np
 
 from nanoindent_ase import BluntedBerkovich, Paraboloid
 from nanoindent_ase.bem import Grid
-from nanoindent_ase.model import contact
-from nanoindent_ase.model.contact import AUTO_GRID_SEQUENCE, td_epsilon
+from nanoindent_ase.model import AUTO_GRID_SEQUENCE, ContactProblem
 
 REFERENCE_GRIDS = (256, 320, 384, 448, 512)
 #: The refinement replayed: the library's sequence up to 192 cells (no case went further).
@@ -43,13 +42,12 @@ def _cases(quick: bool):
 
 def _grid_values(name, h, nu):
     tip = BluntedBerkovich() if name == "berkovich" else Paraboloid()
-    eps = td_epsilon(nu)
-    half_width, coarse = contact._fitted_domain(tip, h, eps, "fft", "auto")
+    problem = ContactProblem.create(tip, h, nu)
+    half_width, coarse = problem.fitted_domain()
     values, previous = {}, coarse
     for cells in sorted(set(REPLAYED) | set(REFERENCE_GRIDS)):
         grid = Grid(cells, half_width)
-        previous = contact._solve_on(tip, grid, h, eps, "fft", "auto",
-                                     contact._interpolate(previous, grid))
+        previous = problem.solve_on(grid, previous.transferred_to(grid))
         values[cells] = previous.P0
     n = np.array(REFERENCE_GRIDS, dtype=float)
     design = np.column_stack([np.ones_like(n), n**-2])

@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import warnings
 
-from nanoindent_ase.model.contact import solve
+from nanoindent_ase.model import solve
 from nanoindent_ase.tips import BluntedBerkovich
 
 

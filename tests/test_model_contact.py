@@ -112,7 +112,7 @@ def test_auto_estimate_bounds_the_true_error_where_two_grids_fell_short():
 def test_sweep_matches_single_solves_on_its_grid():
     # Continuation (secant predictor, warm starts, fields reused across depths) must give
     # the loads of independent solves on the same grid, to far below its tol.
-    from nanoindent_ase.model.contact import solve_sweep
+    from nanoindent_ase.model import solve_sweep
 
     tip = BluntedBerkovich()
     depths = np.linspace(0.1, 0.6, 6)
@@ -125,7 +125,7 @@ def test_sweep_matches_single_solves_on_its_grid():
 
 @pytest.mark.parametrize("depths", [[0.5, 0.5, 0.3], [0.3, 0.5, 0.4, 0.4, 0.2], [0.4]])
 def test_sweep_takes_repeated_unsorted_and_single_depths(depths):
-    from nanoindent_ase.model.contact import solve_sweep
+    from nanoindent_ase.model import solve_sweep
 
     sweep = solve_sweep(BluntedBerkovich(), depths, 0.3, tol=1e-3)
     grid = Grid(sweep.grids[-1], sweep.half_width)

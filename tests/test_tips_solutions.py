@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 import pytest
 
-from nanoindent_ase.model.contact import solve
+from nanoindent_ase.model import solve
 from nanoindent_ase.tips import BluntedBerkovich, Cone, Pyramid, Sphere, hay_gamma
 from nanoindent_ase.tips.cone import SNEDDON_CONTACT_RADIUS, SNEDDON_P0
 from nanoindent_ase.tips.sphere import segedin_sphere

@@ -3,15 +3,6 @@
 Import from here (``from nanoindent_ase.model import solve``), not from the modules.
 """
 
-from .contact import (
-    ContactSolution,
-    ModelValidityWarning,
-    SurfaceProfile,
-    SweepResult,
-    solve,
-    solve_sweep,
-    td_epsilon,
-)
 from .curves import (
     LoadCurve,
     ModulusBias,
@@ -23,11 +14,15 @@ from .curves import (
 )
 from .load import NM2_GPA_TO_MN, load_and_stiffness
 from .p0 import P0_METHODS, P0Evaluation, P0Model, evaluate_P0
+from .problem import ContactProblem, GridSolution, ModelValidityWarning, td_epsilon
+from .refinement import AUTO_GRID_SEQUENCE, PAPER_GRID, solve
+from .solution import ContactSolution, SurfaceProfile
+from .sweep import SweepResult, solve_sweep
 
 __all__ = [
     "ContactSolution", "SurfaceProfile", "ModelValidityWarning", "SweepResult", "solve",
     "solve_sweep", "td_epsilon", "LoadCurve", "ModulusBias", "RelativeDeviation",
     "load_curve_from_modulus", "modulus_bias", "relative_deviation", "stiffness_eq9",
     "NM2_GPA_TO_MN", "load_and_stiffness", "P0_METHODS", "P0Evaluation", "P0Model",
-    "evaluate_P0",
+    "evaluate_P0", "ContactProblem", "GridSolution", "AUTO_GRID_SEQUENCE", "PAPER_GRID",
 ]

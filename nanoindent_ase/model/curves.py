@@ -22,9 +22,9 @@ from ..validation import (
     check_n_points,
     check_poisson,
 )
-from .contact import ModelValidityWarning
 from .load import NM2_GPA_TO_MN, load_and_stiffness
 from .p0 import P0Evaluation, P0Model, evaluate_P0
+from .problem import ModelValidityWarning
 from .universal import formula_for
 
 __all__ = [
@@ -137,7 +137,8 @@ def load_curve_from_modulus(
         warnings.warn(message, ModelValidityWarning, stacklevel=3)
         notes.append(message)
     model = P0Model.create(tip, nu, tangential=tangential, method=method, tol=tol,
-                           h_over_d_max=float(h_over_d.max()))
+                           h_over_d_max=float(h_over_d.max()),
+                           h_over_d_min=float(h_over_d.min()))
     evaluation = model.evaluate(h_over_d, progress=progress)
     load, stiffness = load_and_stiffness(tip, depth, bluntness_nm, reduced_modulus_GPa,
                                          evaluation)
@@ -240,7 +241,7 @@ def modulus_bias(poisson: float, hmax_over_d: float, hf_over_d: float = 0.0, *,
     for tangential in (True, False):
         # Per unit modulus and bluntness (d = 1 nm, E* = 1 GPa): the ratio is dimensionless.
         model = P0Model.create(tip, nu, tangential=tangential, method=method, tol=tol,
-                               h_over_d_max=x)
+                               h_over_d_max=x, h_over_d_min=x)
         evaluation = model.evaluate(np.array([x]))
         stiffness[tangential] = load_and_stiffness(tip, np.array([x]), 1.0, 1.0, evaluation)[1]
         methods[tangential] = evaluation.method

@@ -60,7 +60,9 @@ def load_and_stiffness(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
         P0 = np.asarray(P0, dtype=float)
     modulus = np.asarray(reduced_modulus_GPa, dtype=float)
     length = depth / tip.depth_over_length(h_over_d)  # tip.length_scale_nm, h/d known
-    load = np.pi * modulus * depth * length * P0 * NM2_GPA_TO_MN
+    # The products in place where the shapes allow (a large batch allocates less); the
+    # order of the factors is that of P = ((((pi E*) h) L) P0) * 1e-6.
+    load = _times(_times(_times(np.pi * modulus * depth, length), P0), NM2_GPA_TO_MN)
     if dP0 is None:
         return load, np.gradient(load, depth, axis=-1)
     if tip.length_exponent is not None:
@@ -71,7 +73,25 @@ def load_and_stiffness(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
         upper, lower = depth + step, depth - step
         d_hl = (upper * tip.length_scale_nm(upper, bluntness_nm)
                 - lower * tip.length_scale_nm(lower, bluntness_nm)) / (2 * step)
-    # dP0/dh = dP0/d(h/d) (h/d)/h
-    dP0_dh = np.asarray(dP0, dtype=float) * (h_over_d / depth)
-    stiffness = np.pi * modulus * NM2_GPA_TO_MN * (d_hl * P0 + depth * length * dP0_dh)
+    # S = pi E* 1e-6 (d(h L)/dh P0 + h L dP0/d(h/d) (h/d)/h)
+    dP0_dh = _times(h_over_d / depth, np.asarray(dP0, dtype=float))
+    slope = _plus(_times(d_hl, P0), _times(depth * length, dP0_dh))
+    stiffness = _times(slope, np.pi * modulus * NM2_GPA_TO_MN, left=False)
     return load, stiffness
+
+
+def _times(a: np.ndarray, b: Any, *, left: bool = True) -> np.ndarray:
+    """``a * b`` (``b * a`` with ``left=False``), written into ``a`` when ``a`` is a
+    temporary of the full broadcast shape (same numbers: multiplication commutes)."""
+    a = np.asarray(a)
+    if not a.ndim or np.broadcast_shapes(a.shape, np.shape(b)) != a.shape:
+        return a * b if left else b * a
+    a *= b
+    return a
+
+
+def _plus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    if np.broadcast_shapes(a.shape, b.shape) != a.shape:
+        return a + b
+    a += b
+    return a

@@ -18,7 +18,9 @@ from scipy.interpolate import CubicSpline
 
 from ..tips import Tip, as_tip
 from ..validation import as_bool, as_float, as_int, check_method, check_poisson, check_tol
-from .contact import ModelValidityWarning, solve, solve_sweep
+from .problem import ModelValidityWarning
+from .refinement import solve
+from .sweep import solve_sweep
 from .universal import coupling_strength, formula_for, table_for
 
 __all__ = ["P0Evaluation", "P0Model", "evaluate_P0", "P0_METHODS", "DEFAULT_SPLINE_H_OVER_D_MAX"]
@@ -56,24 +58,33 @@ class P0Evaluation:
 
 
 def _table_h_max(table: Any, nu: float, tangential: bool) -> float:
-    """Largest h/d the table covers at ``nu``: its own ``h_over_d_max(nu, tangential)``
-    where it has one, else the q-range of a universal table (``q = eps sqrt(h/d)``)."""
-    own = getattr(table, "h_over_d_max", None)
-    if callable(own):
-        return float(own(nu, tangential))
+    """Largest h/d the table covers at ``nu``: from its q-range for a universal table
+    (``q = eps sqrt(h/d) <= q_max``), else the table's own ``h_over_d_range``."""
+    q = getattr(table, "q", None)
+    if q is None:
+        return float(table.h_over_d_range[1])
     eps = (1.0 - 2.0 * nu) / (2.0 * (1.0 - nu))
     if not tangential or eps == 0.0:
         return float("inf")
-    return float((table.q[-1] / eps) ** 2)
+    return float((q[-1] / eps) ** 2)
 
 
-def _table_covers(table: Any, h_max: float | None, nu: float, tangential: bool) -> bool:
-    if h_max is None or not tangential:
+def _table_low(table: Any) -> float:
+    q = getattr(table, "q", None)
+    return 0.0 if q is not None else float(table.h_over_d_range[0])
+
+
+def _table_covers(table: Any, depths: list[float], nu: float, tangential: bool) -> bool:
+    """Whether the table serves every depth in ``depths`` at ``nu`` (its ``covers`` where
+    it has one)."""
+    if not depths:
         return True
-    own = getattr(table, "h_over_d_max", None)
-    if callable(own):
-        return h_max <= float(own(nu, tangential))
-    return bool(coupling_strength(h_max, nu) <= table.q[-1])
+    covers = getattr(table, "covers", None)
+    if callable(covers):
+        return bool(covers(np.asarray(depths, dtype=float), nu, tangential))
+    if not tangential:
+        return True
+    return bool(coupling_strength(max(depths), nu) <= table.q[-1])
 
 
 @dataclass(frozen=True)
@@ -116,7 +127,7 @@ class P0Model:
     @classmethod
     def create(cls, tip: Any, poisson: Any, *, tangential: bool = True, method: str = "auto",
                tol: float = 1e-4, h_over_d_max: float | None = None,
-               nodes: int = 13) -> P0Model:
+               h_over_d_min: float | None = None, nodes: int = 13) -> P0Model:
         """The model of ``tip`` at ``poisson`` by ``method``.
 
         Parameters
@@ -129,6 +140,8 @@ class P0Model:
         h_over_d_max : float, optional
             Deepest h/d the caller needs: decides ``auto``, and the range of a spline
             (default :data:`DEFAULT_SPLINE_H_OVER_D_MAX`).
+        h_over_d_min : float, optional
+            Shallowest h/d the caller needs (tables that start above 0 check it).
         nodes : int
             Spline nodes, uniform in ``sqrt(h/d)``.
         """
@@ -141,18 +154,23 @@ class P0Model:
         h_max = None if h_over_d_max is None else as_float(h_over_d_max, "h_over_d_max")
         if h_max is not None and h_max <= 0:
             raise ValueError(f"h_over_d_max must be positive, got {h_over_d_max!r}")
+        h_min = None if h_over_d_min is None else as_float(h_over_d_min, "h_over_d_min")
         table = table_for(tip)
         if method == "auto":
             method = "bem"
+            depths = [x for x in (h_min, h_max) if x is not None]
             if table is not None and table.error_estimate <= tol \
-                    and _table_covers(table, h_max, nu, tangential):
+                    and _table_covers(table, depths, nu, tangential):
                 method = "table"
         if method in ("table", "formula"):
             source = table if method == "table" else formula_for(tip)
             if source is None:
                 raise ValueError(f"no {method} for tip {tip.label()}; use method='bem'")
-            high = _table_h_max(table, nu, tangential) if method == "table" else float("inf")
-            return cls(tip, nu, tangential, method, float(source.error_estimate), (0.0, high),
+            if method == "table":
+                span = (_table_low(table), _table_h_max(table, nu, tangential))
+            else:
+                span = (0.0, float("inf"))
+            return cls(tip, nu, tangential, method, float(source.error_estimate), span,
                        tol, _source=source)
         high = _depth_limit(tip)
         if method == "spline":
@@ -184,21 +202,18 @@ class P0Model:
         nu, tangential = self.poisson, self.tangential
         if self.method in ("table", "formula"):
             source = self._source
-            together = getattr(source, "value_and_derivative", None)
-            if callable(together):
-                # A table that gives dP0/d(h/d) with P0 in one pass (e.g. from its spline).
-                values, derivative = together(h, nu, tangential=tangential)
-                return P0Evaluation(h, np.asarray(values, dtype=float), self.method,
-                                    self.error_estimate, np.asarray(derivative, dtype=float))
-
-            def fn(x):
-                return source(x, nu, tangential=tangential)
-
+            slope = getattr(source, "derivative", None)
+            if callable(slope):
+                # The table's own derivative (of its spline): no extra evaluations.
+                values = np.asarray(source(h, nu, tangential=tangential), dtype=float)
+                derivative = np.asarray(slope(h, nu, tangential=tangential), dtype=float)
+                return P0Evaluation(h, values, self.method, self.error_estimate, derivative)
             # P0 and the central differences of its derivative (relative step 1e-5) in
             # one call: one pass of the source's checks for the three sets of points.
             step = 1e-5 * h
             n = h.size
-            both = np.asarray(fn(np.concatenate([h, h + step, h - step])), dtype=float)
+            points = np.concatenate([h, h + step, h - step])
+            both = np.asarray(source(points, nu, tangential=tangential), dtype=float)
             derivative = (both[n:2 * n] - both[2 * n:]) / (2 * step)
             return P0Evaluation(h, both[:n], self.method, self.error_estimate, derivative)
         if self.method == "spline":
@@ -323,5 +338,5 @@ def evaluate_P0(tip: Tip, h_over_d, poisson, *, tangential=True, method="auto", 
     if np.any(~np.isfinite(h)) or np.any(h <= 0):
         raise ValueError("depths must be positive and finite")
     model = P0Model.create(tip, poisson, tangential=tangential, method=method, tol=tol,
-                           h_over_d_max=float(h.max()))
+                           h_over_d_max=float(h.max()), h_over_d_min=float(h.min()))
     return model.evaluate(h, progress=progress)

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.optimize import curve_fit
 
 from ..tips import BluntedBerkovich, Tip
-from .contact import solve
+from .refinement import solve
 
 __all__ = ["Table1Row", "table1", "TABLE1_H_OVER_D", "TABLE1_POISSON", "PAPER_TABLE1"]
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..validation import as_float
 
-__all__ = ["Tip", "check_h_over_d", "as_ratio"]
+__all__ = ["Tip", "check_h_over_d", "as_ratio", "half_root"]
 
 
 def check_h_over_d(h_over_d: Any) -> float:
@@ -33,6 +33,12 @@ def check_h_over_d(h_over_d: Any) -> float:
     if not np.isfinite(value) or value <= 0:
         raise ValueError(f"h_over_d must be positive and finite, got {h_over_d!r}")
     return value
+
+
+def half_root(h_over_d: Any) -> np.ndarray:
+    """``sqrt(h_over_d / 2)`` elementwise (``h / L`` for ``L = sqrt(2 h d)``), one array."""
+    ratio = np.divide(h_over_d, 2.0, dtype=float)
+    return np.sqrt(ratio, out=ratio) if ratio.ndim else np.sqrt(ratio)
 
 
 def as_ratio(values: Any) -> Any:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..validation import as_float, check_length_nm
-from .base import Tip, as_ratio
+from .base import Tip, as_ratio, half_root
 from .pyramid import BERKOVICH_FACE_ANGLE_DEG, face_azimuth
 
 __all__ = ["BluntedBerkovich", "Paraboloid", "BERKOVICH_FACE_ANGLE_DEG"]
@@ -162,7 +162,7 @@ class BluntedBerkovich(Tip):
     length_exponent = 0.5  # L = sqrt(2 h d)
 
     def depth_over_length(self, h_over_d):
-        return as_ratio(np.sqrt(np.asarray(h_over_d, dtype=float) / 2.0))  # h / sqrt(2 h d)
+        return as_ratio(half_root(h_over_d))  # h / sqrt(2 h d)
 
     def overlap_radius(self, h_over_d):
         edge = np.radians(self.orientation + 60.0)
@@ -227,7 +227,7 @@ class Paraboloid(Tip):
     length_exponent = 0.5  # L = sqrt(2 h d)
 
     def depth_over_length(self, h_over_d):
-        return as_ratio(np.sqrt(np.asarray(h_over_d, dtype=float) / 2.0))
+        return as_ratio(half_root(h_over_d))
 
     def overlap_radius(self, h_over_d):
         return 1.0

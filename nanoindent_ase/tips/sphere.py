@@ -26,7 +26,7 @@ import numpy as np
 import scipy.optimize
 
 from ..validation import check_length_nm
-from .base import Tip, as_ratio
+from .base import Tip, as_ratio, half_root
 
 __all__ = ["Sphere", "segedin_sphere", "WALL_SLOPE"]
 
@@ -104,7 +104,7 @@ class Sphere(Tip):
     length_exponent = 0.5  # L = sqrt(2 h d)
 
     def depth_over_length(self, h_over_d):
-        return as_ratio(np.sqrt(np.asarray(h_over_d, dtype=float) / 2.0))
+        return as_ratio(half_root(h_over_d))
 
     def overlap_radius(self, h_over_d):
         delta = float(h_over_d)
