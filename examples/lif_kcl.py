@@ -24,7 +24,7 @@ from pymatgen.core import Lattice, Structure
 from pymatgen.io.ase import AseAtomsAdaptor
 
 from nanoindent_ase.calculator import IndentationCalculator
-from nanoindent_ase.plotting import plot_load_curves
+from nanoindent_ase.plotting import plot_load_curves, save_figure
 
 #: Lattice parameters (Å) and the paper's bluntness with TD (Table 2, nm).
 CRYSTALS = {"LiF": (4.027, ("Li", "F"), 31.7), "KCl": (6.293, ("K", "Cl"), 31.5)}
@@ -81,8 +81,9 @@ def main(argv=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # E_s/E_i and h/d validity notes do not apply here
         curves = paper_setting()
-    plot_load_curves(curves, path, loglog=True, deviation=True,
-                     title="LiF (d = 31.7 nm) and KCl (d = 31.5 nm), refined Berkovich model")
+    fig = plot_load_curves(curves, loglog=True, deviation=True,
+                           title="LiF (d = 31.7 nm) and KCl (d = 31.5 nm), refined Berkovich model")
+    save_figure(fig, path)
     print(f"\nfigure written to {path}")
 
 

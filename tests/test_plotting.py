@@ -1,5 +1,8 @@
 """Paper-style figures: Figure objects, units on every axis, TD filled / no-TD open; saving."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
@@ -101,3 +104,100 @@ def test_p0_vs_h_over_d(tmp_path):
     ax = fig.axes[0]
     assert _has_unit(ax.get_xlabel()) and _has_unit(ax.get_ylabel())
     assert len(ax.get_legend().get_texts()) == 4
+
+
+def test_no_pyplot_and_no_backend_switch(curves, tmp_path):
+    """Figures come from matplotlib.figure.Figure: pyplot is never imported, the backend
+    and the rc settings are the user's before and after."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, matplotlib\n"
+        "rc = matplotlib.rcParams\n"
+        "raw = lambda: {k: dict.__getitem__(rc, k) for k in rc.keys()}  # no backend lookup\n"
+        "before = raw()\n"
+        "from nanoindent_ase import plotting\n"
+        "fig = plotting.plot_load_curves([{'depth_nm': [1, 2, 3], 'load_mN': [1, 3, 5]}])\n"
+        f"plotting.save_figure(fig, {str(tmp_path / 'x.png')!r})\n"
+        "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported'\n"
+        "assert raw() == before, 'rc settings or backend changed'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+    assert (tmp_path / "x.png").stat().st_size > 1000
+
+
+def test_importing_plotting_is_light():
+    import subprocess
+    import sys
+
+    code = ("import sys, nanoindent_ase.plotting, nanoindent_ase.plotting.save\n"
+            "assert 'matplotlib' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_figure_formats_are_matplotlibs():
+    from matplotlib.figure import Figure
+
+    assert set(plotting.figure_formats()) == set(Figure().canvas.get_supported_filetypes())
+    assert {"png", "pdf", "svg"} <= set(plotting.figure_formats())
+    with pytest.raises(ValueError, match="unknown figure format 'xyz'"):
+        plotting.save_figure(Figure(), "out.xyz")
+
+
+def test_save_figure_is_whole_or_nothing(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    target = tmp_path / "deep" / "f.png"
+    fig = Figure()
+    fig.subplots().plot([0, 1], [0, 1])
+    assert plotting.save_figure(fig, target) == target
+    assert target.read_bytes()[:4] == b"\x89PNG"
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask  # like any file the user writes
+    old = target.read_bytes()
+
+    def fail(self, fname, **kwargs):
+        Path(fname).write_bytes(b"half")
+        raise RuntimeError("renderer died")
+
+    monkeypatch.setattr(Figure, "savefig", fail)
+    with pytest.raises(RuntimeError, match="renderer died"):
+        plotting.save_figure(fig, target)
+    assert target.read_bytes() == old
+    assert sorted(p.name for p in target.parent.iterdir()) == ["f.png"]
+
+
+def test_paper_figures(curves):
+    from nanoindent_ase.model.universal import table_for
+    from nanoindent_ase.tips import BluntedBerkovich
+
+    table = table_for(BluntedBerkovich())
+    h = np.linspace(0.01, 1.0, 50)
+    fig = plotting.plot_p0_and_deviation(h, {nu: table(h, nu) for nu in (0.0, 0.5)},
+                                         table.P0_half, points={0.0: ([0.5, 1.0], [1.3, 1.33])})
+    ax_a, ax_b = fig.axes
+    assert len(ax_a.lines) == 3 and len(ax_b.lines) == 2
+    # the deviation at nu = 0.5 is zero; at nu = 0, h = d it is eq. 8's 4.7 %
+    assert np.allclose(ax_b.lines[1].get_ydata(), 0.0)
+    assert ax_b.lines[0].get_ydata()[-1] == pytest.approx(4.67, abs=0.05)
+    pairs = {"LiF": (curves[0], curves[1]), "KCl": (curves[2], curves[3])}
+    fig = plotting.plot_paper_curves(pairs)
+    assert len(fig.axes) == 4  # two panels, each with its deviation axis
+    dev = fig.axes[2].lines[0].get_ydata()
+    assert 2.0 < dev[-1] < 5.0
+
+
+def test_deformed_surface_figure():
+    from nanoindent_ase.model import solve
+    from nanoindent_ase.tips import BluntedBerkovich
+
+    tip = BluntedBerkovich()
+    td = solve(tip, 0.5, 0.0, grid="paper")
+    no_td = solve(tip, 0.5, 0.0, grid="paper", tangential=False)
+    fig = plotting.plot_deformed_surface(td, no_td, tip.gap, h_over_d=0.5)
+    left = fig.axes[0]
+    faces = [line.get_markerfacecolor() for line in left.lines[:2]]
+    assert faces[1] == "none" and faces[0] != "none"
+    assert "h/d = 0.5" in fig.texts[0].get_text()

@@ -72,7 +72,8 @@ def command_modules() -> tuple[tuple[str, ModuleType], ...]:
     }
     for name in PENDING:
         modules[name] = pending_module(name)
-    return tuple((name, modules[name]) for name in COMMANDS if modules[name] is not None)
+    return tuple((name, module) for name in COMMANDS
+                 if (module := modules[name]) is not None)
 
 
 def build_parser() -> argparse.ArgumentParser:

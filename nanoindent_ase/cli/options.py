@@ -87,7 +87,9 @@ def length_nm(option: str, *, allow_zero: bool = False) -> Callable:
     def check(value: float, name: str) -> float:
         from ..validation import check_length_nm
 
-        return check_length_nm(value, name, allow_zero=allow_zero)
+        length = check_length_nm(value, name, allow_zero=allow_zero)
+        assert length is not None  # allow_none is off
+        return length
 
     return _checked(option, check, "length")
 

@@ -17,7 +17,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..plotting.save import FIGURE_FORMATS, atomic_output
+from ..plotting.save import atomic_output, figure_format
 
 __all__ = ["emit", "emit_json", "jsonable", "check_output_path", "atomic_output"]
 
@@ -76,7 +76,8 @@ def check_output_path(path, option: str, *, folder: bool = False,
     folder : bool
         ``path`` is an output folder: created if missing, refused if it is a file.
     figure : bool
-        ``path`` is a figure: its suffix must be a format matplotlib writes.
+        ``path`` is a figure: its suffix must be a format matplotlib writes (this imports
+        matplotlib, which the figure needs anyway).
     suffixes : tuple of str, optional
         Accepted suffixes (e.g. ``(".csv",)``), case-insensitive.
 
@@ -103,9 +104,11 @@ def check_output_path(path, option: str, *, folder: bool = False,
     else:
         if path.is_dir() or text.endswith(("/", os.sep)):
             raise ValueError(f"{option} {path}: is a folder; give a file name")
-        if figure and path.suffix.lower().lstrip(".") not in FIGURE_FORMATS:
-            raise ValueError(f"{option} {path}: unknown figure format {path.suffix!r} "
-                             "(give .png, .pdf or .svg)")
+        if figure:
+            try:
+                figure_format(path)
+            except ValueError as error:
+                raise ValueError(f"{option} {error}") from None
         if suffixes and path.suffix.lower() not in {s.lower() for s in suffixes}:
             raise ValueError(f"{option} {path}: expected a file ending in "
                              f"{' or '.join(suffixes)}")

@@ -18,7 +18,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .save import FIGURE_FORMATS, atomic_output, figure_format, save_figure
+from .save import atomic_output, figure_format, figure_formats, save_figure
 
 #: Public name -> submodule that defines it (imported on first use).
 _LAZY = {
@@ -30,7 +30,7 @@ _LAZY = {
     "PAPER_STYLE": "style",
 }
 
-__all__ = ["save_figure", "atomic_output", "figure_format", "FIGURE_FORMATS", *_LAZY]
+__all__ = ["save_figure", "atomic_output", "figure_format", "figure_formats", *_LAZY]
 
 
 def __getattr__(name: str) -> Any:

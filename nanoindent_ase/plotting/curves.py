@@ -98,8 +98,9 @@ def plot_load_curves(curves: Sequence, *, loglog: bool = True, deviation: bool =
             cut = _marker_indices(depth, max_markers, log=loglog)
         ax.plot(depth[cut], load[cut], label=labels[k] if labels else _label(curve), **style)
     for j, exp in enumerate(experiments or ()):
-        ax.plot(np.asarray(get_field(exp, "depth_nm"), float), np.asarray(get_field(exp, "load_mN"), float),
-                "-", color="0.35" if j == 0 else COLORS[(j + 3) % len(COLORS)], lw=1.2,
+        ax.plot(np.asarray(get_field(exp, "depth_nm"), float),
+                np.asarray(get_field(exp, "load_mN"), float), "-",
+                color="0.35" if j == 0 else COLORS[(j + 3) % len(COLORS)], lw=1.2,
                 label=get_field(exp, "label", "experiment"))
     if loglog:
         ax.set_xscale("log")

@@ -38,8 +38,8 @@ def plot_p0_and_deviation(h_over_d: Sequence[float], P0_by_poisson: Mapping[floa
     """
     h = np.asarray(h_over_d, dtype=float)
     fig, (ax_a, ax_b) = new_figure((11, 4.5), ncols=2)
-    for nu, p0 in P0_by_poisson.items():
-        p0 = np.asarray(p0, dtype=float)
+    for nu, values in P0_by_poisson.items():
+        p0 = np.asarray(values, dtype=float)
         (line,) = ax_a.plot(h, p0, label=f"ν = {nu:.1f}")
         ax_b.plot(h, 100 * (p0 - P0_half) / p0, color=line.get_color(), label=f"ν = {nu:.1f}")
         if points and nu in points:

@@ -2,30 +2,34 @@
 
 A run that fails half-way through writing, or a figure that cannot be rendered, leaves
 the destination as it was: either the complete new file or nothing new. Nothing here
-imports matplotlib; :func:`save_figure` takes a Figure made elsewhere.
+imports matplotlib at module level; :func:`save_figure` takes a Figure made elsewhere.
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["FIGURE_FORMATS", "atomic_output", "figure_format", "save_figure"]
+__all__ = ["figure_formats", "atomic_output", "figure_format", "save_figure"]
 
-#: File suffixes matplotlib can write without extra packages (``savefig`` formats).
-FIGURE_FORMATS = ("eps", "jpeg", "jpg", "pdf", "pgf", "png", "ps", "raw", "rgba", "svg",
-                  "svgz", "tif", "tiff", "webp")
+
+def figure_formats() -> tuple[str, ...]:
+    """The file formats the installed matplotlib writes (imports matplotlib.figure)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return tuple(sorted(FigureCanvasBase.get_supported_filetypes()))
 
 
 def figure_format(path) -> str:
     """The figure format named by ``path``'s suffix, or a ValueError naming the path."""
     suffix = Path(path).suffix.lower().lstrip(".")
-    if suffix not in FIGURE_FORMATS:
+    formats = figure_formats()
+    if suffix not in formats:
         raise ValueError(f"{path}: unknown figure format {suffix!r} (give a file ending in "
-                         f".png, .pdf or .svg; matplotlib writes {', '.join(FIGURE_FORMATS)})")
+                         f".png, .pdf or .svg; matplotlib writes {', '.join(formats)})")
     return suffix
 
 
@@ -43,9 +47,11 @@ def atomic_output(path) -> Iterator[Path]:
     ...     curve.to_csv(tmp)
     """
     path = Path(path)
-    handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(handle)
-    tmp = Path(name)
+    # Created with open(..., "x") (not mkstemp, whose files are private: 0600), so the
+    # result gets the permissions of any other file the user writes (the umask's).
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.part")
+    with open(tmp, "xb"):
+        pass
     try:
         try:
             yield tmp

@@ -70,19 +70,23 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
         else tuple(float(h) for h in np.round(np.linspace(0.1, 1, 10), 3)),
     )
     steps = list(STEPS) + list(extra_steps)
-    iterator = steps
+    bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        iterator = tqdm(steps, desc="reproduce", unit="step")
+        bar = tqdm(total=len(steps), desc="reproduce", unit="step")
     step_seconds = []
-    for name, step in iterator:
-        if progress:
-            iterator.set_postfix_str(name)
+    for name, step in steps:
+        if bar is not None:
+            bar.set_postfix_str(name)
         step_start = time.process_time()
         with matplotlib.rc_context(PAPER_STYLE):  # the figures' style, restored after
             step(ctx)
         step_seconds.append((name, time.process_time() - step_start))
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
     if not from_scratch:
         ctx.notes.append("Numbers whose source is a shipped converged table were taken from "
                          "it because its stored error is below the comparison's tolerance; "
