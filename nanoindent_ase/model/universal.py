@@ -1,4 +1,9 @@
-"""Cheap models of P0: the universal table and the paper's formula (eq. 7).
+"""Cheap models of P0: the shipped tables and the paper's formula (eq. 7).
+
+:func:`table_for` gives the table that serves a tip (or None): the q-tables below for the
+paper's tip and the paraboloid, and the tables of :mod:`.tables_grid` for the exact
+blunted Berkovich, the sphere, cones and ideal pyramids. :func:`build_table` rebuilds any
+of them by BEM (``nanoindent build-table NAME``).
 
 For the paper's tip (and the paraboloid) the right-hand side of eq. 15 does not depend on
 the depth, and ``h/d`` and ``nu`` enter only through the TD coupling
@@ -21,19 +26,32 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..resources import data_path
-from ..tips import BluntedBerkovich, Paraboloid, Tip
-from .contact import check_poisson, solve, td_epsilon
-from .table1 import fit_power_law
+from ..tips import BluntedBerkovich, Cone, Paraboloid, Pyramid, Sphere, Tip
+from ..validation import check_poisson
+from .tables_build import COUPLING_SPECS, DEPTH_SPECS, build_coupling_table, build_depth_table
+from .tables_grid import CouplingTable, DepthTable, td_eps
 
 __all__ = [
     "UniversalTable", "build_table", "load_table", "table_for", "coupling_strength",
-    "PowerLawFormula", "formula_for", "TABLE_FILES", "Q_MAX",
+    "PowerLawFormula", "formula_for", "TABLE_FILES", "Q_MAX", "TABLE_NAMES", "table_name",
+    "DepthTable", "CouplingTable",
 ]
 
 #: Largest tabulated q = eps sqrt(h/d): eps <= 0.737 for nu >= -0.9 and h/d up to 1.
 Q_MAX = 0.75
-#: Shipped tables per tip name.
-TABLE_FILES = {"berkovich": "p0_table_berkovich.json", "paraboloid": "p0_table_paraboloid.json"}
+#: Shipped tables per table name: the q-tables of this module, the depth tables
+#: (:class:`DepthTable`) and the self-similar families (:class:`CouplingTable`).
+TABLE_FILES = {
+    "berkovich": "p0_table_berkovich.json",
+    "paraboloid": "p0_table_paraboloid.json",
+    "berkovich-exact": "p0_table_berkovich_exact.json",
+    "sphere": "p0_table_sphere.json",
+    "cone": "p0_table_cone.json",
+    "pyramid3": "p0_table_pyramid3.json",
+    "pyramid4": "p0_table_pyramid4.json",
+}
+#: Table names, in build order.
+TABLE_NAMES = tuple(TABLE_FILES)
 
 
 def coupling_strength(h_over_d, poisson):
@@ -85,23 +103,64 @@ class UniversalTable:
     def _spline(self):
         return _spline(self.q.tobytes(), self.P0.tobytes())
 
-    def __call__(self, h_over_d, poisson, *, tangential: bool = True) -> np.ndarray:
-        """Interpolated P0 at depths ``h_over_d`` (broadcast with ``poisson``)."""
+    #: The q-tables store P0 only (the areas were not kept when they were built).
+    has_contact_area = False
+
+    @property
+    def h_over_d_range(self) -> tuple[float, float]:
+        """Depths covered at every Poisson ratio in :attr:`poisson_range` (q <= q_max at
+        eps = 0.75); :meth:`covers` checks q itself, which reaches deeper for nu near 0.5."""
+        return 0.0, float((self.q[-1] / 0.75) ** 2)
+
+    @property
+    def poisson_range(self) -> tuple[float, float]:
+        return -1.0, 0.5
+
+    def _checked(self, h_over_d, poisson):
         h = np.asarray(h_over_d, dtype=float)
         if np.any(~np.isfinite(h)) or np.any(h <= 0):
-            raise ValueError("h_over_d must be positive and finite")
+            raise ValueError(f"h_over_d must be positive and finite, got {h_over_d!r}")
         nu = np.asarray(poisson, dtype=float)
         if np.any(~np.isfinite(nu)) or np.any(nu <= -1) or np.any(nu > 0.5):
             raise ValueError(f"poisson ratio must be in (-1, 0.5], got {poisson!r}")
-        if not tangential:
-            return np.full(np.broadcast(h, nu).shape, self.P0_half)
+        return h, nu
+
+    def covers(self, h_over_d, poisson, tangential: bool = True) -> bool:
+        """True when every ``(h/d, nu)`` has ``q = eps sqrt(h/d)`` inside the table."""
+        try:
+            h, nu = self._checked(h_over_d, poisson)
+        except ValueError:
+            return False
+        return (not tangential) or bool(np.all(coupling_strength(h, nu)
+                                               <= self.q[-1] * (1 + 1e-12)))
+
+    def _q(self, h, nu):
         q = coupling_strength(h, nu)
         if np.any(q > self.q[-1] * (1 + 1e-12)):
             raise ValueError(
                 f"eps(nu) sqrt(h/d) = {float(np.max(q)):.3g} is beyond the table "
                 f"(q <= {self.q[-1]:.3g}); use method='bem'"
             )
-        return self._spline()(q)
+        return q
+
+    def __call__(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
+        """Interpolated P0 at depths ``h_over_d`` (broadcast with ``poisson``)."""
+        h, nu = self._checked(h_over_d, poisson)
+        if not tangential:
+            return np.full(np.broadcast(h, nu).shape, self.P0_half)
+        return self._spline()(self._q(h, nu))
+
+    def derivative(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
+        """``dP0/d(h/d) = G'(q) eps / (2 sqrt(h/d))`` from the same spline (0 without TD)."""
+        h, nu = self._checked(h_over_d, poisson)
+        if not tangential:
+            return np.zeros(np.broadcast(h, nu).shape)
+        q = self._q(h, nu)
+        return self._spline()(q, 1) * td_eps(nu) / (2.0 * np.sqrt(h))
+
+    def contact_area(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
+        """Not stored in the q-tables: raises ValueError (see :attr:`has_contact_area`)."""
+        raise ValueError(f"the {self.tip_name} table stores no contact area; use method='bem'")
 
     def to_dict(self) -> dict:
         return {
@@ -131,13 +190,14 @@ def _tip_by_name(name: str) -> Tip:
     return {"berkovich": BluntedBerkovich(), "paraboloid": Paraboloid()}[name]
 
 
-def build_table(tip_name: str = "berkovich", *, nodes: int = 31, tol: float = 2e-5,
-                progress: bool = False) -> UniversalTable:
+def _build_q_table(tip_name: str, nodes: int, tol: float, progress: bool) -> UniversalTable:
     """Solve the BEM at ``nodes`` values of q in [0, Q_MAX] and check midpoints.
 
     Each node is solved at ``nu = 0`` with ``h/d = (q / eps(0))^2 = 4 q^2`` (any pair with
     the same q gives the same problem).
     """
+    from . import solve
+
     tip = _tip_by_name(tip_name)
     q_nodes = np.linspace(0.0, Q_MAX, nodes)
     q_mid = 0.5 * (q_nodes[1:] + q_nodes[:-1])
@@ -146,13 +206,13 @@ def build_table(tip_name: str = "berkovich", *, nodes: int = 31, tol: float = 2e
         from tqdm.auto import tqdm
 
         jobs = tqdm(jobs, desc=f"P0 table ({tip_name})", unit="solve")
-    values = {"node": [], "mid": []}
+    values: dict[str, list[float]] = {"node": [], "mid": []}
     errors = []
     for kind, q in jobs:
         if q == 0.0:
             solution = solve(tip, 0.25, 0.5, tol=tol)  # no TD at all
         else:
-            solution = solve(tip, (q / td_epsilon(0.0)) ** 2, 0.0, tol=tol)
+            solution = solve(tip, float((q / td_eps(0.0)) ** 2), 0.0, tol=tol)
         values[kind].append(solution.P0)
         errors.append(solution.error_estimate)
     P0 = np.array(values["node"])
@@ -162,33 +222,117 @@ def build_table(tip_name: str = "berkovich", *, nodes: int = 31, tol: float = 2e
     return UniversalTable(tip_name, q_nodes, P0, float(max(errors)), interpolation_error, tol)
 
 
-@lru_cache(maxsize=8)
-def load_table(tip_name: str = "berkovich") -> UniversalTable:
-    """The shipped table for a tip name (``berkovich`` or ``paraboloid``)."""
-    if tip_name not in TABLE_FILES:
-        raise ValueError(f"no universal table for tip {tip_name!r}; have {sorted(TABLE_FILES)}")
-    path = data_path(TABLE_FILES[tip_name])
+def build_table(tip_name: str = "berkovich", *, nodes=None, tol: float | None = None,
+                check_tol: float | None = None, progress: bool = False):
+    """Build one shipped table by BEM (what ``nanoindent build-table NAME`` runs).
+
+    Parameters
+    ----------
+    tip_name : str
+        A key of :data:`TABLE_FILES`: ``berkovich``, ``paraboloid`` (q-tables, ``nodes``
+        an int, default 31, ``tol`` 2e-5), ``berkovich-exact``, ``sphere``
+        (:class:`DepthTable`, ``nodes = (n_h, n_eps)``), ``cone``, ``pyramid3``,
+        ``pyramid4`` (:class:`CouplingTable`, ``nodes`` an int).
+    nodes, tol, check_tol : optional
+        Node counts and BEM tolerances (defaults: each table's shipped build).
+    progress : bool
+        Show tqdm bars.
+    """
+    name = table_name(tip_name)
+    if name in DEPTH_SPECS:
+        if nodes is not None and np.ndim(nodes) != 1:
+            raise ValueError(f"the {name} table needs nodes = (n_h, n_eps), got {nodes!r}")
+        return build_depth_table(name, nodes=None if nodes is None else tuple(nodes),
+                                 tol=tol, check_tol=check_tol, progress=progress)
+    if nodes is not None and np.ndim(nodes) != 0:
+        raise ValueError(f"the {name} table needs one node count, got {nodes!r}")
+    if name in COUPLING_SPECS:
+        return build_coupling_table(name, nodes=nodes, tol=tol, check_tol=check_tol,
+                                    progress=progress)
+    return _build_q_table(name, int(nodes or 31), float(tol or 2e-5), progress)
+
+
+#: CLI tip names that map onto a table name.
+_ALIASES = {"berkovich-ideal": "pyramid3", "cube-corner": "pyramid3", "cubecorner": "pyramid3",
+            "vickers": "pyramid4", "hertz": "paraboloid"}
+
+
+def table_name(name: str) -> str:
+    """The table name for a table or CLI tip name (``vickers`` -> ``pyramid4``,
+    ``cone:70.3`` -> ``cone``, ``sphere:500`` -> ``sphere``)."""
+    key = str(name).strip().lower()
+    key = _ALIASES.get(key, key)
+    head = key.partition(":")[0].strip()
+    if head in ("cone", "sphere", "paraboloid", "hertz"):
+        key = _ALIASES.get(head, head)
+    if key not in TABLE_FILES:
+        raise ValueError(f"no shipped table {name!r}; have {', '.join(TABLE_FILES)}")
+    return key
+
+
+@lru_cache(maxsize=16)
+def load_table(tip_name: str = "berkovich"):
+    """The shipped table by name (see :data:`TABLE_FILES`; tip names such as ``vickers``
+    map to their family). Self-similar tables come unbound: use :func:`table_for`.
+
+    ``load_table.cache_clear()`` drops the loaded tables (e.g. after a rebuild).
+    """
+    name = table_name(tip_name)
+    path = data_path(TABLE_FILES[name])
     try:
         data = json.loads(path.read_text())
     except FileNotFoundError:
         raise FileNotFoundError(
-            f"universal table {path} is missing; rebuild it with `nanoindent build-table`"
+            f"table {path} is missing; rebuild it with `nanoindent build-table {name}`"
         ) from None
+    kind = data.get("kind", "q")
+    if kind == "depth":
+        return DepthTable.from_dict(data)
+    if kind == "coupling":
+        return CouplingTable.from_dict(data)
     return UniversalTable.from_dict(data)
 
 
-def table_for(tip: Tip) -> UniversalTable | None:
-    """The shipped table that serves ``tip`` exactly, or None."""
-    if tip == BluntedBerkovich():
-        name = "berkovich"
-    elif isinstance(tip, Paraboloid):
-        name = "paraboloid"
-    else:
+def _name_and_cot(tip: Tip) -> tuple[str, float | None] | None:
+    if type(tip) not in (BluntedBerkovich, Paraboloid, Sphere, Cone, Pyramid):
+        return None  # subclasses may change the geometry: no table serves them exactly
+    if isinstance(tip, BluntedBerkovich):
+        if tip.face_angle != BluntedBerkovich().face_angle:
+            return None  # the orientation is a rotation: any serves
+        if tip.shape == "paraboloid" and tip.coupling == "paper":
+            return "berkovich", None
+        if tip.shape == "exact" and tip.coupling == "exact":
+            return "berkovich-exact", None
         return None
+    if isinstance(tip, Paraboloid):
+        return "paraboloid", None
+    if isinstance(tip, Sphere):
+        return "sphere", None
+    if isinstance(tip, Cone):
+        return "cone", 1.0 / tip.tan_length()
+    if isinstance(tip, Pyramid) and tip.faces in (3, 4):
+        return f"pyramid{int(tip.faces)}", 1.0 / tip.tan_length()
+    return None
+
+
+def table_for(tip: Tip):
+    """The shipped table that serves ``tip`` exactly, or None.
+
+    The paper's tip and the paraboloid get their q-table (:class:`UniversalTable`), the
+    exact blunted Berkovich (face angle 65.3 deg, exact coupling) and the sphere a
+    :class:`DepthTable`, cones and 3- or 4-faced ideal pyramids their family's
+    :class:`CouplingTable` bound to the tip's angle. Every table has
+    ``covers(h_over_d, poisson)``: outside it, run the BEM.
+    """
+    found = _name_and_cot(tip)
+    if found is None:
+        return None
+    name, cot = found
     try:
-        return load_table(name)
+        table = load_table(name)
     except FileNotFoundError:
         return None
+    return table if cot is None else table.bind(cot, tip.label())
 
 
 @dataclass(frozen=True)
@@ -221,7 +365,12 @@ class PowerLawFormula:
 
 @lru_cache(maxsize=4)
 def formula_for_name(tip_name: str) -> PowerLawFormula:
+    """Eq. 7 fitted to the q-table ``berkovich`` or ``paraboloid``."""
+    from .table1 import fit_power_law
+
     table = load_table(tip_name)
+    if not isinstance(table, UniversalTable):
+        raise ValueError(f"eq. 7 is fitted to the q-tables only, not to {tip_name!r}")
     poissons = np.round(np.arange(-0.9, 0.4501, 0.05), 10)
     h = np.linspace(0.1, 1.0, 19)
     bs, chis, worst = [], [], 0.0
@@ -240,5 +389,6 @@ def formula_for_name(tip_name: str) -> PowerLawFormula:
 
 
 def formula_for(tip: Tip) -> PowerLawFormula | None:
+    """Eq. 7 fitted to the tip's q-table (the paper's tip, the paraboloid), else None."""
     table = table_for(tip)
-    return None if table is None else formula_for_name(table.tip_name)
+    return formula_for_name(table.tip_name) if isinstance(table, UniversalTable) else None

@@ -1,0 +1,247 @@
+"""Building the shipped tables of :mod:`.tables_grid` from converged BEM, and measuring
+their errors against fresh BEM solves between the nodes.
+
+What each build does (``nanoindent build-table NAME``):
+
+- solve :func:`~nanoindent_ase.model.solve` with ``grid="auto"`` to ``tol`` at every node
+  (a node whose refinement cannot meet ``tol`` on the largest grid is retried at 2x and
+  4x the tolerance, and its own estimate is what counts);
+- solve again at check points between the nodes (cell centres of the node grid in a
+  checkerboard for the 2-D tables, every midpoint for the 1-D ones) to ``check_tol``;
+- store ``P0`` error = largest relative deviation table - check + largest error estimate
+  of the checks (so it bounds the table's distance to the true P0, not to the checks);
+  the contact-area error the same way without the second term (areas are counted in
+  cells); and for depth tables the derivative error from central differences over
+  ``+-DERIVATIVE_STEP`` in ``ln(h/d)`` of BEM solves on one fixed grid against the same
+  differences of the table, relative to ``P0``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..tips import BluntedBerkovich, Cone, Pyramid, Sphere, Tip
+from .tables_grid import CouplingTable, DepthTable, TableErrors, poisson_of_eps, td_eps
+
+__all__ = ["DepthSpec", "CouplingSpec", "DEPTH_SPECS", "COUPLING_SPECS", "build_depth_table",
+           "build_coupling_table", "DERIVATIVE_STEP"]
+
+#: Half-step in ln(h/d) of the central differences that check the derivative.
+DERIVATIVE_STEP = 0.2
+#: cot of the angle the self-similar nodes are solved with (any angle gives the same
+#: problem at the same k = eps cot; cot = 2 keeps eps = k/2 <= 0.5, i.e. nu >= 0).
+_SOLVE_COT = 2.0
+
+
+@dataclass(frozen=True)
+class DepthSpec:
+    """Defaults of a depth table: the tip, its ``h/d`` range, node counts, ``eps`` range."""
+
+    tip: Tip
+    h_range: tuple[float, float]
+    nodes: tuple[int, int]
+    growth: float
+    eps_max: float = 2.0 / 3.0  # nu = -0.5
+    tol: float = 5e-5
+
+
+@dataclass(frozen=True)
+class CouplingSpec:
+    """Defaults of a self-similar family's table: ``k = eps cot(angle)`` in [0, k_max]."""
+
+    faces: int  # 0 for the cone
+    k_max: float
+    nodes: int
+    tol: float
+
+    def tip(self) -> Tip:
+        angle = math.degrees(math.atan(1.0 / _SOLVE_COT))
+        return Cone(angle) if self.faces == 0 else Pyramid(self.faces, angle)
+
+
+DEPTH_SPECS = {
+    "berkovich-exact": DepthSpec(BluntedBerkovich(shape="exact"), (0.01, 50.0), (20, 6), 0.5),
+    # h/R = 0.36 is where Sphere warns (a/R ~ 0.6); at nu = -0.5 the refinement there
+    # does not converge (the TD contact nears the equator), so the table stops at 0.25
+    "sphere": DepthSpec(Sphere(), (0.01, 0.25), (10, 7), 0.0),
+}
+COUPLING_SPECS = {
+    # cone:70.3 needs k <= 0.24 at nu = -0.5; k_max = 1 covers half-angles >= 33.7 deg there
+    "cone": CouplingSpec(0, 1.0, 21, tol=2e-5),
+    # cube corner (35.26 deg) needs k <= 0.943 at nu = -0.5, ideal Berkovich 0.31
+    # (at k = 1 the refinement cannot meet 2e-5 on 384 cells: 5e-5)
+    "pyramid3": CouplingSpec(3, 1.0, 15, tol=5e-5),
+    # Vickers (68 deg) needs k <= 0.27 at nu = -0.5 (0.30 at nu -> -1)
+    "pyramid4": CouplingSpec(4, 0.5, 11, tol=5e-5),
+}
+
+
+def _solve(tip, h_over_d, poisson, tol, grid="auto"):
+    """``(P0, area, error_estimate, grid)`` of one converged solve (see module doc)."""
+    from ..bem import ConvergenceError, Grid
+    from . import solve
+
+    last = None
+    for factor in (1.0, 2.0, 4.0):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # validity warnings: the range is chosen
+                s = solve(tip, float(h_over_d), float(poisson), tangential=True,
+                          tol=tol * factor, grid=grid)
+            return s.P0, s.contact_area, s.error_estimate, Grid(s.cells, s.half_width)
+        except ConvergenceError as error:
+            if grid != "auto":
+                raise
+            last = error
+    raise last
+
+
+def _progress(jobs, desc, progress):
+    if not progress:
+        return jobs
+    from tqdm.auto import tqdm
+
+    return tqdm(jobs, desc=desc, unit="solve")
+
+
+def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
+                      tol: float | None = None, check_tol: float | None = None,
+                      h_range: tuple[float, float] | None = None,
+                      derivative_checks: int = 8, progress: bool = False) -> DepthTable:
+    """Build a :class:`DepthTable` (``"berkovich-exact"`` or ``"sphere"``) by BEM.
+
+    Parameters
+    ----------
+    name : str
+        Key of :data:`DEPTH_SPECS`.
+    nodes : (int, int), optional
+        Nodes in ``ln(h/d)`` (log-spaced) and in ``eps`` (uniform from 0).
+    tol, check_tol : float, optional
+        BEM tolerance of the nodes and of the check points (default: the spec's, and
+        ``check_tol = tol``).
+    h_range : (float, float), optional
+        ``h/d`` range (default: the spec's).
+    derivative_checks : int
+        Check points (of the checkerboard) that also check the derivative.
+    progress : bool
+        Show a tqdm bar.
+    """
+    if name not in DEPTH_SPECS:
+        raise ValueError(f"no depth table {name!r}; have {sorted(DEPTH_SPECS)}")
+    spec = DEPTH_SPECS[name]
+    n_h, n_eps = nodes or spec.nodes
+    if min(n_h, n_eps) < 4:
+        raise ValueError(f"a depth table needs >= 4 nodes per axis, got {(n_h, n_eps)}")
+    tol = float(tol or spec.tol)
+    check_tol = float(check_tol or tol)
+    lo, hi = h_range or spec.h_range
+    if not (0 < lo < hi):
+        raise ValueError(f"h_range must be 0 < lo < hi, got {(lo, hi)}")
+    start = time.process_time()
+    log_h = np.linspace(math.log(lo), math.log(hi), n_h)
+    eps = np.linspace(0.0, spec.eps_max, n_eps)
+    nu = poisson_of_eps(eps)
+    P0 = np.empty((n_h, n_eps))
+    area = np.empty_like(P0)
+    node_error = 0.0
+    jobs = [(i, j) for i in range(n_h) for j in range(n_eps)]
+    for i, j in _progress(jobs, f"{name} nodes", progress):
+        P0[i, j], area[i, j], err, _ = _solve(spec.tip, math.exp(log_h[i]), nu[j], tol)
+        node_error = max(node_error, err)
+    placeholder = TableErrors(math.nan, math.nan, math.nan, math.nan, node_error, 0, tol,
+                              check_tol)
+    table = DepthTable(name, spec.tip.label(), log_h, eps, P0, area, spec.growth,
+                       placeholder)
+
+    # Check points: cell centres of the node grid, every other one (a checkerboard).
+    centres = [(0.5 * (log_h[i] + log_h[i + 1]), 0.5 * (eps[j] + eps[j + 1]))
+               for i in range(n_h - 1) for j in range(n_eps - 1) if (i + j) % 2 == 0]
+    stride = max(1, len(centres) // max(derivative_checks, 1))
+    deviation = area_deviation = check_error = derivative_error = 0.0
+    for index, (lh, e) in enumerate(_progress(centres, f"{name} checks", progress)):
+        h, p = math.exp(lh), float(poisson_of_eps(e))
+        value, a, err, grid = _solve(spec.tip, h, p, check_tol)
+        deviation = max(deviation, abs(float(table(h, p)) - value) / value)
+        area_deviation = max(area_deviation, abs(float(table.contact_area(h, p)) - a) / a)
+        check_error = max(check_error, err)
+        if derivative_checks and index % stride == 0:
+            derivative_error = max(derivative_error,
+                                   _derivative_deviation(table, spec.tip, h, p, grid, hi))
+    errors = TableErrors(deviation + check_error, derivative_error, area_deviation,
+                         deviation, node_error, len(centres), tol, check_tol)
+    return DepthTable(name, spec.tip.label(), log_h, eps, P0, area, spec.growth, errors,
+                      time.process_time() - start)
+
+
+def _derivative_deviation(table: DepthTable, tip, h, poisson, grid, h_max) -> float:
+    """``|D_table - D_bem| / P0`` with ``D`` the central difference of P0 over
+    ``+-DERIVATIVE_STEP`` in ``ln(h/d)`` divided by the step in ``ln(h/d)``, i.e. an
+    estimate of ``(h/d) dP0/d(h/d)``; the BEM pair is solved on one grid so that its
+    discretisation errors largely cancel."""
+    lo, hi = table.h_over_d_range
+    up = min(h * math.exp(DERIVATIVE_STEP), hi)
+    down = max(h * math.exp(-DERIVATIVE_STEP), lo)
+    step = math.log(up / down)
+    bem = [_solve(tip, x, poisson, table.errors.check_tol, grid=grid)[0] for x in (down, up)]
+    ref = float(table(h, poisson))
+    tab = [float(table(x, poisson)) for x in (down, up)]
+    return abs((tab[1] - tab[0]) - (bem[1] - bem[0])) / step / ref
+
+
+def build_coupling_table(name: str, *, nodes: int | None = None, tol: float | None = None,
+                         check_tol: float | None = None, k_max: float | None = None,
+                         progress: bool = False) -> CouplingTable:
+    """Build a :class:`CouplingTable` (``"cone"``, ``"pyramid3"``, ``"pyramid4"``) by BEM.
+
+    Nodes are uniform in ``k = eps cot(angle)`` on ``[0, k_max]``; the check points are
+    all midpoints. Solved on a tip with ``cot(angle) = 2`` at ``nu`` with
+    ``eps(nu) = k/2``: any angle with the same ``k`` is the same problem.
+    """
+    if name not in COUPLING_SPECS:
+        raise ValueError(f"no self-similar table {name!r}; have {sorted(COUPLING_SPECS)}")
+    spec = COUPLING_SPECS[name]
+    n = int(nodes or spec.nodes)
+    if n < 4:
+        raise ValueError(f"a self-similar table needs >= 4 nodes, got {n}")
+    tol = float(tol or spec.tol)
+    check_tol = float(check_tol or tol)
+    k_max = float(k_max or spec.k_max)
+    if not (0 < k_max <= 1.4):
+        raise ValueError(f"k_max must be in (0, 1.4], got {k_max}")
+    tip = spec.tip()
+    start = time.process_time()
+    k = np.linspace(0.0, k_max, n)
+    P0 = np.empty(n)
+    area = np.empty(n)
+    node_error = 0.0
+    for i in _progress(range(n), f"{name} nodes", progress):
+        P0[i], area[i], err, _ = _solve(tip, 1.0, float(poisson_of_eps(k[i] / _SOLVE_COT)), tol)
+        node_error = max(node_error, err)
+    placeholder = TableErrors(math.nan, 0.0, math.nan, math.nan, node_error, 0, tol, check_tol)
+    table = CouplingTable(name, k, P0, area, placeholder).bind(_SOLVE_COT, tip.label())
+    mids = 0.5 * (k[1:] + k[:-1])
+    deviation = area_deviation = check_error = 0.0
+    for km in _progress(mids, f"{name} checks", progress):
+        p = float(poisson_of_eps(km / _SOLVE_COT))
+        value, a, err, _ = _solve(tip, 1.0, p, check_tol)
+        deviation = max(deviation, abs(float(table(1.0, p)) - value) / value)
+        area_deviation = max(area_deviation, abs(float(table.contact_area(1.0, p)) - a) / a)
+        check_error = max(check_error, err)
+    errors = TableErrors(deviation + check_error, 0.0, area_deviation, deviation, node_error,
+                         len(mids), tol, check_tol)
+    return CouplingTable(name, k, P0, area, errors, time.process_time() - start)
+
+
+def coupling_eps(k, cot_angle) -> np.ndarray:
+    """``eps`` at which a tip with ``cot_angle`` has coupling ``k`` (for tests)."""
+    return np.asarray(k, dtype=float) / float(cot_angle)
+
+
+def eps_of_poisson(poisson) -> np.ndarray:
+    """Alias of :func:`.tables_grid.td_eps` for callers of this module."""
+    return td_eps(poisson)
