@@ -128,17 +128,31 @@ def test_resume_skips_done_retries_failed_and_writes_no_duplicates(tmp_path):
     assert fresh.n_done == 19 and len(_rows(db)) == 40  # overwritten in place
 
 
-def test_export_dataframe_and_csv(tmp_path):
-    db = tmp_path / "s.db"
-    screen(["Cu", "W", "KCl"], bluntness_nm=D, depth_nm=DEPTHS, db=db, progress=False)
-    frame = to_dataframe(db, sort_by="bias_E")
-    assert list(frame["bias_E"]) == sorted(frame["bias_E"])
-    for column in ("Er_GPa", "bias_E", "P_td_mN", "dev_eq8", "P0_td", "valid_depth"):
-        assert column in frame
-    path = to_csv(db, tmp_path / "s.csv")
-    import pandas as pd
+def test_export_csv_without_pandas_and_dataframe_with_it(tmp_path, monkeypatch):
+    import csv
+    import sys
 
-    assert len(pd.read_csv(path)) == 3
+    db = tmp_path / "s.db"
+    screen(["Cu", "W", "KCl", "Unobtainium"], bluntness_nm=D, depth_nm=DEPTHS, db=db,
+           progress=False)
+    monkeypatch.setitem(sys.modules, "pandas", None)  # as if pandas were not installed
+    path = to_csv(db, tmp_path / "s.csv", sort_by="bias_E")
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 4 and rows[-1]["name"] == "Unobtainium"  # no bias: last
+    biases = [float(r["bias_E"]) for r in rows[:3]]
+    assert biases == sorted(biases)
+    for column in ("Er_GPa", "bias_E", "P_td_mN", "dev_eq8", "P0_td", "valid_depth", "error"):
+        assert column in rows[0]
+    ok = {r["name"]: r for r in rows if r["status"] == "ok"}
+    assert float(ok["Cu"]["bias_E"]) == pytest.approx(
+        next(ase.db.connect(str(db)).select(name="Cu")).bias_E, rel=1e-15)
+    with pytest.raises(ImportError, match="needs pandas"):
+        to_dataframe(db)
+    monkeypatch.undo()
+    pytest.importorskip("pandas")
+    frame = to_dataframe(db, status="ok", sort_by="bias_E")
+    assert list(frame["bias_E"]) == sorted(frame["bias_E"]) and len(frame) == 3
 
 
 def test_bad_settings_raise():
@@ -192,8 +206,11 @@ def test_worker_killed_then_resume(tmp_path):
     def killer():
         deadline = time.time() + 30
         while time.time() < deadline:
-            if db.exists() and len(_rows(db)) >= 1:
-                break
+            try:
+                if db.exists() and len(_rows(db)) >= 1:
+                    break
+            except Exception:  # noqa: BLE001 - ase.db may be creating its tables
+                pass
             time.sleep(0.05)
         for pid in list(pool._processes):  # noqa: SLF001 - the test needs a worker pid
             os.kill(pid, signal.SIGKILL)
@@ -201,8 +218,9 @@ def test_worker_killed_then_resume(tmp_path):
 
     thread = threading.Thread(target=killer)
     thread.start()
-    with pytest.raises(cf.process.BrokenProcessPool):
+    with pytest.raises(cf.process.BrokenProcessPool, match="rerun to resume") as info:
         screen(items, executor=pool, **kwargs)
+    assert str(db) in str(info.value)
     thread.join()
     pool.shutdown(wait=False, cancel_futures=True)
     written = len(_rows(db))

@@ -1,20 +1,53 @@
-"""``nanoindent screen``: screen many crystals for the TD effect into an ase.db."""
+"""``nanoindent screen``: screen many crystals for the TD effect into an ase.db.
+
+Options and output paths (``--db``, ``--csv``; their folders are created) are checked and
+every setting validated before any work starts. The exit code is 2 when every item
+failed (the summary is still printed), when the database is locked by another writer
+beyond ``--lock-timeout-s``, or when a worker process died (a rerun resumes).
+"""
 
 from __future__ import annotations
 
-__all__ = ["register"]
+from ..cli import options
+
+__all__ = ["register", "run"]
+
+_METHODS = ("auto", "table", "formula", "bem", "paper")
 
 
-def _run(args):
+def _summary_text(summary, db, csv) -> str:
+    lines = [f"screened into {db}: {summary.n_done} done, {summary.n_skipped} skipped, "
+             f"{summary.n_failed} failed in {summary.seconds:.2f} s "
+             f"({summary.throughput:.0f} items/s)"]
+    lines += [f"  failed: {name}: {message}" for name, message in summary.failures[:20]]
+    if len(summary.failures) > 20:
+        lines.append(f"  ... and {len(summary.failures) - 20} more failures")
+    lines += [f"  merged: {item} into {into}" for item, into in summary.merged[:20]]
+    if len(summary.merged) > 20:
+        lines.append(f"  ... and {len(summary.merged) - 20} more merged items")
+    if csv:
+        lines.append(f"  CSV: {csv}")
+    return "\n".join(lines)
+
+
+def run(args) -> None:
+    """Run ``nanoindent screen`` with the parsed arguments."""
     from pathlib import Path
 
-    from ..cli import _emit
-    from ..screening import screen, to_csv
+    from ..cli.output import check_output_path, emit
+    from ..screening import ScreenStore, make_settings, screen, to_csv
+    from .modulus import surface_normal
 
     if args.input.strip().lower() != "all" and not Path(args.input).exists():
         raise FileNotFoundError(f"no such input: {args.input} (give a file, a folder or 'all')")
-    if args.workers is not None and args.workers < 0:
-        raise ValueError(f"--workers must be >= 0, got {args.workers}")
+    db = check_output_path(args.db, "--db")
+    csv = check_output_path(args.csv, "--csv") if args.csv else None
+    kwargs = dict(bluntness_nm=args.bluntness_nm, depth_nm=args.depth_nm, tip=args.tip,
+                  indenter=args.indenter, method=args.method, tol=args.tol,
+                  n_points=args.n_points, hf_nm=args.hf_nm,
+                  surface_normal=surface_normal(args.normal))
+    make_settings(**kwargs)  # every setting refused before a scheduler or pool starts
+    store = ScreenStore(db, lock_timeout_s=args.lock_timeout_s).open()
     client = executor = None
     if args.scheduler:
         from dask.distributed import Client
@@ -22,46 +55,51 @@ def _run(args):
         client = Client(args.scheduler)
         executor = client.get_executor()
     try:
-        summary = screen(
-            args.input, bluntness_nm=args.bluntness_nm, depth_nm=args.depth_nm, tip=args.tip,
-            indenter=args.indenter, db=args.db, executor=executor, workers=args.workers,
-            resume=not args.no_resume, method=args.method, tol=args.tol,
-            progress=not args.json)
+        summary = screen(args.input, db=store, executor=executor, workers=args.workers,
+                         resume=not args.no_resume, progress=not args.json, **kwargs)
     finally:
         if client is not None:
             client.close()
     out = summary.to_dict()
-    if args.csv:
-        out["csv"] = str(to_csv(args.db, args.csv))
-    lines = [f"screened into {args.db}: {summary.n_done} done, {summary.n_skipped} skipped, "
-             f"{summary.n_failed} failed in {summary.seconds:.2f} s "
-             f"({summary.throughput:.0f} items/s)"]
-    lines += [f"  failed: {name}: {message}" for name, message in summary.failures[:20]]
-    if len(summary.failures) > 20:
-        lines.append(f"  ... and {len(summary.failures) - 20} more failures")
-    if args.csv:
-        lines.append(f"  CSV: {args.csv}")
-    _emit(out, args.json, "\n".join(lines))
+    if csv is not None:
+        out["csv"] = str(to_csv(store, csv))
+    emit(out, args.json, _summary_text(summary, db, csv))
+    if summary.n_failed and not (summary.n_done or summary.n_skipped):
+        name, message = summary.failures[0]
+        raise ValueError(f"every item failed ({summary.n_failed}); the first: {name}: "
+                         f"{message}")
 
 
-def register(subparsers):
+def register(subparsers) -> None:
+    """Add the ``screen`` subcommand."""
     p = subparsers.add_parser(
         "screen", help="screen many crystals for the TD effect (resumable, into an ase.db)")
     p.add_argument("input", help='a file of material names, "all", an MP JSON/JSONL file or '
                                  "folder of them, or an ase.db")
-    p.add_argument("--db", default="screen.db", help="ase.db SQLite file of the results")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--db", default="screen.db", help="ase.db SQLite file of the results "
+                   "(two screens may write one file at once; each item is stored once)")
+    p.add_argument("--workers", type=options.integer("--workers", minimum=0), default=None,
                    help="local worker processes (0: main process; default: main process for "
                         "the table method, else the CPU count)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://...)")
     p.add_argument("--csv", default=None, help="also export the database to this CSV")
-    p.add_argument("--bluntness-nm", type=float, default=100.0, help="tip bluntness d (nm)")
-    p.add_argument("--depth-nm", type=float, nargs="+", default=[50.0],
-                   help="depths (nm); the largest is h_max")
+    p.add_argument("--bluntness-nm", type=options.length_nm("--bluntness-nm"), default=100.0,
+                   help="tip bluntness d (nm)")
+    p.add_argument("--depth-nm", type=options.length_nm("--depth-nm"), nargs="+",
+                   default=[50.0], help="depths (nm); the largest is h_max")
+    p.add_argument("--hf-nm", type=options.number("--hf-nm", minimum=0.0), default=0.0,
+                   help="final depth of the unloading (nm) for the modulus bias")
+    p.add_argument("--n-points", type=options.n_points("--n-points", minimum=3), default=12,
+                   help="depths of the stored curves")
+    p.add_argument("--normal", type=options.number("--normal"), nargs=3, default=None,
+                   metavar=("H", "K", "L"),
+                   help="surface normal: anisotropic indentation modulus (Vlassak-Nix)")
     p.add_argument("--tip", default="berkovich")
     p.add_argument("--indenter", default="diamond")
-    p.add_argument("--method", default="auto", choices=("auto", "table", "formula", "bem"))
-    p.add_argument("--tol", type=float, default=1e-4)
+    p.add_argument("--method", default="auto", choices=_METHODS)
+    p.add_argument("--tol", type=options.tol("--tol"), default=1e-4)
+    p.add_argument("--lock-timeout-s", type=options.number("--lock-timeout-s", minimum=0.0),
+                   default=10.0, help="how long to wait for another writer of --db (s)")
     p.add_argument("--no-resume", action="store_true", help="recompute items already done")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    p.set_defaults(func=_run)
+    p.set_defaults(func=run)

@@ -14,10 +14,15 @@ import warnings
 import numpy as np
 
 from ..indentation import RIGID_TIP_RATIO, sample_moduli
-from ..materials import ElasticConstants
-from ..model.contact import ModelValidityWarning
-from ..model.curves import NM2_GPA_TO_MN, load_curve_from_modulus
-from ..model.universal import coupling_strength, formula_for, table_for
+from ..materials import (
+    ElasticConstants,
+    indentation_moduli,
+    plane_strain_modulus,
+    reduced_modulus_from_plane_strain,
+    vrh,
+)
+from ..model import ModelValidityWarning, load_and_stiffness, load_curve_from_modulus
+from ..model.universal import formula_for, table_for
 from ..validation import MAX_MODULUS_GPA, check_modulus_GPa
 from .settings import ScreenSettings
 
@@ -92,8 +97,6 @@ def compute_one(voigt, name, settings: ScreenSettings):
     constants = ElasticConstants(voigt, name=name)
     moduli = sample_moduli(constants, indenter=settings.indenter,
                            surface_normal=settings.surface_normal)
-    check_modulus_GPa(moduli.E_GPa, f"E_GPa (VRH) of {name}")
-    check_modulus_GPa(moduli.indentation_modulus_GPa, f"indentation modulus of {name}")
     depths = np.asarray(settings.curve_depths_nm)
     curves = {}
     with warnings.catch_warnings():
@@ -124,22 +127,6 @@ def _eq8(settings, nu, depths):
     return b, formula.P0_half, b * root / (formula.P0_half + b * root)
 
 
-def _vrh_batch(voigt: np.ndarray):
-    """VRH E and nu of a stack of Voigt matrices (n, 6, 6), as ElasticConstants does."""
-    C = voigt
-    S = np.linalg.inv(C)
-    S = 0.5 * (S + np.swapaxes(S, 1, 2))
-    tr3 = lambda A: A[:, 0, 0] + A[:, 1, 1] + A[:, 2, 2]  # noqa: E731
-    off = lambda A: A[:, 0, 1] + A[:, 1, 2] + A[:, 0, 2]  # noqa: E731
-    sh = lambda A: A[:, 3, 3] + A[:, 4, 4] + A[:, 5, 5]  # noqa: E731
-    KV = (tr3(C) + 2.0 * off(C)) / 9.0
-    KR = 1.0 / (tr3(S) + 2.0 * off(S))
-    GV = (tr3(C) - off(C) + 3.0 * sh(C)) / 15.0
-    GR = 15.0 / (4.0 * (tr3(S) - off(S)) + 3.0 * sh(S))
-    K, G = 0.5 * (KV + KR), 0.5 * (GV + GR)
-    return 9.0 * K * G / (3.0 * K + G), (3.0 * K - 2.0 * G) / (2.0 * (3.0 * K + G))
-
-
 def _one_by_one(voigts, names, settings):
     out = []
     for voigt, name in zip(voigts, names):
@@ -150,43 +137,49 @@ def _one_by_one(voigts, names, settings):
     return out
 
 
+def _covered(table, h_over_d, poisson) -> np.ndarray:
+    """Per crystal: whether the table covers every depth at its Poisson ratio."""
+    return np.fromiter((table.covers(h_over_d, nu, True) for nu in poisson), bool,
+                       count=len(poisson))
+
+
 def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
     """The table method for many items at once, vectorised over items and depths.
 
-    Gives the same numbers as :func:`compute_one` (checked in the tests to 1e-9); returns
-    a list of ``(kv, data)`` or an error message per item.
+    The moduli come from :func:`nanoindent_ase.materials.vrh` (and
+    :func:`~nanoindent_ase.materials.indentation_moduli` for a surface normal), P0 and
+    its derivative from the tip's shipped table, the load and stiffness from
+    :func:`nanoindent_ase.model.load_and_stiffness` -- one call each for the whole batch.
+    Gives the numbers of :func:`compute_one` (checked in the tests to 1e-9); returns a
+    list of ``(kv, data)`` or an error message per item. Items beyond the table run the
+    BEM one by one with ``method="auto"`` and fail with ``method="table"``.
     """
     tip = settings.tip
-    table, formula = table_for(tip), formula_for(tip)
-    if table is None or formula is None or settings.surface_normal is not None:
+    table = table_for(tip)
+    if table is None:
         return _one_by_one(voigts, names, settings)
     V = np.asarray(voigts, dtype=float).reshape(-1, 6, 6)
-    E, nu = _vrh_batch(V)
-    M = E / (1.0 - nu * nu)
-    Er = 1.0 / (1.0 / M + settings.indenter.compliance_term)
+    moduli = vrh(V)
+    E, nu = np.atleast_1d(moduli.youngs), np.atleast_1d(moduli.poisson)
+    if settings.surface_normal is None:
+        M = plane_strain_modulus(E, nu)
+    else:
+        M = np.atleast_1d(indentation_moduli(V, settings.surface_normal))
+    Er = reduced_modulus_from_plane_strain(M, settings.indenter.compliance_term)
     depth = np.asarray(settings.curve_depths_nm)
     d = settings.bluntness_nm
     h = tip.h_over_d(depth, d)
-    L = tip.length_scale_nm(depth, d)
-    q = coupling_strength(h[None, :], nu[:, None])
-    in_range = (np.max(q, axis=1) <= table.q[-1] * (1 + 1e-12)) & (nu > -1) & (nu <= 0.5)
     units_ok = (E <= MAX_MODULUS_GPA) & (M <= MAX_MODULUS_GPA)
-    ok = in_range & units_ok
+    stable = (nu > -1) & (nu <= 0.5) & np.isfinite(E) & (E > 0)
+    ok = units_ok & stable
+    ok[ok] = _covered(table, h, nu[ok])
     nu_ok = np.where(ok, nu, 0.3)[:, None]
-    P0 = table(h[None, :], nu_ok)
-    step = 1e-5 * h
-    dP0 = (table(h + step, nu_ok) - table(h - step, nu_ok)) / (2 * step)
-    P0_half = table.P0_half
-    eps = 1e-6 * depth
-    hl = lambda x: x * tip.length_scale_nm(x, d)  # noqa: E731
-    d_hl = (hl(depth + eps) - hl(depth - eps)) / (2 * eps)
-    pref = np.pi * Er[:, None] * NM2_GPA_TO_MN
-    load_td = pref * depth * L * P0
-    load_no = pref * depth * L * P0_half
-    S_td = pref * (d_hl * P0 + depth * L * dP0 * (h / depth))
-    S_no = pref * (d_hl * P0_half)
-    b = np.interp(np.where(ok, nu, 0.3), formula.poisson, formula.b)
-    root = np.sqrt(depth / d)
+    P0 = table(h, nu_ok, True)
+    P0_no = table(h, nu_ok, False)
+    load_td, S_td = load_and_stiffness(tip, depth, d, Er[:, None],
+                                       (P0, table.derivative(h, nu_ok, True)))
+    load_no, S_no = load_and_stiffness(tip, depth, d, Er[:, None],
+                                       (P0_no, table.derivative(h, nu_ok, False)))
     error = float(table.error_estimate)
     out = []
     for i, name in enumerate(names):
@@ -198,19 +191,20 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
                 out.append(f"ValueError: {bad}")
             continue
         if not ok[i]:
-            if settings.method == "auto":  # beyond the table: the BEM for this item only
+            if settings.method == "auto" or not stable[i]:
+                # beyond the table: the BEM for this item only (or its own error)
                 out.extend(_one_by_one([voigts[i]], [name], settings))
                 continue
-            out.append(f"eps(nu) sqrt(h/d) = {float(np.max(q[i])):.3g} is beyond the table "
-                       f"(q <= {table.q[-1]:.3g}, nu = {nu[i]:.3g}); use method='bem'")
+            out.append(f"nu = {nu[i]:.3g} at h/d up to {float(h.max()):.3g} is beyond the "
+                       f"{tip.label()} table; use method='bem' or 'auto'")
             continue
+        b, P0_half, dev_formula = _eq8(settings, float(nu[i]), depth)
         out.append(_row(
             name, float(E[i]), float(nu[i]), float(M[i]), float(Er[i]),
             None if zeners is None else zeners[i], settings, depths=depth,
-            P0_td=P0[i], P0_no=np.full(depth.shape, P0_half), load_td=load_td[i],
-            load_no=load_no[i], S_td=S_td[i], S_no=S_no[i],
-            dev_formula_h=b[i] * root / (P0_half + b[i] * root), b=float(b[i]),
-            P0_half=P0_half, method="table", error_estimate=error))
+            P0_td=P0[i], P0_no=P0_no[i], load_td=load_td[i], load_no=load_no[i],
+            S_td=S_td[i], S_no=S_no[i], dev_formula_h=dev_formula, b=b, P0_half=P0_half,
+            method="table", error_estimate=error))
     return out
 
 

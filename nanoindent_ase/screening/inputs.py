@@ -2,8 +2,9 @@
 :class:`ScreenItem` objects with a stable key.
 
 Resolving never raises for bad data: an item that cannot be read becomes a ScreenItem
-with its ``error``, recorded as a failed row. Moduli are checked for units here (a tensor
-in Pa is refused with "looks like Pa"), so no such item reaches the computation.
+with its ``error``, recorded as a failed row. The constants come from the one resolver,
+:func:`nanoindent_ase.materials.resolve_material`, whose units guard refuses a tensor in
+Pa ("looks like Pa"), so no such item reaches the computation.
 """
 
 from __future__ import annotations
@@ -18,9 +19,7 @@ from typing import Any, Iterable, Iterator
 
 import numpy as np
 
-from ..indentation import resolve_material
-from ..materials import ElasticConstants, list_materials
-from ..validation import check_modulus_GPa
+from ..materials import LOOKUP_NOTE, ElasticConstants, list_materials, resolve_material
 
 __all__ = ["ScreenItem", "item_key", "read_items", "iter_items", "resolve_item"]
 
@@ -104,12 +103,6 @@ def _message(error: BaseException) -> str:
     return str(error) or type(error).__name__
 
 
-def _check_units(constants: ElasticConstants, label: str) -> None:
-    """Refuse tensors in Pa or MPa (their largest C_ii above 2000 GPa)."""
-    diagonal = np.abs(np.diag(np.asarray(constants.voigt_GPa, dtype=float)))
-    check_modulus_GPa(float(diagonal.max()), f"largest C_ii of {label}")
-
-
 # ---------------------------------------------------------------------- files
 def _read_json_docs(path: Path):
     """MP documents of a JSON file (one doc, a list, or an API ``{"data": [...]}``) or a
@@ -150,9 +143,8 @@ def _mp_item(label: str, doc) -> ScreenItem:
         name = f"{doc['formula_pretty']} ({name})"
     source = doc.get("material_id")
     try:
-        constants = ElasticConstants.from_mp_doc(doc)
-        _check_units(constants, name)
-    except ValueError as error:
+        constants = resolve_material(doc)
+    except (ValueError, KeyError, TypeError, ArithmeticError) as error:
         message = _message(error)
         state = doc.get("state")
         if state not in (None, "successful"):
@@ -162,24 +154,20 @@ def _mp_item(label: str, doc) -> ScreenItem:
 
 
 def _row_item(row, where: str | None = None) -> ScreenItem:
-    """An ase.db row: ``data['voigt_GPa']`` (or ``elastic_tensor``), else its atoms."""
+    """An ase.db row, resolved like any other item (``data['voigt_GPa']``, ...)."""
     label = str(row.get("name") or row.formula or f"row {row.id}")
     source = f"{where}#{row.id}" if where else None
     atoms = row.toatoms() if row.natoms else None
-    data = row.data or {}
-    voigt = data.get("voigt_GPa", data.get("elastic_tensor"))
     try:
-        if voigt is not None:
-            constants = ElasticConstants(np.asarray(voigt, float), name=label, source=source)
-        elif atoms is not None:
-            constants = ElasticConstants.from_atoms(atoms)
-        else:
-            raise ValueError("row has neither data['voigt_GPa'] nor atoms")
-        _check_units(constants, label)
+        constants = resolve_material(row)
     except (ValueError, KeyError, TypeError, ArithmeticError) as error:
         return ScreenItem(label, "ase_db_row", error=_message(error), atoms=atoms,
                           source=source, content=str(row.get("unique_id") or row.id))
-    return ScreenItem(label, "ase_db_row", constants, atoms=atoms, source=source)
+    if source and (constants.source or "").startswith(LOOKUP_NOTE):
+        source = f"{source}: {constants.source}"  # the look-up says so
+    constants = ElasticConstants(constants.voigt_GPa, name=label,
+                                 source=source or constants.source)
+    return ScreenItem(label, "ase_db_row", constants, atoms=atoms, source=constants.source)
 
 
 def _db_items(path: Path) -> Iterator[ScreenItem]:
@@ -253,7 +241,12 @@ def _label(item: Any) -> str:
 
 
 def resolve_item(item: Any) -> ScreenItem:
-    """Any accepted input to a :class:`ScreenItem` (never raises for bad data)."""
+    """Any accepted input to a :class:`ScreenItem` (never raises for bad data).
+
+    The elastic constants come from :func:`nanoindent_ase.materials.resolve_material`
+    (the one resolver: a formula look-up is recorded in ``source``; moduli that look like
+    Pa are refused there).
+    """
     if isinstance(item, ScreenItem):
         return item
     if type(item).__name__ == "AtomsRow":
@@ -262,22 +255,26 @@ def resolve_item(item: Any) -> ScreenItem:
         return _mp_item(str(item.get("material_id", "document")), item)
     kind, label, atoms = _kind(item), _label(item), None
     try:
-        if type(item).__name__ == "Structure":
+        if kind == "structure":
             from pymatgen.io.ase import AseAtomsAdaptor
 
             atoms = AseAtomsAdaptor.get_atoms(item)
-        elif type(item).__name__ == "Atoms":
+        elif kind == "atoms":
             atoms = item
-        constants = resolve_material(item)
         if kind == "elastic_tensor":
-            constants = ElasticConstants(constants.voigt_GPa, name=label,
-                                         source=constants.source)
-        label = constants.name or label
-        _check_units(constants, label)
+            # Work-around: the resolver registers pymatgen's ElasticTensor under
+            # pymatgen.analysis.elasticity.elastic, which pymatgen >= 2026 moved to
+            # pymatgen.core.elasticity; until that is fixed there, dispatch here.
+            constants = ElasticConstants.from_pymatgen(item)
+        else:
+            constants = resolve_material(item)
     except (ValueError, KeyError, FileNotFoundError, TypeError, ArithmeticError) as error:
         return ScreenItem(label, kind, error=_message(error), atoms=atoms,
                           content=_digest(item))
-    return ScreenItem(label, kind, constants, atoms=atoms, source=constants.source)
+    if kind == "elastic_tensor" or not constants.name:
+        constants = ElasticConstants(constants.voigt_GPa, name=label, source=constants.source)
+    return ScreenItem(constants.name or label, kind, constants, atoms=atoms,
+                      source=constants.source)
 
 
 def _is_source(entry: Any) -> bool:

@@ -1,0 +1,96 @@
+"""Screening inputs: keys that keep distinct items apart, merges reported, units guarded."""
+
+from __future__ import annotations
+
+import ase.db
+import numpy as np
+import pytest
+
+from nanoindent_ase.materials import ElasticConstants, get_material
+from nanoindent_ase.screening import (
+    compute_one,
+    compute_table_batch,
+    item_key,
+    iter_items,
+    make_settings,
+    screen,
+)
+
+D, DEPTH = 100.0, 50.0
+
+
+def _rows(path):
+    return list(ase.db.connect(str(path)).select())
+
+
+def test_two_bad_items_of_one_type_get_their_own_failed_rows(tmp_path):
+    db = tmp_path / "bad.db"
+    summary = screen([3.14, float("nan"), 3.14], bluntness_nm=D, depth_nm=DEPTH, db=db,
+                     progress=False)
+    assert (summary.n_done, summary.n_failed, summary.n_skipped) == (0, 2, 1)
+    rows = _rows(db)
+    assert len(rows) == 2 and {r.status for r in rows} == {"failed"}
+    assert sorted(r.name for r in rows) == ["float 3.14", "float nan"]
+    (merged, into), = summary.merged  # the repeated 3.14, and what it was merged into
+    assert merged.startswith("float 3.14") and into.startswith("float 3.14")
+    settings = make_settings(bluntness_nm=D, depth_nm=DEPTH)
+    a, b = (next(iter(iter_items([x]))) for x in (np.eye(6), 2 * np.eye(6)))
+    assert item_key(a, settings.text) != item_key(b, settings.text)
+
+
+def test_distinct_items_sharing_a_tensor_get_their_own_rows_and_duplicates_are_reported(
+        tmp_path):
+    db = tmp_path / "lif.db"
+    lif = get_material("LiF")
+    renamed = ElasticConstants(lif.voigt_GPa, name="LiF-copy")
+    items = ["LiF", renamed, lif.to_pymatgen(), "LiF"]
+    summary = screen(items, bluntness_nm=D, depth_nm=DEPTH, db=db, progress=False)
+    assert (summary.n_done, summary.n_skipped) == (3, 1)
+    rows = {r.name: r for r in _rows(db)}
+    assert len(rows) == 3 and "LiF" in rows and "LiF-copy" in rows
+    assert rows["LiF"].bias_E == pytest.approx(rows["LiF-copy"].bias_E, rel=1e-12)
+    assert summary.merged == (("LiF (name)", "LiF (name)"),) or (
+        summary.merged[0][0].startswith("LiF (name") and len(summary.merged) == 1)
+
+
+def _pa_doc():
+    voigt = np.asarray(get_material("LiF").voigt_GPa) * 1e9  # Pa given as GPa
+    return {"material_id": "mp-pa", "formula_pretty": "LiF",
+            "elastic_tensor": {"ieee_format": voigt.tolist()}}
+
+
+def test_moduli_in_pascal_are_refused_never_stored_ok(tmp_path):
+    from pymatgen.analysis.elasticity import ElasticTensor
+
+    voigt_pa = np.asarray(get_material("Cu").voigt_GPa) * 1e9
+    source = tmp_path / "rows.db"
+    ase.db.connect(str(source)).write(ase.Atoms(), name="Cu-in-Pa",
+                                      data={"voigt_GPa": voigt_pa})
+    items = [_pa_doc(), ElasticTensor.from_voigt(voigt_pa), source, "Cu"]
+    db = tmp_path / "pa.db"
+    summary = screen(items, bluntness_nm=D, depth_nm=DEPTH, db=db, progress=False)
+    assert (summary.n_done, summary.n_failed) == (1, 3)
+    rows = _rows(db)
+    assert [r.name for r in rows if r.status == "ok"] == ["Cu"]
+    for row in rows:
+        if row.status == "failed":
+            assert "looks like Pa" in row.error, row.error
+    settings = make_settings(bluntness_nm=D, depth_nm=DEPTH, method="table")
+    with pytest.raises(ValueError, match="looks like Pa"):
+        compute_one(voigt_pa, "Cu-in-Pa", settings)
+    out = compute_table_batch([voigt_pa, get_material("Cu").voigt_GPa], ["Pa", "Cu"],
+                              settings)
+    assert isinstance(out[0], str) and "looks like Pa" in out[0]
+    assert isinstance(out[1], tuple)
+
+
+def test_atoms_without_elastic_data_say_they_were_looked_up(tmp_path):
+    from ase.build import bulk
+
+    db = tmp_path / "au.db"
+    summary = screen([bulk("Au", "fcc", a=4.078)], bluntness_nm=D, depth_nm=DEPTH, db=db,
+                     progress=False)
+    assert summary.n_done == 1
+    row, = _rows(db)
+    assert row.source.startswith("database look-up by formula Au")
+    assert row.natoms == 1
