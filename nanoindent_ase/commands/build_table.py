@@ -29,6 +29,12 @@ def _nodes(text: str):
     return counts[0] if len(counts) == 1 else counts
 
 
+def _workers(text: str) -> int:
+    if not re.fullmatch(r"\s*\d+\s*", str(text)) or not 1 <= int(text) <= 64:
+        raise argparse.ArgumentTypeError(f"--workers must be a count in [1, 64], got {text!r}")
+    return int(text)
+
+
 def _summary(name, table, path) -> dict:
     errors = getattr(table, "errors", None)
     row = {"table": name, "path": str(path), "error_estimate": table.error_estimate,
@@ -57,7 +63,7 @@ def _run(args):
     summary = []
     for name in names:
         table = build_table(name, nodes=args.nodes, tol=args.tol, check_tol=args.check_tol,
-                            progress=not args.json)
+                            progress=not args.json, workers=args.workers)
         data = table.to_dict()
         nodes = args.nodes if args.nodes is not None else "default"
         data["command"] = (f"nanoindent build-table {name} --nodes {nodes} "
@@ -86,6 +92,8 @@ def register(subparsers):
                    help="BEM tolerance of each node (default: the table's)")
     p.add_argument("--check-tol", type=tol("--check-tol"), default=None,
                    help="BEM tolerance of the check points between nodes (default: --tol)")
+    p.add_argument("--workers", type=_workers, default=1,
+                   help="processes for the BEM solves (default 1)")
     p.add_argument("--out-dir", type=Path, default=None, help="default: the package data")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_run)

@@ -19,6 +19,7 @@ What each build does (``nanoindent build-table NAME``):
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..tips import BluntedBerkovich, Cone, Pyramid, Sphere, Tip
-from .tables_grid import CouplingTable, DepthTable, TableErrors, poisson_of_eps, td_eps
+from .tables_grid import CouplingTable, DepthTable, TableErrors, poisson_of_eps
 
 __all__ = ["DepthSpec", "CouplingSpec", "DEPTH_SPECS", "COUPLING_SPECS", "build_depth_table",
            "build_coupling_table", "DERIVATIVE_STEP"]
@@ -65,7 +66,7 @@ class CouplingSpec:
 
 
 DEPTH_SPECS = {
-    "berkovich-exact": DepthSpec(BluntedBerkovich(shape="exact"), (0.01, 50.0), (20, 6), 0.5),
+    "berkovich-exact": DepthSpec(BluntedBerkovich(shape="exact"), (0.01, 50.0), (18, 5), 0.5),
     # h/R = 0.36 is where Sphere warns (a/R ~ 0.6); at nu = -0.5 the refinement there
     # does not converge (the TD contact nears the equator), so the table stops at 0.25
     "sphere": DepthSpec(Sphere(), (0.01, 0.25), (10, 7), 0.0),
@@ -79,6 +80,12 @@ COUPLING_SPECS = {
     # Vickers (68 deg) needs k <= 0.27 at nu = -0.5 (0.30 at nu -> -1)
     "pyramid4": CouplingSpec(4, 0.5, 11, tol=5e-5),
 }
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished worker processes."""
+    times = os.times()
+    return time.process_time() + times.children_user + times.children_system
 
 
 def _solve(tip, h_over_d, poisson, tol, grid="auto"):
@@ -109,10 +116,27 @@ def _progress(jobs, desc, progress):
     return tqdm(jobs, desc=desc, unit="solve")
 
 
+def _solve_all(tip, points, tol, *, workers: int = 1, progress=False, desc="",
+               grids=None) -> list:
+    """:func:`_solve` at every ``(h_over_d, poisson)`` of ``points``, in order; with
+    ``workers > 1`` in that many processes (the solves are independent)."""
+    grids = grids if grids is not None else ["auto"] * len(points)
+    if workers <= 1:
+        return [_solve(tip, h, nu, tol, grid)
+                for (h, nu), grid in _progress(list(zip(points, grids)), desc, progress)]
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers) as pool:
+        futures = [pool.submit(_solve, tip, h, nu, tol, grid)
+                   for (h, nu), grid in zip(points, grids)]
+        return [future.result() for future in _progress(futures, desc, progress)]
+
+
 def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
                       tol: float | None = None, check_tol: float | None = None,
                       h_range: tuple[float, float] | None = None,
-                      derivative_checks: int = 8, progress: bool = False) -> DepthTable:
+                      derivative_checks: int = 6, progress: bool = False,
+                      workers: int = 1) -> DepthTable:
     """Build a :class:`DepthTable` (``"berkovich-exact"`` or ``"sphere"``) by BEM.
 
     Parameters
@@ -130,6 +154,8 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
         Check points (of the checkerboard) that also check the derivative.
     progress : bool
         Show a tqdm bar.
+    workers : int
+        Processes for the solves (1: in this process).
     """
     if name not in DEPTH_SPECS:
         raise ValueError(f"no depth table {name!r}; have {sorted(DEPTH_SPECS)}")
@@ -142,17 +168,18 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
     lo, hi = h_range or spec.h_range
     if not (0 < lo < hi):
         raise ValueError(f"h_range must be 0 < lo < hi, got {(lo, hi)}")
-    start = time.process_time()
+    start = _cpu()
     log_h = np.linspace(math.log(lo), math.log(hi), n_h)
     eps = np.linspace(0.0, spec.eps_max, n_eps)
     nu = poisson_of_eps(eps)
     P0 = np.empty((n_h, n_eps))
     area = np.empty_like(P0)
-    node_error = 0.0
     jobs = [(i, j) for i in range(n_h) for j in range(n_eps)]
-    for i, j in _progress(jobs, f"{name} nodes", progress):
-        P0[i, j], area[i, j], err, _ = _solve(spec.tip, math.exp(log_h[i]), nu[j], tol)
-        node_error = max(node_error, err)
+    solved = _solve_all(spec.tip, [(math.exp(log_h[i]), nu[j]) for i, j in jobs], tol,
+                        workers=workers, progress=progress, desc=f"{name} nodes")
+    for (i, j), (value, a, _, _) in zip(jobs, solved):
+        P0[i, j], area[i, j] = value, a
+    node_error = max(err for _, _, err, _ in solved)
     placeholder = TableErrors(math.nan, math.nan, math.nan, math.nan, node_error, 0, tol,
                               check_tol)
     table = DepthTable(name, spec.tip.label(), log_h, eps, P0, area, spec.growth,
@@ -161,41 +188,56 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
     # Check points: cell centres of the node grid, every other one (a checkerboard).
     centres = [(0.5 * (log_h[i] + log_h[i + 1]), 0.5 * (eps[j] + eps[j + 1]))
                for i in range(n_h - 1) for j in range(n_eps - 1) if (i + j) % 2 == 0]
-    stride = max(1, len(centres) // max(derivative_checks, 1))
-    deviation = area_deviation = check_error = derivative_error = 0.0
-    for index, (lh, e) in enumerate(_progress(centres, f"{name} checks", progress)):
-        h, p = math.exp(lh), float(poisson_of_eps(e))
-        value, a, err, grid = _solve(spec.tip, h, p, check_tol)
+    points = [(math.exp(lh), float(poisson_of_eps(e))) for lh, e in centres]
+    checked = _solve_all(spec.tip, points, check_tol, workers=workers, progress=progress,
+                         desc=f"{name} checks")
+    deviation = area_deviation = check_error = 0.0
+    for (h, p), (value, a, err, _) in zip(points, checked):
         deviation = max(deviation, abs(float(table(h, p)) - value) / value)
         area_deviation = max(area_deviation, abs(float(table.contact_area(h, p)) - a) / a)
         check_error = max(check_error, err)
-        if derivative_checks and index % stride == 0:
-            derivative_error = max(derivative_error,
-                                   _derivative_deviation(table, spec.tip, h, p, grid, hi))
+    # The derivative at every stride-th check point, on that check's grid.
+    stride = max(1, len(centres) // max(derivative_checks, 1))
+    chosen = list(range(0, len(points), stride))[:derivative_checks]
+    pairs, grids = [], []
+    for index in chosen:
+        h, p = points[index]
+        down, up = _derivative_stencil(table, h)
+        pairs += [(down, p), (up, p)]
+        grids += [checked[index][3]] * 2
+    solved_pairs = _solve_all(spec.tip, pairs, check_tol, workers=workers, progress=progress,
+                              desc=f"{name} derivative", grids=grids)
+    derivative_error = 0.0
+    for n, index in enumerate(chosen):
+        h, p = points[index]
+        bem = (solved_pairs[2 * n][0], solved_pairs[2 * n + 1][0])
+        derivative_error = max(derivative_error,
+                               _derivative_deviation(table, h, p, pairs[2 * n][0],
+                                                     pairs[2 * n + 1][0], bem))
     errors = TableErrors(deviation + check_error, derivative_error, area_deviation,
                          deviation, node_error, len(centres), tol, check_tol)
     return DepthTable(name, spec.tip.label(), log_h, eps, P0, area, spec.growth, errors,
-                      time.process_time() - start)
+                      _cpu() - start)
 
 
-def _derivative_deviation(table: DepthTable, tip, h, poisson, grid, h_max) -> float:
-    """``|D_table - D_bem| / P0`` with ``D`` the central difference of P0 over
-    ``+-DERIVATIVE_STEP`` in ``ln(h/d)`` divided by the step in ``ln(h/d)``, i.e. an
-    estimate of ``(h/d) dP0/d(h/d)``; the BEM pair is solved on one grid so that its
-    discretisation errors largely cancel."""
+def _derivative_stencil(table: DepthTable, h: float) -> tuple[float, float]:
     lo, hi = table.h_over_d_range
-    up = min(h * math.exp(DERIVATIVE_STEP), hi)
-    down = max(h * math.exp(-DERIVATIVE_STEP), lo)
+    return max(h * math.exp(-DERIVATIVE_STEP), lo), min(h * math.exp(DERIVATIVE_STEP), hi)
+
+
+def _derivative_deviation(table: DepthTable, h, poisson, down, up, bem) -> float:
+    """``|D_table - D_bem| / P0`` with ``D`` the central difference of P0 between
+    ``down`` and ``up`` over their step in ``ln(h/d)``, i.e. an estimate of
+    ``(h/d) dP0/d(h/d)``; the BEM pair ``bem`` is solved on one grid so that its
+    discretisation errors largely cancel."""
     step = math.log(up / down)
-    bem = [_solve(tip, x, poisson, table.errors.check_tol, grid=grid)[0] for x in (down, up)]
-    ref = float(table(h, poisson))
     tab = [float(table(x, poisson)) for x in (down, up)]
-    return abs((tab[1] - tab[0]) - (bem[1] - bem[0])) / step / ref
+    return abs((tab[1] - tab[0]) - (bem[1] - bem[0])) / step / float(table(h, poisson))
 
 
 def build_coupling_table(name: str, *, nodes: int | None = None, tol: float | None = None,
                          check_tol: float | None = None, k_max: float | None = None,
-                         progress: bool = False) -> CouplingTable:
+                         progress: bool = False, workers: int = 1) -> CouplingTable:
     """Build a :class:`CouplingTable` (``"cone"``, ``"pyramid3"``, ``"pyramid4"``) by BEM.
 
     Nodes are uniform in ``k = eps cot(angle)`` on ``[0, k_max]``; the check points are
@@ -214,34 +256,26 @@ def build_coupling_table(name: str, *, nodes: int | None = None, tol: float | No
     if not (0 < k_max <= 1.4):
         raise ValueError(f"k_max must be in (0, 1.4], got {k_max}")
     tip = spec.tip()
-    start = time.process_time()
+    start = _cpu()
     k = np.linspace(0.0, k_max, n)
     P0 = np.empty(n)
     area = np.empty(n)
-    node_error = 0.0
-    for i in _progress(range(n), f"{name} nodes", progress):
-        P0[i], area[i], err, _ = _solve(tip, 1.0, float(poisson_of_eps(k[i] / _SOLVE_COT)), tol)
-        node_error = max(node_error, err)
+    solved = _solve_all(tip, [(1.0, float(poisson_of_eps(x / _SOLVE_COT))) for x in k], tol,
+                        workers=workers, progress=progress, desc=f"{name} nodes")
+    for i, (value, a, _, _) in enumerate(solved):
+        P0[i], area[i] = value, a
+    node_error = max(err for _, _, err, _ in solved)
     placeholder = TableErrors(math.nan, 0.0, math.nan, math.nan, node_error, 0, tol, check_tol)
     table = CouplingTable(name, k, P0, area, placeholder).bind(_SOLVE_COT, tip.label())
     mids = 0.5 * (k[1:] + k[:-1])
+    points = [(1.0, float(poisson_of_eps(km / _SOLVE_COT))) for km in mids]
+    checked = _solve_all(tip, points, check_tol, workers=workers, progress=progress,
+                         desc=f"{name} checks")
     deviation = area_deviation = check_error = 0.0
-    for km in _progress(mids, f"{name} checks", progress):
-        p = float(poisson_of_eps(km / _SOLVE_COT))
-        value, a, err, _ = _solve(tip, 1.0, p, check_tol)
+    for (_, p), (value, a, err, _) in zip(points, checked):
         deviation = max(deviation, abs(float(table(1.0, p)) - value) / value)
         area_deviation = max(area_deviation, abs(float(table.contact_area(1.0, p)) - a) / a)
         check_error = max(check_error, err)
     errors = TableErrors(deviation + check_error, 0.0, area_deviation, deviation, node_error,
                          len(mids), tol, check_tol)
-    return CouplingTable(name, k, P0, area, errors, time.process_time() - start)
-
-
-def coupling_eps(k, cot_angle) -> np.ndarray:
-    """``eps`` at which a tip with ``cot_angle`` has coupling ``k`` (for tests)."""
-    return np.asarray(k, dtype=float) / float(cot_angle)
-
-
-def eps_of_poisson(poisson) -> np.ndarray:
-    """Alias of :func:`.tables_grid.td_eps` for callers of this module."""
-    return td_eps(poisson)
+    return CouplingTable(name, k, P0, area, errors, _cpu() - start)

@@ -223,7 +223,7 @@ def _build_q_table(tip_name: str, nodes: int, tol: float, progress: bool) -> Uni
 
 
 def build_table(tip_name: str = "berkovich", *, nodes=None, tol: float | None = None,
-                check_tol: float | None = None, progress: bool = False):
+                check_tol: float | None = None, progress: bool = False, workers: int = 1):
     """Build one shipped table by BEM (what ``nanoindent build-table NAME`` runs).
 
     Parameters
@@ -237,18 +237,21 @@ def build_table(tip_name: str = "berkovich", *, nodes=None, tol: float | None = 
         Node counts and BEM tolerances (defaults: each table's shipped build).
     progress : bool
         Show tqdm bars.
+    workers : int
+        Processes for the BEM solves of the depth and family tables.
     """
     name = table_name(tip_name)
     if name in DEPTH_SPECS:
         if nodes is not None and np.ndim(nodes) != 1:
             raise ValueError(f"the {name} table needs nodes = (n_h, n_eps), got {nodes!r}")
         return build_depth_table(name, nodes=None if nodes is None else tuple(nodes),
-                                 tol=tol, check_tol=check_tol, progress=progress)
+                                 tol=tol, check_tol=check_tol, progress=progress,
+                                 workers=workers)
     if nodes is not None and np.ndim(nodes) != 0:
         raise ValueError(f"the {name} table needs one node count, got {nodes!r}")
     if name in COUPLING_SPECS:
         return build_coupling_table(name, nodes=nodes, tol=tol, check_tol=check_tol,
-                                    progress=progress)
+                                    progress=progress, workers=workers)
     return _build_q_table(name, int(nodes or 31), float(tol or 2e-5), progress)
 
 
