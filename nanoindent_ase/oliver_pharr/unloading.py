@@ -212,29 +212,30 @@ def _rate(time_s: np.ndarray, values: np.ndarray) -> float:
     return float(np.polyfit(time_s, values, 1)[0])
 
 
-def creep_term(
-    hold_time_s,
-    hold_depth_nm,
-    unload_time_s,
-    unload_load_mN,
-    *,
-    hold_fraction: float = 1.0 / 3.0,
-    unload_fraction: float = 0.1,
-) -> tuple[float, float]:
+def creep_term(hold_time_s, hold_depth_nm, unload_time_s, unload_load_mN, *,
+               hold_fraction: float = 1.0 / 3.0,
+               unload_range: tuple[float, float] = (0.8, 0.98)) -> tuple[float, float]:
     """Feng and Ngan's creep term ``hdot_hold / |Pdot_unload|`` (nm/mN) and the creep rate.
 
     ``1/S_e = 1/S_u + hdot_h / |Pdot_u|`` (Feng and Ngan, J. Mater. Res. 17, 660 (2002)):
     ``hdot_h`` is the depth rate at the end of the hold (a line through its last
-    ``hold_fraction``), ``Pdot_u`` the load rate at the start of the unloading (its first
-    ``unload_fraction`` of points, at least 3). Returns ``(term, hdot_nm_per_s)``, NaN
-    where a rate cannot be measured.
+    ``hold_fraction`` of the hold time, at least 3 points), ``Pdot_u`` the load rate at
+    the start of the unloading (a line through the points between ``unload_range`` of
+    the first load, at least 3). Returns ``(term, hdot_nm_per_s)``, NaN where a rate
+    cannot be measured.
     """
     th, hh = np.asarray(hold_time_s, float), np.asarray(hold_depth_nm, float)
     tu, pu = np.asarray(unload_time_s, float), np.asarray(unload_load_mN, float)
-    k = max(3, int(round(hold_fraction * th.size)))
-    hdot = _rate(th[-k:], hh[-k:])
-    j = max(3, int(round(unload_fraction * tu.size)))
-    pdot = _rate(tu[:j], pu[:j])
+    if th.size < 3 or tu.size < 3:
+        return float("nan"), float("nan")
+    late = th >= th[-1] - hold_fraction * (th[-1] - th[0])
+    if np.count_nonzero(late) < 3:
+        late = np.arange(th.size) >= th.size - 3
+    hdot = _rate(th[late], hh[late])
+    early = (pu >= unload_range[0] * pu[0]) & (pu <= unload_range[1] * pu[0])
+    if np.count_nonzero(early) < 3:
+        early = np.arange(tu.size) < 3
+    pdot = _rate(tu[early], pu[early])
     if not (np.isfinite(hdot) and np.isfinite(pdot)) or pdot >= 0:
         return float("nan"), hdot
     return float(hdot / abs(pdot)), hdot
