@@ -31,10 +31,10 @@ def test_auto_takes_the_table_within_its_range_and_the_bem_beyond():
     assert beyond.method == "bem"
     tight = P0Model.create(tip, 0.3, tol=1e-6)
     assert tight.method == "bem"  # the table's stored error does not meet 1e-6
-    assert P0Model.create(Cone(70.3), 0.3).method == "bem"  # no table for a cone
+    assert P0Model.create(Pyramid(faces=6), 0.3).method == "bem"  # no table: a hexagon
 
 
-def test_table_model_is_the_table_with_a_central_difference_derivative():
+def test_table_model_is_the_table_and_its_derivative():
     tip = BluntedBerkovich()
     model = P0Model.create(tip, 0.2, method="table")
     h = np.array([0.1, 0.5, 1.0])
@@ -98,7 +98,7 @@ def test_bad_arguments_are_refused_with_their_name():
     with pytest.raises(ValueError, match="poisson"):
         P0Model.create(tip, 0.7)
     with pytest.raises(ValueError, match="no table"):
-        P0Model.create(Cone(), 0.3, method="table")
+        P0Model.create(Pyramid(faces=6), 0.3, method="table")
     with pytest.raises(ValueError, match="beyond the table"):
         P0Model.create(tip, 0.0, method="table")(np.array([10.0]))
     with pytest.raises(ValueError, match="positive"):

@@ -41,13 +41,14 @@ def solve_coarse_to_fine(grid, build, *, levels: int = 2, min_cells: int = 16, *
     sizes = [grid.cells]
     while len(sizes) <= levels and sizes[-1] // 2 >= min_cells:
         sizes.append(sizes[-1] // 2)
-    v = previous = None
+    v: np.ndarray | None = None
+    previous: Grid | None = None
     krylov = 0
     start = time.perf_counter()
     for cells in reversed(sizes):
         level = Grid(cells, grid.half_width)
         operator, rhs = build(level)
-        initial = None if v is None else transfer(v, previous, level)
+        initial = None if v is None or previous is None else transfer(v, previous, level)
         v, report = solve_contact(operator, rhs, initial=initial, **options)
         krylov += report.krylov_iterations
         previous = level

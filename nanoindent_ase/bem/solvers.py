@@ -159,7 +159,7 @@ def solve_contact(
                 and np.packbits(proposed).tobytes() in visited:
             # Shorter steps leave the cycle; take the first that lowers the residual's
             # max-norm, else the best of them.
-            best = None
+            best: tuple[np.ndarray, float, np.ndarray] | None = None
             step = 1.0
             while step > 1e-3:
                 step *= 0.5
@@ -170,6 +170,7 @@ def solve_contact(
                     best = (trial, trial_residual, trial_field)
                 if trial_residual < residual:
                     break
+            assert best is not None  # the loop runs at least once
             v_new, new_residual, field = best
         new_active = v_new > 0
         changed = int(np.count_nonzero(new_active != active))

@@ -31,6 +31,8 @@ AUTO_GRID_SEQUENCE = (32, 48, 64, 96, 128, 160, 192, 256, 384)
 PAPER_GRID = Grid(32, 6.0)
 #: Fewest cells across the contact diameter that resolve it.
 MIN_CELLS_ACROSS = 8
+#: The refinement stops when the grid it would need exceeds this multiple of the largest.
+_OUT_OF_REACH = 1.25
 
 
 def richardson(fine: GridSolution, coarse: GridSolution,
@@ -103,6 +105,7 @@ def refine(problem: ContactProblem, tol: float, half_width: float,
     for _ in range(4):
         history: list[GridSolution] = []
         estimate = np.inf
+        strikes = 0
         for cells in AUTO_GRID_SEQUENCE:
             g = Grid(cells, half_width)
             if problem.operator == "dense" and cells > 64:
@@ -118,6 +121,19 @@ def refine(problem: ContactProblem, tol: float, half_width: float,
                 extrapolated, estimate = error_estimate(history)
                 if estimate <= tol:
                     return history, extrapolated, estimate
+                # Out of reach: at the second-order rate the estimate would need more
+                # cells than the largest grid, on two grids in a row (one can be inflated
+                # by the grid-to-grid scatter). Stop now rather than after minutes on
+                # 256^2 and 384^2 (a sphere near its equator, tol far below 1e-5).
+                needed = cells * np.sqrt(estimate / tol)
+                strikes = strikes + 1 if needed > _OUT_OF_REACH * AUTO_GRID_SEQUENCE[-1] else 0
+                if strikes >= 2:
+                    raise ConvergenceError(
+                        f"tol={tol:g} is out of reach: error estimate {estimate:.3g} on "
+                        f"{cells} x {cells} cells, which at the second-order rate needs "
+                        f"about {needed:.0f} cells per side, beyond the largest grid "
+                        f"({AUTO_GRID_SEQUENCE[-1]}); loosen tol, or see the validity "
+                        f"warning of {problem.tip.label()} at h/d = {problem.h_over_d:g}")
         else:
             raise ConvergenceError(
                 f"tol={tol:g} not met: error estimate {estimate:.3g} on "

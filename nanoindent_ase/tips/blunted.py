@@ -70,7 +70,7 @@ class BluntedBerkovich(Tip):
     name = "berkovich"
 
     @property
-    def gap_depends_on_depth(self) -> bool:
+    def gap_depends_on_depth(self) -> bool:  # type: ignore[override]  # from the shape
         # The exact arcs (eq. 4) and faces do not scale with the paraboloid's sqrt(2 h d).
         return self.shape == "exact"
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from .base import Tip
@@ -40,7 +41,7 @@ def tip_from_name(name: str) -> Tip:
     choices = ", ".join(TIP_NAMES)
     try:
         if not arg:
-            simple = {
+            simple: dict[str, Callable[[], Tip]] = {
                 "berkovich": BluntedBerkovich, "blunted-berkovich": BluntedBerkovich,
                 "berkovich-exact": lambda: BluntedBerkovich(shape="exact"),
                 "berkovich-ideal": Pyramid.berkovich, "vickers": Pyramid.vickers,

@@ -77,6 +77,9 @@ class SelfSimilarReport:
     def tan_length(self) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def _angle_label(self) -> str:  # pragma: no cover - abstract
+        raise NotImplementedError
+
     def depth_over_length(self, h_over_d):
         return 1.0 / self.tan_length()
 
@@ -147,7 +150,7 @@ class Pyramid(SelfSimilarReport, Tip):
             raise ValueError(f"face_angle must be between 0 and 90 degrees, got {self.face_angle}")
 
     @property
-    def symmetry_order(self) -> int:
+    def symmetry_order(self) -> int:  # type: ignore[override]  # from the faces
         return int(self.faces)
 
     @classmethod
