@@ -7,7 +7,9 @@ Run: ``python -m benchmarks.table_throughput [--points 200000] [--repeats 5]``.
 - the old path as the baseline ratio: the same table and eq. 17, with the length scale
   ``L`` from ``np.vectorize(tip.depth_over_length)`` called three times (what
   ``Tip.length_scale_nm`` did before it was vectorised); its numbers are checked equal.
-- the bare table lookup and the eq. 7 formula per P0 evaluation, and single BEM solves
+- the bare table lookup (the same depths, and random (h/d, nu) pairs) and the eq. 7
+  formula per P0 evaluation: ``load_curve`` in units of one lookup is the figure that
+  machine load cancels from, and single BEM solves
   (tol = 1e-4) for scale.
 
 CPU time (``time.process_time``), variants interleaved, best of ``--repeats``.
@@ -79,6 +81,7 @@ def main(argv=None):
     load_diff = float(np.max(np.abs(curve.load_mN - load) / load))
     stiff_diff = float(np.max(np.abs(curve.stiffness_mN_per_nm - stiffness) / stiffness))
 
+    same = min(cpu(table, depth / D_NM, NU)[0] for _ in range(args.repeats))
     rng = np.random.default_rng(0)
     h, nu = rng.uniform(0.01, 1.0, n), rng.uniform(-0.5, 0.5, n)
     lookup = min(cpu(table, h, nu)[0] for _ in range(args.repeats))
@@ -92,6 +95,8 @@ def main(argv=None):
           f"(target >= 1e7)")
     print(f"old path (np.vectorize L):              {rate_old:10.3e} points/s")
     print(f"ratio new / old:                        {rate_new / rate_old:10.1f}")
+    print(f"load_curve costs {best['new'] / same:.1f} bare table lookups of the same depths "
+          f"({n / same:.3e}/s in this run)")
     print(f"same numbers: max rel. difference load {load_diff:.1e}, stiffness {stiff_diff:.1e}")
     print(f"bare table lookup:                      {n / lookup:10.3e} evaluations/s")
     print(f"eq. 7 formula (one nu):                 {n / formula_t:10.3e} evaluations/s")

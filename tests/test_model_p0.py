@@ -183,3 +183,12 @@ def test_tip_names_accepted_by_the_load_curve():
                                     tip="cone:70.3", n_points=3, method="bem", tol=1e-3)
     assert curve.tip == "cone:70.3"
     np.testing.assert_allclose(curve.P0, SNEDDON_P0, rtol=2e-3)
+
+
+def test_load_curve_round_trips_through_a_dict():
+    from nanoindent_ase.model import LoadCurve
+
+    curve = load_curve_from_modulus(100.0, 0.3, bluntness_nm=30.0, depth_nm=20.0, n_points=5)
+    back = LoadCurve.from_dict(curve.to_dict())
+    np.testing.assert_array_equal(back.load_mN, curve.load_mN)
+    assert back.to_dict() == curve.to_dict()

@@ -8,7 +8,7 @@ Units: depth and bluntness in nm, load in mN, moduli in GPa (1 nm^2 GPa = 1e-6 m
 from __future__ import annotations
 
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -80,6 +80,18 @@ class LoadCurve:
         out["model"] = self.model
         out["warnings"] = list(self.warnings)
         return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> LoadCurve:
+        """The inverse of :meth:`to_dict` (``model`` is derived, so it is ignored)."""
+        names = {f.name for f in fields(cls)}
+        values = {k: v for k, v in data.items() if k in names}
+        for key in ("depth_nm", "load_mN", "stiffness_mN_per_nm", "P0"):
+            array = np.asarray(values[key], dtype=float)
+            array.setflags(write=False)
+            values[key] = array
+        values["warnings"] = tuple(values.get("warnings", ()))
+        return cls(**values)
 
     def to_csv(self, path) -> None:
         header = "depth_nm,load_mN,stiffness_mN_per_nm,P0"

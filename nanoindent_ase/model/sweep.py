@@ -44,6 +44,19 @@ class SweepResult:
     newton_iterations: int
     seconds: float
 
+    def to_dict(self) -> dict:
+        return {"h_over_d": self.h_over_d.tolist(), "P0": self.P0.tolist(),
+                "error_estimate": self.error_estimate.tolist(), "grids": list(self.grids),
+                "half_width": self.half_width, "newton_iterations": self.newton_iterations,
+                "seconds": self.seconds}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SweepResult:
+        return cls(np.asarray(data["h_over_d"], dtype=float), np.asarray(data["P0"], dtype=float),
+                   np.asarray(data["error_estimate"], dtype=float), tuple(data["grids"]),
+                   float(data["half_width"]), int(data["newton_iterations"]),
+                   float(data["seconds"]))
+
 
 def solve_sweep(tip: Any, h_over_d: Any, poisson: float, *, tangential: bool = True,
                 tol: float = 1e-4, operator: str = "fft", inner: str = "auto") -> SweepResult:
