@@ -17,6 +17,7 @@ from .moduli import (
     VRH,
     plane_strain_modulus,
     reduced_modulus_from_plane_strain,
+    sample_modulus_from_reduced,
     vrh,
     youngs_and_poisson,
 )
@@ -39,5 +40,6 @@ __all__ = [
     "vrh",
     "plane_strain_modulus",
     "reduced_modulus_from_plane_strain",
+    "sample_modulus_from_reduced",
     "youngs_and_poisson",
 ]

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["VRH", "vrh", "plane_strain_modulus", "youngs_and_poisson",
-           "reduced_modulus_from_plane_strain"]
+           "reduced_modulus_from_plane_strain", "sample_modulus_from_reduced"]
 
 
 @dataclass(frozen=True)
@@ -133,3 +133,19 @@ def reduced_modulus_from_plane_strain(M_GPa: Any, indenter_compliance_per_GPa: A
     ``Indenter.compliance_term``. Elementwise over arrays.
     """
     return 1.0 / (1.0 / M_GPa + indenter_compliance_per_GPa)
+
+
+def sample_modulus_from_reduced(reduced_modulus_GPa: Any, poisson: Any,
+                                indenter_compliance_per_GPa: Any) -> Any:
+    """The sample's Young's modulus from a reduced modulus: the inverse of
+    ``1/E* = (1 - nu^2)/E + (1 - nu_i^2)/E_i`` (Oliver-Pharr, modulus fits).
+
+    ``indenter_compliance_per_GPa`` is ``Indenter.compliance_term``. Elementwise; ``inf``
+    where ``E*`` reaches the indenter's own plane-strain modulus (no finite sample).
+    """
+    reduced = np.asarray(reduced_modulus_GPa, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sample_compliance = 1.0 / reduced - indenter_compliance_per_GPa
+        M = np.where(sample_compliance > 0, 1.0 / sample_compliance, np.inf)
+    E = M * (1.0 - np.asarray(poisson, dtype=float) ** 2)
+    return float(E) if np.ndim(E) == 0 else E
