@@ -259,7 +259,7 @@ def test_xls_needs_the_optional_extra(tmp_path, monkeypatch):
     path = tmp_path / "legacy.xls"
     path.write_bytes(bytes.fromhex("D0CF11E0A1B11AE1") + b"\x00" * 504)
     assert detect_format(path) == "xls"
-    monkeypatch.setitem(sys.modules, "xlrd", None)  # import xlrd -> ImportError
+    monkeypatch.setitem(sys.modules, "python_calamine", None)  # import -> ImportError
     with pytest.raises(ImportError, match=r"legacy\.xls.*pip install 'nanoindent_ase\[xls\]'"):
         read_curves(path)
 
@@ -319,7 +319,7 @@ def test_loading_segment_shift_and_window():
 
 def test_legacy_xls_through_the_optional_extra():
     """A legacy Agilent/MTS .xls (same Test N layout), read by content with xlrd."""
-    pytest.importorskip("xlrd")
+    pytest.importorskip("python_calamine")
     path = Path(__file__).parent / "fixtures" / "legacy_mts.xls"
     curves = read_curves(path)
     assert [c.source.split("#")[1] for c in curves] == ["Test 1", "Test 2"]

@@ -14,11 +14,14 @@ import posixpath
 import re
 import xml.etree.ElementTree as ElementTree
 import zipfile
-import zlib
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+
 from .curves import CurveReadError
+from .xlsx_scan import ScanFallback, SheetCells, scan_sheet
+from .ziplimits import BROKEN_ARCHIVE_ERRORS, DEFAULT_LIMITS, LimitedStream, ZipLimits
 
 __all__ = [
     "XlsxWorkbook",
@@ -30,7 +33,9 @@ __all__ = [
 _CELL_REFERENCE = re.compile(r"^([A-Za-z]{1,3})([0-9]+)$")
 _OFFICE_DOCUMENT_REL = "officeDocument"
 # Member reads can fail in several ways when an archive is cut short.
-_BROKEN_ARCHIVE_ERRORS = (zipfile.BadZipFile, zlib.error, EOFError, OSError)
+_BROKEN_ARCHIVE_ERRORS = BROKEN_ARCHIVE_ERRORS
+# Small parts (workbook, relationships) are read whole, up to this size.
+_MAX_SMALL_PART = 16 << 20
 
 
 def column_letters_to_index(letters: str) -> int:
@@ -95,15 +100,19 @@ class XlsxWorkbook:
     ----------
     path : str or Path
         The workbook.
+    limits : ZipLimits, optional
+        Size and compression-ratio limits for the parts (zip bombs are refused).
 
     Raises
     ------
     CurveReadError
-        If the file is not a zip archive, is truncated, or lacks the workbook parts.
+        If the file is not a zip archive, is truncated, lacks the workbook parts, has
+        two sheets of one name, or a part is beyond the limits.
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, *, limits: ZipLimits = DEFAULT_LIMITS):
         self.path = Path(path)
+        self.limits = limits
         try:
             self._zip = zipfile.ZipFile(self.path)
         except _BROKEN_ARCHIVE_ERRORS as exc:
@@ -130,19 +139,26 @@ class XlsxWorkbook:
         self._zip.close()
 
     # ------------------------------------------------------------------ parts
-    def _read_member(self, member: str) -> bytes:
+    def _info(self, member: str) -> zipfile.ZipInfo:
         try:
-            return self._zip.read(member)
+            return self._zip.getinfo(member)
         except KeyError:
             raise CurveReadError(
                 f"{self.path}: the .xlsx archive has no part {member!r}; expected a "
                 f"spreadsheet written by Excel or an instrument export"
             ) from None
-        except _BROKEN_ARCHIVE_ERRORS as exc:
-            raise CurveReadError(
-                f"{self.path}: part {member!r} of the .xlsx archive is damaged or truncated "
-                f"({exc})"
-            ) from None
+
+    def _open(self, member: str, limit: int) -> LimitedStream:
+        return LimitedStream(self._zip, self._info(member), self.path, limit, self.limits)
+
+    def _read_member(self, member: str) -> bytes:
+        chunks = []
+        with self._open(member, _MAX_SMALL_PART) as stream:
+            while True:
+                chunk = stream.read()
+                if not chunk:
+                    return b"".join(chunks)
+                chunks.append(chunk)
 
     def _parse_member(self, member: str) -> ElementTree.Element:
         data = self._read_member(member)
@@ -180,6 +196,11 @@ class XlsxWorkbook:
                 (value for key, value in element.attrib.items() if _local(key) == "id"), None
             )
             name = element.get("name", "")
+            if name in sheets:
+                raise CurveReadError(
+                    f"{self.path}: two sheets are named {name!r}; sheet names must be unique "
+                    f"(Excel refuses such a workbook)"
+                )
             if rel_id not in targets:
                 raise CurveReadError(
                     f"{self.path}: sheet {name!r} refers to relationship {rel_id!r}, which "
@@ -193,8 +214,25 @@ class XlsxWorkbook:
             "sharedstrings.xml")]
         if not candidates:
             return []
-        root = self._parse_member(candidates[0])
-        return [_text_of(item) for item in root if _local(item.tag) == "si"]
+        member = candidates[0]
+        strings: list[str] = []
+        with self._open(member, self.limits.max_strings_bytes) as stream:
+            try:
+                root = None
+                for event, element in ElementTree.iterparse(stream, events=("start", "end")):
+                    if event == "start":
+                        root = root if root is not None else element
+                        continue
+                    if _local(element.tag) == "si":
+                        strings.append(_text_of(element))
+                        element.clear()
+                        if root is not None and len(strings) % 1024 == 0:
+                            root.clear()  # drop the cleared items the root still holds
+            except ElementTree.ParseError as exc:
+                raise CurveReadError(
+                    f"{self.path}: part {member!r} is not valid XML ({exc})"
+                ) from None
+        return strings
 
     # ------------------------------------------------------------------ public API
     @property
@@ -220,17 +258,11 @@ class XlsxWorkbook:
                 f"{self.path}: no sheet {sheet_name!r}; sheets are {list(self.sheet_names)}"
             )
         member = self._sheet_parts[sheet_name]
-        try:
-            stream = self._zip.open(member)
-        except KeyError:
+        if member not in self._zip.namelist():
             raise CurveReadError(
                 f"{self.path}: sheet {sheet_name!r} has no part {member!r} in the archive"
-            ) from None
-        except _BROKEN_ARCHIVE_ERRORS as exc:
-            raise CurveReadError(
-                f"{self.path}: sheet {sheet_name!r} is damaged or truncated ({exc})"
-            ) from None
-        with stream:
+            )
+        with self._open(member, self.limits.max_bytes) as stream:
             yield from self._rows_from_stream(stream, sheet_name)
 
     def read_sheet(self, sheet_name: str) -> dict[int, dict[int, object]]:
@@ -299,13 +331,7 @@ class XlsxWorkbook:
         if raw is None:
             return None
         if cell_type == "s":
-            try:
-                return self._shared_strings[int(raw)]
-            except (ValueError, IndexError):
-                raise CurveReadError(
-                    f"{where}: shared-string index {raw!r} is outside the "
-                    f"{len(self._shared_strings)} shared strings"
-                ) from None
+            return self._shared_string(raw, where)
         if cell_type == "b":
             return raw.strip() in ("1", "true", "TRUE")
         if cell_type in ("str", "e", "d"):
@@ -314,3 +340,85 @@ class XlsxWorkbook:
             return float(raw)
         except ValueError:
             raise CurveReadError(f"{where}: numeric cell holds {raw!r}") from None
+
+    def _shared_string(self, raw: str, where: str) -> str:
+        try:
+            index = int(raw)
+            if index < 0:
+                raise IndexError(index)  # Python would count from the end
+            return self._shared_strings[index]
+        except (ValueError, IndexError):
+            raise CurveReadError(
+                f"{where}: shared-string index {raw!r} is outside the "
+                f"{len(self._shared_strings)} shared strings"
+            ) from None
+
+    def read_cells(self, sheet_name: str) -> SheetCells:
+        """All cells of a sheet: numeric ones as arrays, the others (text) as a list.
+
+        Typed cells come back with their value resolved: ``"s"`` (shared string),
+        ``"str"``, ``"inlineStr"``, ``"e"``, ``"d"`` as text, ``"b"`` as bool, and a ``"n"``
+        with a type attribute as float. Falls back to the XML parser for layouts the
+        fast scan does not cover.
+
+        Raises
+        ------
+        KeyError
+            If the sheet does not exist.
+        CurveReadError
+            If the part is damaged, beyond the limits, or a cell cannot be parsed.
+        """
+        if sheet_name not in self._sheet_parts:
+            raise KeyError(
+                f"{self.path}: no sheet {sheet_name!r}; sheets are {list(self.sheet_names)}"
+            )
+        member = self._sheet_parts[sheet_name]
+        if member not in self._zip.namelist():
+            raise CurveReadError(
+                f"{self.path}: sheet {sheet_name!r} has no part {member!r} in the archive"
+            )
+        try:
+            with self._open(member, self.limits.max_bytes) as stream:
+                cells = scan_sheet(stream)
+        except ScanFallback:
+            return self._cells_by_parser(sheet_name)
+        except ValueError as exc:
+            reference, text = exc.args if len(exc.args) == 2 else ("?", exc)
+            raise CurveReadError(
+                f"{self.path}#{sheet_name} cell {reference}: numeric cell holds {text!r}"
+            ) from None
+        except ElementTree.ParseError as exc:  # pragma: no cover - scan does not parse XML
+            raise CurveReadError(f"{self.path}: sheet {sheet_name!r} is not valid XML ({exc})"
+                                 ) from None
+        resolved = []
+        for row, column, kind, payload in cells.typed:
+            where = f"{self.path}#{sheet_name} cell {column_index_to_letters(column)}{row}"
+            value: object
+            if kind == "s":
+                value = self._shared_string(payload, where)
+            elif kind == "b":
+                value = payload.strip() in ("1", "true", "TRUE")
+            elif kind == "n":
+                try:
+                    value = float(payload)
+                except ValueError:
+                    raise CurveReadError(f"{where}: numeric cell holds {payload!r}") from None
+            else:
+                value = payload
+            if value != "":
+                resolved.append((row, column, kind, value))
+        cells.typed = resolved  # type: ignore[assignment]
+        return cells
+
+    def _cells_by_parser(self, sheet_name: str) -> SheetCells:
+        rows, columns, values, typed = [], [], [], []
+        for row, cells in self.iter_rows(sheet_name):
+            for column, value in cells.items():
+                if isinstance(value, float):
+                    rows.append(row)
+                    columns.append(column)
+                    values.append(value)
+                else:
+                    typed.append((row, column, "parsed", value))
+        return SheetCells(np.array(rows, dtype=np.int64), np.array(columns, dtype=np.int32),
+                          np.array(values, dtype=float), typed)  # type: ignore[arg-type]

@@ -1,0 +1,257 @@
+"""Segments detected from the load signal of a curve (no file information).
+
+A robust noise estimate (second differences, MAD); the contact where the load leaves
+its pre-contact level for good, with an approach only where the load stays flat next
+to the contact response after it, and a lift-off where the test starts under a preload
+that falls to that level; after contact, turning points of the (block-averaged,
+smoothed) load with a hysteresis well above the noise give loading / unloading /
+reloading, and plateaus where the load stays within a small band give holds (a
+plateau late and below half the peak: the thermal-drift hold).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .segments import Segment, _runs
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .curves import MeasuredCurve
+
+__all__ = ["detect_from_data"]
+
+# Detection works on at most this many (block-averaged) points.
+_MAX_WORK_POINTS = 20000
+# Fewer pre-contact rows than this are not called an approach.
+_MIN_APPROACH_ROWS = 5
+# Load rise (fraction of the peak) that is contact even when the noise is tinier.
+_REL_THRESHOLD = 1e-3
+
+
+@dataclass(frozen=True)
+class _Contact:
+    liftoff_stop: int  # 0 when there is no lift-off
+    contact: int  # first row of the loading
+    noise: float
+    floor: float
+
+
+def _robust_sigma(values: np.ndarray) -> float:
+    """Point-to-point noise of a signal from its second differences (MAD).
+
+    Second differences of a ramp or a smooth curve are nearly zero, so only the noise
+    (and the rare step) remains; the MAD ignores the steps.
+    """
+    if values.size < 4:
+        return 0.0
+    second = np.diff(values, 2)
+    mad = np.median(np.abs(second - np.median(second)))
+    return float(1.4826 * mad / np.sqrt(6.0))
+
+
+def _block_means(values: np.ndarray, factor: int) -> np.ndarray:
+    if factor == 1:
+        return values
+    usable = values.size // factor * factor
+    head = values[:usable].reshape(-1, factor).mean(axis=1)
+    if usable < values.size:
+        head = np.append(head, values[usable:].mean())
+    return head
+
+
+def _smooth(values: np.ndarray, width: int) -> np.ndarray:
+    """Running mean over `width` points (odd), edges padded with the edge values."""
+    if width <= 1 or values.size < width:
+        return values.copy()
+    half = width // 2
+    padded = np.concatenate([np.full(half, values[0]), values, np.full(half, values[-1])])
+    kernel = np.ones(width) / width
+    return np.convolve(padded, kernel, mode="valid")
+
+
+def _flat_before(load: np.ndarray, depth: np.ndarray, contact: int) -> bool:
+    """Whether rows ``0:contact`` are flat next to the contact response after them.
+
+    The rise of the load over the candidate approach is compared with the rise over
+    the same depth (or, if the depth does not advance, the same number of rows) after
+    the contact: an approach rises by noise only, a convex loading curve that started
+    in contact rises by a third or more of what follows.
+    """
+    start_level = float(np.median(load[: max(3, contact // 5)]))
+    rise = float(load[contact]) - start_level
+    span_nm = float(depth[contact] - depth[0])
+    if span_nm > 0:
+        after = int(np.searchsorted(np.maximum.accumulate(depth[contact:]),
+                                    depth[contact] + span_nm))
+    else:
+        after = contact
+    after = min(contact + max(after, contact), load.size - 1)
+    response = float(np.max(load[contact: after + 1])) - float(load[contact])
+    return rise <= 0.1 * response
+
+
+def _find_contact(load: np.ndarray, depth: np.ndarray) -> _Contact:
+    """Rows before contact: a lift-off (load falling from a preload) and an approach."""
+    n = load.size
+    peak = int(np.argmax(load))
+    sigma = _robust_sigma(load)
+    pre = load[: peak + 1]
+    floor = float(np.min(_smooth(pre, 5))) if pre.size > 1 else float(load[0])
+    span = float(load[peak]) - floor
+    threshold = floor + max(5.0 * sigma, _REL_THRESHOLD * span)
+    below = np.flatnonzero(pre <= threshold)
+    liftoff_stop = 0
+    if below.size == 0:
+        return _Contact(0, 0, sigma, floor)
+    # A lift-off: the test starts under a preload well above the floor, then drops to it.
+    if load[0] > floor + max(10.0 * sigma, 0.005 * span) and below[0] > 0:
+        first_low = int(below[0])
+        # The tip is furthest from the surface where the depth is smallest before contact.
+        last_low = int(below[-1])
+        liftoff_stop = first_low + int(np.argmin(depth[first_low: last_low + 1]))
+        liftoff_stop = max(liftoff_stop, first_low)
+    # Contact: the last pre-contact-level row before the sustained rise to the peak.
+    rising_from = int(below[-1])
+    level = floor + max(2.0 * sigma, 0.2 * _REL_THRESHOLD * span)
+    candidates = np.flatnonzero(pre[: rising_from + 1] <= level)
+    contact = int(candidates[-1]) if candidates.size else rising_from
+    contact = max(contact, liftoff_stop)
+    if contact - liftoff_stop < _MIN_APPROACH_ROWS:
+        contact = liftoff_stop
+    elif liftoff_stop == 0 and not _flat_before(load, depth, contact):
+        contact = 0  # the load rises from the first row: the test began in contact
+    return _Contact(liftoff_stop, min(contact, n - 1), sigma, floor)
+
+
+def _turning_points(values: np.ndarray, hysteresis: float) -> list[int]:
+    """Indices of alternating maxima/minima (starting upwards), then the last index.
+
+    An extreme is confirmed once the signal has moved back by `hysteresis` from it.
+    """
+    points: list[int] = []
+    direction = 1
+    extreme = 0
+    for index in range(1, values.size):
+        value = values[index]
+        if direction > 0:
+            if value > values[extreme]:
+                extreme = index
+            elif values[extreme] - value >= hysteresis:
+                points.append(extreme)
+                direction, extreme = -1, index
+        else:
+            if value < values[extreme]:
+                extreme = index
+            elif value - values[extreme] >= hysteresis:
+                points.append(extreme)
+                direction, extreme = 1, index
+    points.append(values.size - 1)
+    return points
+
+
+def _plateaus(values: np.ndarray, band: float, min_points: int) -> list[tuple[int, int]]:
+    """Stretches of at least `min_points` where `values` stay within `band` of each other."""
+    if values.size < min_points or min_points < 2:
+        return []
+    windows = np.lib.stride_tricks.sliding_window_view(values, min_points)
+    flat = (windows.max(axis=1) - windows.min(axis=1)) <= band
+    covered = np.zeros(values.size, dtype=bool)
+    for start, stop in _runs(flat):
+        covered[start: stop - 1 + min_points] = True
+    return _runs(covered)
+
+
+def _detect_after_contact(load: np.ndarray, contact: int, sigma: float) -> list[Segment]:
+    """Loading / hold / unloading / reloading / drift segments from the contact on."""
+    n = load.size
+    factor = max(1, -(-(n - contact) // _MAX_WORK_POINTS))
+    work = _smooth(_block_means(load[contact:], factor), 5)
+    if work.size < 3:
+        return [Segment("loading", contact, n)]
+    noise = sigma / np.sqrt(factor * 5.0)
+    peak = float(work.max())
+    span = peak - float(work.min())
+    if span <= 0:
+        return [Segment("loading", contact, n)]
+    hysteresis = max(8.0 * noise, 0.02 * span)
+    turns = _turning_points(work, hysteresis)
+    # Monotone pieces between turning points: up = (re)loading, down = unloading.
+    pieces: list[tuple[str, int, int]] = []
+    begin = 0
+    for turn in turns:
+        if turn <= begin:
+            continue
+        kind = "up" if work[turn] >= work[begin] else "down"
+        pieces.append((kind, begin, turn))
+        begin = turn
+    if begin < work.size - 1:
+        pieces.append(("down" if work[-1] < work[begin] else "up", begin, work.size - 1))
+    labels = np.empty(work.size, dtype=object)
+    seen_loading = False
+    for kind, a, b in pieces:
+        if kind == "up":
+            labels[a: b + 1] = "reloading" if seen_loading else "loading"
+            seen_loading = True
+        else:
+            labels[a + 1: b + 1] = "unloading"
+    if labels[0] is None:
+        labels[0] = "loading"
+    # Holds: the load stays within a small band for a while, above the contact level.
+    min_points = max(5, int(0.01 * work.size))
+    band = max(6.0 * noise, 0.004 * span)
+    peak_index = int(np.argmax(work))
+    for a, b in _plateaus(work, band, min_points):
+        level = float(np.median(work[a:b]))
+        if level < 0.02 * span + float(work.min()):
+            if a > peak_index and b >= work.size - 1:
+                labels[a:b] = "drift"  # a hold near zero load at the very end
+            continue
+        after_peak = a > peak_index and level < 0.5 * peak
+        labels[a:b] = "drift" if after_peak else "hold"
+    # Collapse to segments in full-resolution rows.
+    segments: list[Segment] = []
+    start = 0
+    for index in range(1, work.size + 1):
+        if index == work.size or labels[index] != labels[start]:
+            kind = labels[start] or "loading"
+            row_start = contact + start * factor
+            row_stop = n if index == work.size else contact + index * factor
+            if row_stop > row_start:
+                if segments and segments[-1].kind == kind:
+                    previous = segments.pop()
+                    row_start = previous.start
+                segments.append(Segment(kind, row_start, row_stop))
+            start = index
+    return segments
+
+
+def _time_or_rows(curve: MeasuredCurve) -> np.ndarray:
+    return curve.time_s if curve.time_s is not None else np.arange(len(curve), dtype=float)
+
+
+def detect_from_data(curve: MeasuredCurve) -> tuple[Segment, ...]:
+    """Segments of `curve` detected from its load and depth alone (``source="detected"``).
+
+    Parameters
+    ----------
+    curve : MeasuredCurve
+        A whole test.
+
+    Returns
+    -------
+    tuple of Segment
+        Contiguous, covering every row from the first to the last.
+    """
+    load = np.asarray(curve.load_mN, dtype=float)
+    depth = np.asarray(curve.depth_nm, dtype=float)
+    found = _find_contact(load, depth)
+    segments: list[Segment] = []
+    if found.liftoff_stop > 0:
+        segments.append(Segment("liftoff", 0, found.liftoff_stop))
+    if found.contact > found.liftoff_stop:
+        segments.append(Segment("approach", found.liftoff_stop, found.contact))
+    segments.extend(_detect_after_contact(load, found.contact, found.noise))
+    return tuple(segments)

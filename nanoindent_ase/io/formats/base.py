@@ -1,0 +1,98 @@
+"""Helpers shared by the format readers: decoding text, multi-test files, header lines."""
+
+from __future__ import annotations
+
+import re
+import warnings
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from ..curves import CurveReadError, MeasuredCurve
+from ..registry import ReaderOptions, ReadFailure, ReadResult
+
+__all__ = [
+    "EMPTY_ZIP_MAGIC",
+    "OLE2_MAGIC",
+    "ZIP_MAGIC",
+    "collect_tests",
+    "decode_text",
+    "leading_number",
+    "parse_key_value",
+    "read_text",
+]
+
+ZIP_MAGIC = b"PK\x03\x04"
+EMPTY_ZIP_MAGIC = b"PK\x05\x06"
+OLE2_MAGIC = bytes.fromhex("D0CF11E0A1B11AE1")
+#: Text files larger than this are refused (instrument exports are a few MB).
+MAX_TEXT_BYTES = 512 * 1024 * 1024
+
+_NUMBER_AT_START = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+
+
+def decode_text(data: bytes) -> str:
+    """UTF-8 (with or without BOM), else Latin-1 (Windows instrument software, µ = 0xB5)."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
+
+
+def read_text(path: Path) -> str:
+    """The file as text, size-checked; OSError becomes a CurveReadError naming the path."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_TEXT_BYTES:
+            raise CurveReadError(
+                f"{path}: {size / 2**20:.0f} MB is more than the {MAX_TEXT_BYTES / 2**20:.0f} MB "
+                f"a text export can have; not read"
+            )
+        return decode_text(path.read_bytes())
+    except OSError as exc:
+        raise CurveReadError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def leading_number(text: str) -> float | None:
+    """The number at the start of `text` ("0.05 nm/s" -> 0.05), or None."""
+    match = _NUMBER_AT_START.match(text.strip())
+    return float(match.group(0)) if match else None
+
+
+def number_and_rest(text: str) -> tuple[float | None, str]:
+    """``"2.0 uN"`` -> ``(2.0, "uN")``."""
+    match = _NUMBER_AT_START.match(text.strip())
+    if not match:
+        return None, text.strip()
+    return float(match.group(0)), text.strip()[match.end():].strip()
+
+
+def parse_key_value(line: str) -> tuple[str, str] | None:
+    """``"Key: value"`` or ``"Key = value"`` -> ``(key, value)``, else None."""
+    for separator in (":", "="):
+        if separator in line:
+            key, value = line.split(separator, 1)
+            if key.strip():
+                return key.strip(), value.strip()
+    return None
+
+
+def collect_tests(
+    path: Path,
+    attempts: Iterable[tuple[str, Callable[[], MeasuredCurve]]],
+    options: ReaderOptions,
+) -> ReadResult:
+    """Run per-test readers; skip (and report) the ones that fail unless errors='raise'."""
+    curves: list[MeasuredCurve] = []
+    failures: list[ReadFailure] = []
+    for source, attempt in attempts:
+        try:
+            curves.append(attempt())
+        except CurveReadError as exc:
+            if options.errors == "raise":
+                raise
+            failures.append(ReadFailure(source=source, message=str(exc)))
+            warnings.warn(f"skipping {source}: {exc}", stacklevel=4)
+    if not curves and options.errors != "collect":
+        details = "; ".join(failure.message for failure in failures) or "no test found"
+        raise CurveReadError(f"{path}: no curve could be read ({details})")
+    return ReadResult(tuple(curves), tuple(failures))

@@ -1,0 +1,96 @@
+"""Micromaterials NanoTest exports: a zip of text files, one per indent.
+
+Each member is a headerless three-column table: time (s), depth (nm), load (mN), as
+exported by the NanoTest software (the column order and units micromechanics reads).
+Members are read one at a time with size and ratio limits (see :mod:`..xlsx`).
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from ..curves import CurveReadError, MeasuredCurve
+from ..info import InstrumentInfo
+from ..registry import ReaderOptions, ReadResult
+from ..tables import is_number
+from ..ziplimits import read_member_limited
+from .base import EMPTY_ZIP_MAGIC, ZIP_MAGIC, collect_tests, decode_text
+
+__all__ = ["read_micromaterials", "sniff_micromaterials"]
+
+
+def _text_members(archive: zipfile.ZipFile) -> list[zipfile.ZipInfo]:
+    return [info for info in archive.infolist()
+            if not info.is_dir() and info.filename.lower().endswith(".txt")
+            and not info.filename.startswith("__MACOSX")]
+
+
+def sniff_micromaterials(path: Path, head: bytes) -> bool:
+    """A zip archive of ``.txt`` files (and no spreadsheet parts)."""
+    if not head.startswith((ZIP_MAGIC, EMPTY_ZIP_MAGIC)):
+        return False
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+            members = _text_members(archive)
+            if not members or any(name.endswith((".xml", ".rels")) for name in names):
+                return False
+            with archive.open(members[0]) as stream:
+                first = decode_text(stream.read(4096)).splitlines()[:5]
+    except (zipfile.BadZipFile, OSError, ValueError):
+        return False
+    # The first lines hold three numbers each (time, depth, load).
+    return any(len(line.split()) >= 3 and all(is_number(f) for f in line.split()[:3])
+               for line in first)
+
+
+def _parse(text: str, source: str) -> np.ndarray:
+    rows = []
+    for number, line in enumerate(text.splitlines(), 1):
+        fields = line.split()
+        if not fields:
+            continue
+        if len(fields) < 3 or not all(is_number(field) for field in fields[:3]):
+            if not rows:
+                continue  # a header line, if a version writes one
+            raise CurveReadError(f"{source}: line {number} is not three numbers: "
+                                 f"{line.strip()[:60]!r}")
+        rows.append([float(field) for field in fields[:3]])
+    return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def read_micromaterials(path: Path, options: ReaderOptions) -> ReadResult:
+    """One curve per text member, in the archive's order."""
+    try:
+        archive = zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, OSError, ValueError) as exc:
+        raise CurveReadError(f"{path}: not a readable zip archive ({exc})") from None
+    with archive:
+        members = _text_members(archive)
+        if not members:
+            raise CurveReadError(f"{path}: the zip archive holds no .txt indentation files")
+
+        def attempt(info: zipfile.ZipInfo):
+            def read() -> MeasuredCurve:
+                source = f"{path.name}#{info.filename}"
+                data = read_member_limited(archive, info, path)
+                table = _parse(decode_text(data), source)
+                try:
+                    return MeasuredCurve(
+                        time_s=table[:, 0], depth_nm=table[:, 1], load_mN=table[:, 2],
+                        metadata={"format": "micromaterials-zip", "member": info.filename,
+                                  "columns": {"time": 1, "depth": 2, "load": 3},
+                                  "units_in_file": {"time": "s", "depth": "nm", "load": "mN"}},
+                        source=source, name=Path(info.filename).stem,
+                        info=InstrumentInfo(instrument="Micromaterials NanoTest"),
+                    )
+                except ValueError as exc:
+                    raise CurveReadError(f"{source}: {exc}") from None
+
+            return read
+
+        return collect_tests(path, [(f"{path.name}#{m.filename}", attempt(m)) for m in members],
+                             options)
