@@ -37,7 +37,7 @@ def plot_p0_and_deviation(h_over_d: Sequence[float], P0_by_poisson: Mapping[floa
     matplotlib.figure.Figure
     """
     h = np.asarray(h_over_d, dtype=float)
-    fig, (ax_a, ax_b) = new_figure((11, 4.5), ncols=2)
+    fig, (ax_a, ax_b) = new_figure((11, 4.5), layout="tight", ncols=2)
     for nu, values in P0_by_poisson.items():
         p0 = np.asarray(values, dtype=float)
         (line,) = ax_a.plot(h, p0, label=f"ν = {nu:.1f}")
@@ -52,7 +52,6 @@ def plot_p0_and_deviation(h_over_d: Sequence[float], P0_by_poisson: Mapping[floa
     ax_b.set_ylabel("relative deviation dev (%)  (eq. 8)")
     ax_b.set_title("(b) load deviation when TD is neglected")
     ax_b.legend(fontsize=9)
-    fig.tight_layout()
     return fig
 
 
@@ -74,7 +73,7 @@ def plot_deformed_surface(td, no_td, gap: Callable, *, h_over_d: float = 1.0,
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = new_figure((11, 4.5), ncols=2, sharey=True)
+    fig, axes = new_figure((11, 4.5), layout="tight", ncols=2, sharey=True)
     for ax, axis, title in zip(axes, ("x1", "x2"), ("(a) section through Ox1 (face)",
                                                      "(b) section through Ox2")):
         for solution, style, label in ((td, "o-", "with TD"), (no_td, "o--", "without TD")):
@@ -93,7 +92,6 @@ def plot_deformed_surface(td, no_td, gap: Callable, *, h_over_d: float = 1.0,
     axes[0].legend(fontsize=8, loc="lower right")
     depth = "h = d" if h_over_d == 1.0 else f"h/d = {h_over_d:g}"
     fig.suptitle(f"Deformed surface at {depth}, ν = {poisson:g} (paper's Fig. 3)")
-    fig.tight_layout()
     return fig
 
 
@@ -110,7 +108,7 @@ def plot_paper_curves(pairs: Mapping[str, tuple]):
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = new_figure((11, 4.5), ncols=len(pairs), squeeze=False)
+    fig, axes = new_figure((11, 4.5), layout="tight", ncols=len(pairs), squeeze=False)
     for ax, (sample, (td, no_td)) in zip(axes[0], pairs.items()):
         ax.loglog(td.depth_nm, td.load_mN, "o", color="k", ms=4, label="with TD")
         ax.loglog(no_td.depth_nm, no_td.load_mN, "o", color="k", mfc="none", ms=6,
@@ -127,5 +125,4 @@ def plot_paper_curves(pairs: Mapping[str, tuple]):
         extra_handles, extra_labels = twin.get_legend_handles_labels()
         ax.legend(handles + extra_handles, labels + extra_labels, loc="upper left", fontsize=9)
     fig.suptitle("Simulated loading curves (paper's Figs. 4 and 6)")
-    fig.tight_layout()
     return fig

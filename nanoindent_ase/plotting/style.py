@@ -39,8 +39,11 @@ def get_field(item: Any, key: str, default: Any = None) -> Any:
     return getattr(item, key, default)
 
 
-def new_figure(figsize: tuple[float, float], **subplots: Any):
+def new_figure(figsize: tuple[float, float], *, layout: str | None = None, **subplots: Any):
     """A new ``Figure`` of ``figsize`` inches and its axes (``Figure.subplots`` arguments).
+
+    ``layout="tight"`` applies matplotlib's tight layout when the figure is drawn (once,
+    while saving), which costs one rendering less than calling ``tight_layout()``.
 
     Returns
     -------
@@ -48,5 +51,5 @@ def new_figure(figsize: tuple[float, float], **subplots: Any):
     """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize)
+    fig = Figure(figsize=figsize, layout=layout)
     return fig, fig.subplots(**subplots)

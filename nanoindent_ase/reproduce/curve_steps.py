@@ -144,8 +144,7 @@ def step_tungsten(ctx: RunContext) -> None:
              "d_no_td_nm": g.d_nm, "limit_displacement_nm": f.limit_displacement_nm,
              "max_h_over_d": f.max_h_over_d} for f, g in zip(fits["td"], fits["no-td"])]
     ctx.write_json("tungsten.json", rows)
-    plot_fits(fits, ctx.out / "fig5_tungsten.png")
-    ctx.files.append("fig5_tungsten.png")
+    ctx.save(plot_fits(fits), "fig5_tungsten.png", dpi=120, bbox_inches=None)
     source = f"fits to {radius.size} measured curves (data/tungsten)"
     ctx.compare("tungsten Hertz-equivalent radius at E* = 309.1 GPa (nm)",
                 float(radius.mean()), 178.0, 0.05 * 178.0,

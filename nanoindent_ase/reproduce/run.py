@@ -64,7 +64,7 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = RunContext(
-        out=out, quick=quick, from_scratch=from_scratch, tol=3e-4 if quick else 5e-5,
+        out=out, quick=quick, from_scratch=from_scratch, tol=3e-4 if quick else 1e-4,
         table1_grid=48 if quick else 128,
         table1_h=(0.1, 0.3, 0.6, 1.0) if quick and from_scratch
         else tuple(float(h) for h in np.round(np.linspace(0.1, 1, 10), 3)),
