@@ -1,6 +1,9 @@
 """Speed and accuracy of one BEM solve (issue: core), against the paper's dense solver.
 
-Run: ``python -m benchmarks.core_speed``. Prints, for the blunted Berkovich at h/d = 1,
+Run: ``python -m benchmarks.core_speed`` (``--units`` prints only the figures of issue 15
+as ratios to one 128 x 128 TD operator application, CPU time, best of several,
+interleaved: one TD solve to 1e-4 at h/d = 1, nu = 0, and a 50-depth TD curve).
+The full run prints, for the blunted Berkovich at h/d = 1,
 nu = 0 (with TD) and nu = 0.5, the grid, P0, its error against the finest grid's
 Richardson extrapolation, wall time, Newton and Krylov iterations; then the timing of
 ``solve(..., tol=1e-4)`` and of the paper preset as ratios to the paper's own method
@@ -10,17 +13,71 @@ the time of a 50-depth TD load curve by continuation.
 
 from __future__ import annotations
 
+import argparse
+import time
 import warnings
 
 import numpy as np
 
 from benchmarks._timing import best_of
 from nanoindent_ase import BluntedBerkovich, solve
-from nanoindent_ase.bem import Grid
-from nanoindent_ase.model import solve_sweep
+from nanoindent_ase.bem import FFTOperator, Grid
+from nanoindent_ase.model import ContactProblem, solve_sweep
+
+CURVE_DEPTHS = np.linspace(0.02, 1.0, 50)
 
 
-def main():
+def _cpu(fn):
+    start = time.process_time()
+    out = fn()
+    return time.process_time() - start, out
+
+
+def units(repeats: int = 5) -> None:
+    """The issue-15 figures in units of one 128^2 TD operator application."""
+    warnings.simplefilter("ignore")
+    tip = BluntedBerkovich()
+    problem = ContactProblem.create(tip, 1.0, 0.0)
+    grid = Grid(128, 3.0)
+    operator = FFTOperator(grid, problem.coupling(grid))
+    field = np.maximum(problem.rhs(grid), 0.0)
+
+    def applications():
+        for _ in range(20):
+            operator.apply(field)
+
+    jobs = {
+        "apply": applications,
+        "solve": lambda: solve(tip, 1.0, 0.0, tol=1e-4),
+        "curve": lambda: solve_sweep(tip, CURVE_DEPTHS, 0.3, tol=1e-4),
+    }
+    best = dict.fromkeys(jobs, np.inf)
+    results = {}
+    for _ in range(repeats):  # interleaved, so that machine load hits all alike
+        for name, job in jobs.items():
+            seconds, results[name] = _cpu(job)
+            best[name] = min(best[name], seconds)
+    one = best["apply"] / 20
+    s, curve = results["solve"], results["curve"]
+    print(f"one 128^2 TD operator application: {1e3 * one:.2f} ms CPU")
+    print(f"TD solve to 1e-4, h/d = 1, nu = 0: {best['solve'] / one:6.1f} applications "
+          f"({1e3 * best['solve']:.0f} ms; target 55), P0 = {s.P0:.8f}, grids {s.grids}, "
+          f"{s.iterations} Newton / {s.krylov_iterations} Krylov on the finest")
+    print(f"50-depth TD curve (nu = 0.3):      {best['curve'] / one:6.1f} applications "
+          f"({1e3 * best['curve']:.0f} ms; target 600), grids {curve.grids}, "
+          f"{curve.newton_iterations} Newton iterations, P0[-1] = {curve.P0[-1]:.8f}, "
+          f"sum P0 = {curve.P0.sum():.8f}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--units", action="store_true",
+                        help="only the ratios to one 128^2 operator application")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args(argv)
+    if args.units:
+        units(args.repeats)
+        return
     warnings.simplefilter("ignore")
     tip = BluntedBerkovich()
     for nu in (0.0, 0.5):
