@@ -72,8 +72,8 @@ class Settings:
     bluntness_nm: float | None
     indenter: Indenter
     beta: float
-    epsilon: object  # 0.75-like float or "auto"
-    gamma: object  # "refined", "hbp" or a float
+    epsilon: float | str  # 0.75-like float or "auto"
+    gamma: float | str  # "refined", "hbp" or a float
     gamma_hbp: float
     gamma_model: GammaModel | None
 
@@ -132,6 +132,8 @@ class Settings:
     def gammas(self, hc_nm, epsilon, area: AreaFunction):
         """(gamma used, gamma HBP, gamma refined) at ``hc_nm``."""
         hc = np.asarray(hc_nm, dtype=float)
+        if self.gamma_model is None:
+            raise ValueError("the refined gamma needs a GammaModel (see with_gamma_model)")
         refined = self.gamma_model.gamma(hc, epsilon=epsilon, area_log_slope=area.log_slope(hc))
         hbp = np.full(hc.shape, self.gamma_hbp)
         if self.gamma == "refined":
@@ -207,7 +209,7 @@ def choose_compliance(frame_compliance, calibration, curve) -> tuple[float, str]
         return float(calibration.frame_compliance_nm_per_mN), "calibration"
     info = getattr(curve, "info", None)
     if info is not None and not getattr(info, "frame_corrected", False):
-        value = getattr(info, "frame_compliance_nm_per_mN", None)
-        if value is not None and np.isfinite(value) and value > 0:
-            return float(value), "file"
+        file_value = getattr(info, "frame_compliance_nm_per_mN", None)
+        if file_value is not None and np.isfinite(file_value) and file_value > 0:
+            return float(file_value), "file"
     return 0.0, "none"

@@ -335,7 +335,8 @@ def oliver_pharr(
             )
         except ValueError as error:
             warnings.append(f"{item.file}#{item.test}: no CSM profile: {error}")
-    warnings.extend(f"refined gamma: {n}" for n in settings.gamma_model.notes)
+    if settings.gamma_model is not None:
+        warnings.extend(f"refined gamma: {n}" for n in settings.gamma_model.notes)
     failed = sum(1 for r in rows if not r.ok)
     if failed:
         warnings.append(f"{failed} of {len(rows)} cycles could not be analysed (see their 'error')")

@@ -51,7 +51,7 @@ class AreaFunction:
     """
 
     coefficients: tuple[float, ...]
-    covariance: tuple[tuple[float, ...], ...] | None = None
+    covariance: tuple[tuple[float, ...], ...] | np.ndarray | None = None
     source: str = "user"
 
     def __post_init__(self) -> None:
@@ -224,8 +224,8 @@ def fit_area_points(hc_nm, area_nm2, *, n_terms: int = 3, C0: float | None = Non
     if hc.size < free + 1:
         raise ValueError(f"an area fit with {free} free terms needs more than {free} points "
                          f"with positive hc and A, got {hc.size}")
-    if free == 0:
-        return AreaFunction((float(C0),), np.zeros((1, 1)), source="calibration"), ok
+    if free == 0 and C0 is not None:
+        return AreaFunction((float(C0),), ((0.0,),), source="calibration"), ok
     powers = hc[:, None] ** area_exponents(int(n_terms))
     target = area.copy()
     if C0 is not None:

@@ -62,8 +62,8 @@ class Calibration:
     poisson: float
     reduced_modulus_GPa: float
     beta: float
-    epsilon: object
-    gamma: object
+    epsilon: float | str
+    gamma: float | str
     tip: str
     bluntness_nm: float | None
     n_points: int
@@ -126,7 +126,13 @@ class Calibration:
 
 def _collect(sources, use_csm: bool, use_unloading: bool, fit_range, epsilon):
     """(h, P, S, eps, kind, test) arrays from every unloading and CSM point; and notes."""
-    h, p, s, eps, kind, tests, notes = [], [], [], [], [], set(), []
+    h: list[np.ndarray] = []
+    p: list[np.ndarray] = []
+    s: list[np.ndarray] = []
+    eps: list[np.ndarray] = []
+    kind: list[np.ndarray] = []
+    tests: set[tuple[str, str]] = set()
+    notes: list[str] = []
     for item in expand_sources(sources):
         if item.curve is None:
             notes.append(f"{item.file}#{item.test}: skipped: {item.error}")
@@ -145,11 +151,12 @@ def _collect(sources, use_csm: bool, use_unloading: bool, fit_range, epsilon):
                 except ValueError as error:
                     notes.append(f"{item.file}#{item.test} cycle {data.index}: skipped: {error}")
                     continue
-                h.append([fit.hmax_nm])
-                p.append([fit.Pmax_mN])
-                s.append([fit.S_mN_per_nm])
-                eps.append([epsilon_from_m(fit.m) if epsilon == "auto" else float(epsilon)])
-                kind.append(["unloading"])
+                h.append(np.array([fit.hmax_nm]))
+                p.append(np.array([fit.Pmax_mN]))
+                s.append(np.array([fit.S_mN_per_nm]))
+                e = epsilon_from_m(fit.m) if epsilon == "auto" else float(epsilon)
+                eps.append(np.array([e]))
+                kind.append(np.array(["unloading"]))
                 tests.add((item.file, item.test))
         if use_csm and has_csm(item.curve):
             _, dh, dp, ds = csm_points(item.curve, depth)
@@ -157,7 +164,7 @@ def _collect(sources, use_csm: bool, use_unloading: bool, fit_range, epsilon):
             p.append(dp)
             s.append(ds)
             eps.append(np.full(dh.size, 0.75))
-            kind.append(["csm"] * dh.size)
+            kind.append(np.array(["csm"] * dh.size))
             tests.add((item.file, item.test))
     if not h:
         raise ValueError(
