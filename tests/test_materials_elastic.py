@@ -58,6 +58,7 @@ def test_isotropic_rejects_bad_poisson(nu):
         (np.eye(5), "shape"),
         (np.full((6, 6), np.nan), "non-finite"),
         ([["a"] * 6] * 6, "6x6 array of numbers"),
+        ([["100"] * 6] * 6, "numbers, not '100'"),
         (np.triu(np.ones((6, 6))) * 10 + np.eye(6) * 100, "not symmetric"),
     ],
 )
@@ -259,3 +260,20 @@ def test_indentation_modulus_delegates(copper):
     assert copper.indentation_modulus((1, 1, 1)) == indentation_modulus(copper, (1, 1, 1))
     w = ElasticConstants.cubic(*W)
     assert w.indentation_modulus() == pytest.approx(w.plane_strain_modulus, rel=5e-3)
+
+
+def test_moduli_in_pa_are_refused_everywhere():
+    """Issue 17: constants in Pa (cubic, Voigt, a pymatgen tensor times 1e9) and strings."""
+    with pytest.raises(ValueError, match="C11 = 1.112e\\+11 GPa .* looks like Pa"):
+        ElasticConstants.cubic(1.112e11, 4.2e10, 6.28e10)
+    with pytest.raises(ValueError, match="elastic constant C11 .* looks like Pa"):
+        ElasticConstants.from_voigt(np.diag([111.2e9] * 3 + [62.8e9] * 3))
+    tensor = ElasticConstants.cubic(111.2, 42.0, 62.8).to_pymatgen()
+    with pytest.raises(ValueError, match="looks like Pa"):
+        ElasticConstants.from_pymatgen(tensor * 1e9)
+    with pytest.raises(ValueError, match="looks like MPa"):
+        ElasticConstants.cubic(111.2e3, 42.0e3, 62.8e3)
+    with pytest.raises(ValueError, match="C11 must be a number"):
+        ElasticConstants.cubic("111.2", 42.0, 62.8)
+    # diamond, the stiffest solid, passes
+    assert ElasticConstants.cubic(1079.0, 124.0, 578.0).voigt_GPa[0, 0] == 1079.0

@@ -59,7 +59,12 @@ def _validated_voigt(voigt: Any) -> np.ndarray:
     positive definiteness (Born mechanical stability).
     """
     try:
-        matrix = np.array(voigt, dtype=float)
+        raw = np.asarray(voigt)
+        if raw.dtype.kind in "USbO":
+            bad = [x for x in raw.ravel() if isinstance(x, (str, bytes, bool, np.bool_))]
+            if bad:
+                raise ValueError(f"entries must be numbers, not {str(bad[0])!r}")
+        matrix = np.array(raw, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"elastic tensor must be a 6x6 array of numbers: {exc}") from None
     if matrix.shape != (6, 6):
