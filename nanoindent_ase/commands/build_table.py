@@ -35,6 +35,18 @@ def _workers(text: str) -> int:
     return int(text)
 
 
+def _options(args) -> list[str]:
+    """The options that change the table (the reproducible command line)."""
+    out = []
+    if args.nodes is not None:
+        nodes = args.nodes
+        out += ["--nodes", "x".join(map(str, nodes)) if isinstance(nodes, tuple) else str(nodes)]
+    for option, value in (("--tol", args.tol), ("--check-tol", args.check_tol)):
+        if value is not None:
+            out += [option, f"{value:g}"]
+    return out
+
+
 def _summary(name, table, path) -> dict:
     errors = getattr(table, "errors", None)
     row = {"table": name, "path": str(path), "error_estimate": table.error_estimate,
@@ -65,9 +77,7 @@ def _run(args):
         table = build_table(name, nodes=args.nodes, tol=args.tol, check_tol=args.check_tol,
                             progress=not args.json, workers=args.workers)
         data = table.to_dict()
-        nodes = args.nodes if args.nodes is not None else "default"
-        data["command"] = (f"nanoindent build-table {name} --nodes {nodes} "
-                           f"--tol {args.tol or 'default'}")
+        data["command"] = " ".join(["nanoindent build-table", name] + _options(args))
         with atomic_output(targets[name]) as tmp:
             tmp.write_text(json.dumps(data, indent=1))
         summary.append(_summary(name, table, targets[name]))

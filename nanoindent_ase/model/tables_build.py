@@ -10,8 +10,9 @@ What each build does (``nanoindent build-table NAME``):
   checkerboard for the 2-D tables, every midpoint for the 1-D ones) to ``check_tol``;
 - store ``P0`` error = largest relative deviation table - check + largest error estimate
   of the checks (so it bounds the table's distance to the true P0, not to the checks);
-  the contact-area error the same way without the second term (areas are counted in
-  cells); and for depth tables the derivative error from central differences over
+  the contact-area error as the largest relative deviation plus the largest counting
+  uncertainty of a check's area (half its edge cells: areas are counted in cells); and
+  for depth tables the derivative error from central differences over
   ``+-DERIVATIVE_STEP`` in ``ln(h/d)`` of BEM solves on one fixed grid against the same
   differences of the table, relative to ``P0``.
 """
@@ -49,6 +50,24 @@ class DepthSpec:
     growth: float
     eps_max: float = 2.0 / 3.0  # nu = -0.5
     tol: float = 5e-5
+    #: ``h/d`` band with ``density`` times as many nodes per unit of ``ln(h/d)``.
+    dense: tuple[float, float] | None = None
+    density: float = 1.0
+
+    def log_nodes(self, n: int, h_range: tuple[float, float]) -> np.ndarray:
+        """``n`` nodes in ``ln(h/d)``: uniform, ``density`` times closer in ``dense``."""
+        lo, hi = math.log(h_range[0]), math.log(h_range[1])
+        if self.dense is None or self.density == 1.0:
+            return np.linspace(lo, hi, n)
+        a = min(max(math.log(self.dense[0]), lo), hi)
+        b = min(max(math.log(self.dense[1]), lo), hi)
+        # cumulative node density at lo, a, b, hi (piecewise linear): invert it
+        corners = np.array([lo, a, b, hi])
+        weight = np.array([0.0, a - lo, (a - lo) + self.density * (b - a),
+                           (a - lo) + self.density * (b - a) + (hi - b)])
+        nodes = np.interp(np.linspace(0.0, weight[-1], n), weight, corners)
+        nodes[0], nodes[-1] = lo, hi
+        return nodes
 
 
 @dataclass(frozen=True)
@@ -66,7 +85,10 @@ class CouplingSpec:
 
 
 DEPTH_SPECS = {
-    "berkovich-exact": DepthSpec(BluntedBerkovich(shape="exact"), (0.01, 50.0), (18, 5), 0.5),
+    # P0's curvature in ln(h/d) turns where the contact reaches the faces (h/d ~ 0.5-3):
+    # three times denser nodes there (an 18-node uniform build erred by 6.8e-4 there)
+    "berkovich-exact": DepthSpec(BluntedBerkovich(shape="exact"), (0.01, 50.0), (31, 5), 0.5,
+                                 dense=(0.3, 5.0), density=3.0),
     # h/R = 0.36 is where Sphere warns (a/R ~ 0.6); at nu = -0.5 the refinement there
     # does not converge (the TD contact nears the equator), so the table stops at 0.25
     "sphere": DepthSpec(Sphere(), (0.01, 0.25), (10, 7), 0.0),
@@ -88,8 +110,19 @@ def _cpu() -> float:
     return time.process_time() + times.children_user + times.children_system
 
 
+def _area_uncertainty(contact: np.ndarray, half_width: float) -> float:
+    """Relative uncertainty of a cell-counted contact area: half the cells on its edge
+    (cells in contact with a 4-neighbour out of it), over the area."""
+    inside = np.pad(contact, 1)
+    edge = contact & ~(inside[:-2, 1:-1] & inside[2:, 1:-1] & inside[1:-1, :-2]
+                       & inside[1:-1, 2:])
+    count = int(np.count_nonzero(contact))
+    return 0.5 * int(np.count_nonzero(edge)) / count if count else math.inf
+
+
 def _solve(tip, h_over_d, poisson, tol, grid="auto"):
-    """``(P0, area, error_estimate, grid)`` of one converged solve (see module doc)."""
+    """``(P0, area, error_estimate, grid, area_uncertainty)`` of one converged solve
+    (see the module doc)."""
     from ..bem import ConvergenceError, Grid
     from . import solve
 
@@ -100,7 +133,8 @@ def _solve(tip, h_over_d, poisson, tol, grid="auto"):
                 warnings.simplefilter("ignore")  # validity warnings: the range is chosen
                 s = solve(tip, float(h_over_d), float(poisson), tangential=True,
                           tol=tol * factor, grid=grid)
-            return s.P0, s.contact_area, s.error_estimate, Grid(s.cells, s.half_width)
+            return (s.P0, s.contact_area, s.error_estimate, Grid(s.cells, s.half_width),
+                    _area_uncertainty(s.contact, s.half_width))
         except ConvergenceError as error:
             if grid != "auto":
                 raise
@@ -169,7 +203,7 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
     if not (0 < lo < hi):
         raise ValueError(f"h_range must be 0 < lo < hi, got {(lo, hi)}")
     start = _cpu()
-    log_h = np.linspace(math.log(lo), math.log(hi), n_h)
+    log_h = spec.log_nodes(n_h, (lo, hi))
     eps = np.linspace(0.0, spec.eps_max, n_eps)
     nu = poisson_of_eps(eps)
     P0 = np.empty((n_h, n_eps))
@@ -177,9 +211,9 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
     jobs = [(i, j) for i in range(n_h) for j in range(n_eps)]
     solved = _solve_all(spec.tip, [(math.exp(log_h[i]), nu[j]) for i, j in jobs], tol,
                         workers=workers, progress=progress, desc=f"{name} nodes")
-    for (i, j), (value, a, _, _) in zip(jobs, solved):
+    for (i, j), (value, a, *_) in zip(jobs, solved):
         P0[i, j], area[i, j] = value, a
-    node_error = max(err for _, _, err, _ in solved)
+    node_error = max(result[2] for result in solved)
     placeholder = TableErrors(math.nan, math.nan, math.nan, math.nan, node_error, 0, tol,
                               check_tol)
     table = DepthTable(name, spec.tip.label(), log_h, eps, P0, area, spec.growth,
@@ -191,11 +225,12 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
     points = [(math.exp(lh), float(poisson_of_eps(e))) for lh, e in centres]
     checked = _solve_all(spec.tip, points, check_tol, workers=workers, progress=progress,
                          desc=f"{name} checks")
-    deviation = area_deviation = check_error = 0.0
-    for (h, p), (value, a, err, _) in zip(points, checked):
+    deviation = area_deviation = check_error = area_uncertainty = 0.0
+    for (h, p), (value, a, err, _, a_err) in zip(points, checked):
         deviation = max(deviation, abs(float(table(h, p)) - value) / value)
         area_deviation = max(area_deviation, abs(float(table.contact_area(h, p)) - a) / a)
         check_error = max(check_error, err)
+        area_uncertainty = max(area_uncertainty, a_err)
     # The derivative at every stride-th check point, on that check's grid.
     stride = max(1, len(centres) // max(derivative_checks, 1))
     chosen = list(range(0, len(points), stride))[:derivative_checks]
@@ -214,8 +249,9 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
         derivative_error = max(derivative_error,
                                _derivative_deviation(table, h, p, pairs[2 * n][0],
                                                      pairs[2 * n + 1][0], bem))
-    errors = TableErrors(deviation + check_error, derivative_error, area_deviation,
-                         deviation, node_error, len(centres), tol, check_tol)
+    errors = TableErrors(deviation + check_error, derivative_error,
+                         area_deviation + area_uncertainty, deviation, node_error,
+                         len(centres), tol, check_tol)
     return DepthTable(name, spec.tip.label(), log_h, eps, P0, area, spec.growth, errors,
                       _cpu() - start)
 
@@ -262,20 +298,21 @@ def build_coupling_table(name: str, *, nodes: int | None = None, tol: float | No
     area = np.empty(n)
     solved = _solve_all(tip, [(1.0, float(poisson_of_eps(x / _SOLVE_COT))) for x in k], tol,
                         workers=workers, progress=progress, desc=f"{name} nodes")
-    for i, (value, a, _, _) in enumerate(solved):
+    for i, (value, a, *_) in enumerate(solved):
         P0[i], area[i] = value, a
-    node_error = max(err for _, _, err, _ in solved)
+    node_error = max(result[2] for result in solved)
     placeholder = TableErrors(math.nan, 0.0, math.nan, math.nan, node_error, 0, tol, check_tol)
     table = CouplingTable(name, k, P0, area, placeholder).bind(_SOLVE_COT, tip.label())
     mids = 0.5 * (k[1:] + k[:-1])
     points = [(1.0, float(poisson_of_eps(km / _SOLVE_COT))) for km in mids]
     checked = _solve_all(tip, points, check_tol, workers=workers, progress=progress,
                          desc=f"{name} checks")
-    deviation = area_deviation = check_error = 0.0
-    for (_, p), (value, a, err, _) in zip(points, checked):
+    deviation = area_deviation = check_error = area_uncertainty = 0.0
+    for (_, p), (value, a, err, _, a_err) in zip(points, checked):
         deviation = max(deviation, abs(float(table(1.0, p)) - value) / value)
         area_deviation = max(area_deviation, abs(float(table.contact_area(1.0, p)) - a) / a)
         check_error = max(check_error, err)
-    errors = TableErrors(deviation + check_error, 0.0, area_deviation, deviation, node_error,
-                         len(mids), tol, check_tol)
+        area_uncertainty = max(area_uncertainty, a_err)
+    errors = TableErrors(deviation + check_error, 0.0, area_deviation + area_uncertainty,
+                         deviation, node_error, len(mids), tol, check_tol)
     return CouplingTable(name, k, P0, area, errors, _cpu() - start)

@@ -87,8 +87,9 @@ class TableErrors:
         sees), against central differences of BEM solves on one grid (0 for self-similar
         tips, whose P0 does not change with depth).
     contact_area : float
-        Largest relative deviation of the interpolated contact area from the check solves
-        (both areas counted in cells, so this includes their grid-to-grid scatter).
+        Relative error bound of the interpolated contact area: the largest deviation from
+        the check solves plus the largest counting uncertainty of a check's area (half
+        its edge cells; areas are counted in cells, about 1-2 %).
     interpolation : float
         Largest relative deviation of P0 from the check solves alone.
     node : float
