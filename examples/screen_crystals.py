@@ -1,30 +1,36 @@
 """Screen every shipped material plus the MP-format fixture; rank by TD bias; plot.
 
-    PYTHONPATH=. python examples/screen_crystals.py  ->  screen_crystals.db, .csv, .png
+    python examples/screen_crystals.py  ->  screen_crystals.db, .csv, .png
+
+Needs matplotlib for the figure (no pandas: the rows come from ``iter_records``).
 """
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from nanoindent_ase.screening import screen, to_csv, to_dataframe  # noqa: E402
+from nanoindent_ase.plotting import save_figure
+from nanoindent_ase.screening import iter_records, screen, to_csv
 
 HERE = Path(__file__).resolve().parent
 FIXTURE = HERE.parent / "tests" / "fixtures" / "mp_elasticity"
 
 summary = screen(["all", FIXTURE], bluntness_nm=100.0, depth_nm=(20.0, 50.0, 80.0),
-                 db="screen_crystals.db")
-print(summary)
-frame = to_dataframe("screen_crystals.db", status="ok", sort_by="bias_E")
+                 db="screen_crystals.db", progress=False)
+print(f"{summary.n_done} done, {summary.n_skipped} skipped, {summary.n_failed} failed")
+for item, into in summary.merged:
+    print(f"  merged: {item} into {into}")
 to_csv("screen_crystals.db", "screen_crystals.csv", status="ok", sort_by="bias_E")
-print(frame[["name", "E_GPa", "nu", "bias_E", "bias_eq11", "dev", "valid"]].to_string())
-fig, ax = plt.subplots(figsize=(7, 0.25 * len(frame) + 1.5))
-ax.barh(frame["name"], frame["overestimate_pct"],
-        color=["C0" if v else "C3" for v in frame["valid"]])
+rows = sorted(iter_records("screen_crystals.db", status="ok"), key=lambda r: r["bias_E"])
+print(f"{'name':28s} {'E_GPa':>8s} {'nu':>6s} {'bias_E':>7s} {'eq. 11':>7s} {'dev':>7s} valid")
+for r in rows:
+    print(f"{r['name']:28s} {r['E_GPa']:8.1f} {r['nu']:6.3f} {r['bias_E']:7.4f} "
+          f"{r['bias_eq11']:7.4f} {r['dev']:7.4f} {r['valid']}")
+fig = Figure(figsize=(7, 0.25 * len(rows) + 1.5))
+ax = fig.add_subplot()
+ax.barh([r["name"] for r in rows], [r["overestimate_pct"] for r in rows],
+        color=["C0" if r["valid"] else "C3" for r in rows])
 ax.set_xlabel("modulus overestimate without TD at h_max/d = 0.8 (%)")
 ax.set_title("TD bias, ranked (red: outside the rigid-tip or depth validity)")
 fig.tight_layout()
-fig.savefig("screen_crystals.png", dpi=120)
+save_figure(fig, "screen_crystals.png", dpi=120)

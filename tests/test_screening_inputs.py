@@ -94,3 +94,28 @@ def test_atoms_without_elastic_data_say_they_were_looked_up(tmp_path):
     row, = _rows(db)
     assert row.source.startswith("database look-up by formula Au")
     assert row.natoms == 1
+
+
+@pytest.mark.parametrize("tip, d, normal", [
+    ("sphere", 200.0, None), ("cone:70.3", None, None), ("berkovich", D, (1.0, 1.0, 1.0))])
+def test_table_batch_matches_the_one_item_path_for_other_tips_and_a_surface_normal(
+        tip, d, normal):
+    """The batch (vrh, indentation_moduli, one load_and_stiffness call) against
+    compute_one (sample_moduli, load_curve_from_modulus), item by item."""
+    settings = make_settings(bluntness_nm=d, depth_nm=(20.0, 50.0), tip=tip,
+                             surface_normal=normal, method="table")
+    crystals = [get_material(name) for name in ("Cu", "W", "KCl", "Si")]
+    batch = compute_table_batch([c.voigt_GPa for c in crystals], [c.name for c in crystals],
+                                settings)
+    for crystal, result in zip(crystals, batch):
+        assert isinstance(result, tuple), result
+        kv, data = result
+        kv1, data1 = compute_one(crystal.voigt_GPa, crystal.name, settings)
+        for key in ("E_GPa", "nu", "M_GPa", "Er_GPa", "P_td_mN", "P_notd_mN", "bias_E", "dev"):
+            assert kv[key] == pytest.approx(kv1[key], rel=1e-9), (crystal.name, key)
+        np.testing.assert_allclose(data["curve"], data1["curve"], rtol=1e-9)
+        assert kv["method"] == kv1["method"] == "table"
+    if normal is not None:  # anisotropic: M differs from the isotropic E/(1-nu^2)
+        w, cu = batch[1][0], batch[0][0]
+        assert w["M_GPa"] == pytest.approx(w["E_GPa"] / (1 - w["nu"] ** 2), rel=1e-3)
+        assert abs(cu["M_GPa"] / (cu["E_GPa"] / (1 - cu["nu"] ** 2)) - 1) > 0.01

@@ -98,16 +98,13 @@ def compute_one(voigt, name, settings: ScreenSettings):
     moduli = sample_moduli(constants, indenter=settings.indenter,
                            surface_normal=settings.surface_normal)
     depths = np.asarray(settings.curve_depths_nm)
-    curves = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ModelValidityWarning)  # recorded as flags
-        for td in (True, False):
-            curves[td] = load_curve_from_modulus(
-                moduli.reduced_modulus_GPa, moduli.poisson, bluntness_nm=settings.bluntness_nm,
-                depth_nm=depths, tip=settings.tip, tangential=td, method=settings.method,
-                tol=settings.tol)
+        td, no = (load_curve_from_modulus(
+            moduli.reduced_modulus_GPa, moduli.poisson, bluntness_nm=settings.bluntness_nm,
+            depth_nm=depths, tip=settings.tip, tangential=tangential, method=settings.method,
+            tol=settings.tol) for tangential in (True, False))
     b, P0_half, dev_formula = _eq8(settings, moduli.poisson, depths)
-    td, no = curves[True], curves[False]
     return _row(name, moduli.E_GPa, moduli.poisson, moduli.indentation_modulus_GPa,
                 moduli.reduced_modulus_GPa, moduli.zener_ratio, settings, depths=depths,
                 P0_td=td.P0, P0_no=no.P0, load_td=td.load_mN, load_no=no.load_mN,

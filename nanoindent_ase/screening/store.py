@@ -71,6 +71,7 @@ class ScreenStore:
         self.lock_timeout_s = as_float(lock_timeout_s, "lock_timeout_s")
         if self.lock_timeout_s < 0:
             raise ValueError(f"lock_timeout_s must be >= 0, got {lock_timeout_s!r}")
+        self.path: Path
         if isinstance(db, ScreenStore):
             db = db.path
         if isinstance(db, (str, Path)):
