@@ -34,6 +34,8 @@ def register(subparsers) -> None:
                    help="fitted fraction of Pmax, low,high (default 0.2,0.95)")
     p.add_argument("--creep-correction", action="store_true",
                    help="apply the Feng-Ngan creep term to 1/S (it is flagged either way)")
+    p.add_argument("--drift", choices=("off", "auto", "on"), default="off",
+                   help="thermal drift: off (file depths, default), auto (file flag), on")
     p.add_argument("--plots", action="store_true", help="also write a figure per test")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -77,7 +79,8 @@ def run(args) -> None:
     result = oliver_pharr(list(args.files), poisson=args.poisson, calibration=calibration,
                           area=area, frame_compliance_nm_per_mN=args.frame_compliance,
                           gamma=gamma, bluntness_nm=args.bluntness_nm, epsilon=epsilon,
-                          fit_range=fit_range, creep_correction=args.creep_correction)
+                          fit_range=fit_range, creep_correction=args.creep_correction,
+                          drift={"off": False, "auto": "auto", "on": True}[args.drift])
     written = []
     for name, write in (("op.csv", result.to_csv), ("op.json", result.to_json)):
         with atomic_output(out / name) as tmp:

@@ -16,7 +16,8 @@ import numpy as np
 
 from ..io import MeasuredCurve, read_curves
 
-__all__ = ["CycleData", "SourceItem", "curve_cycles", "expand_sources", "zeroed_depth"]
+__all__ = ["CycleData", "SourceItem", "curve_cycles", "drift_corrected", "expand_sources",
+           "zeroed_depth"]
 
 
 @dataclass(frozen=True)
@@ -80,6 +81,17 @@ def expand_sources(source) -> list[SourceItem]:
         if not curves and not failures:
             items.append(SourceItem(label, "", None, f"{path}: no curves in the file"))
     return items
+
+
+def drift_corrected(curve: MeasuredCurve, drift) -> tuple[MeasuredCurve, str]:
+    """The curve after :func:`nanoindent_ase.io.prepare.correct_thermal_drift` with
+    ``drift`` ("auto" follows the file's flag, True removes it), and what was done."""
+    from ..io.prepare import correct_thermal_drift
+
+    corrected = correct_thermal_drift(curve, drift=drift)
+    record = corrected.metadata.get("drift")
+    note = getattr(record, "note", None) or str(corrected.metadata.get("drift_correction", ""))
+    return corrected, note
 
 
 def zeroed_depth(curve: MeasuredCurve) -> tuple[np.ndarray, str]:

@@ -13,7 +13,7 @@ import dataclasses
 import numpy as np
 
 from ._common import Settings, choose_area, choose_compliance, plane_modulus, reduced_modulus
-from ._cycles import CycleData, curve_cycles, expand_sources, zeroed_depth
+from ._cycles import CycleData, curve_cycles, drift_corrected, expand_sources, zeroed_depth
 from .area import AreaFunction, format_coefficients
 from .csm import csm_profile, has_csm
 from .results import CycleResult, OliverPharrResult
@@ -41,7 +41,6 @@ def _first_pass(
     fit_range,
     creep_correction: bool,
     depth_zero: str,
-    warnings: list,
 ) -> dict:
     """Everything up to hc (no gamma yet); raises ValueError for a cycle that cannot be analysed."""
     fit = fit_unloading(data.unload_depth_nm, data.unload_load_mN, fit_range=fit_range)
@@ -211,6 +210,7 @@ def oliver_pharr(
     creep_correction=False,
     csm=True,
     gamma_model=None,
+    drift=False,
 ) -> OliverPharrResult:
     """Oliver-Pharr modulus and hardness of every unloading cycle in ``source``.
 
@@ -251,6 +251,11 @@ def oliver_pharr(
         Also compute E(h), H(h) profiles where the curve has harmonic stiffness.
     gamma_model : GammaModel, optional
         A refined-gamma model built beforehand (saves its BEM time on repeated calls).
+    drift : {False, "auto", True}
+        Thermal drift: False (default) takes the depths as the file gives them (KLA and
+        Agilent exports are already drift-corrected when their flag says so); "auto" or
+        True run :func:`nanoindent_ase.io.prepare.correct_thermal_drift`, and what it did
+        is written in each row's ``depth_zero``.
 
     Returns
     -------
@@ -290,10 +295,16 @@ def oliver_pharr(
             cores.append(CycleResult(item.file, item.test, error=item.error))
             continue
         try:
-            depth, depth_zero = zeroed_depth(item.curve)
-            cycle_area, note = choose_area(area, calibration, item.curve, settings.tip)
-            compliance, _ = choose_compliance(frame_compliance_nm_per_mN, calibration, item.curve)
-            cycles = curve_cycles(item.curve, depth)
+            curve = item.curve
+            drift_note = ""
+            if drift is not False:
+                curve, drift_note = drift_corrected(curve, drift)
+            depth, depth_zero = zeroed_depth(curve)
+            if drift_note:
+                depth_zero = f"{depth_zero}; drift: {drift_note}"
+            cycle_area, note = choose_area(area, calibration, curve, settings.tip)
+            compliance, _ = choose_compliance(frame_compliance_nm_per_mN, calibration, curve)
+            cycles = curve_cycles(curve, depth)
         except ValueError as error:
             cores.append(CycleResult(item.file, item.test, error=str(error)))
             continue
@@ -313,7 +324,6 @@ def oliver_pharr(
                         fit_range=fit_range,
                         creep_correction=creep_correction,
                         depth_zero=depth_zero,
-                        warnings=warnings,
                     )
                 )
             except ValueError as error:
@@ -342,6 +352,7 @@ def oliver_pharr(
         warnings.append(f"{failed} of {len(rows)} cycles could not be analysed (see their 'error')")
     info = settings.to_dict()
     info.update(
+        drift=drift,
         fit_range=list(fit_range),
         creep_correction=bool(creep_correction),
         frame_compliance_nm_per_mN=frame_compliance_nm_per_mN,
