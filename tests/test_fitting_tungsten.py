@@ -61,7 +61,7 @@ def test_exact_geometry_one_curve(curves):
         warnings.simplefilter("ignore")
         cap = fit_bluntness(curve, reduced_modulus_GPa=ER, poisson=0.28)
         exact = fit_bluntness(curve, reduced_modulus_GPa=ER, poisson=0.28, tip="berkovich-exact")
-    assert exact.tip == "berkovich-exact" and exact.p0_source == "bem-spline"
+    assert exact.tip == "berkovich-exact" and exact.p0_source in ("table", "spline")
     assert not any("h < d" in w for w in exact.warnings)
     # The pyramid faces carry load beyond the cap: a blunter cap is not needed.
     assert exact.d_nm < cap.d_nm

@@ -1,7 +1,8 @@
 """Fitting the refined model to measured curves: tip bluntness ``d`` and modulus ``E*``.
 
 ``fit_bluntness(curve, material, model="td"|"no-td", method="pointwise"|"global")`` and
-``fit_modulus(curve, bluntness_nm, ...)``; see :mod:`.bluntness` and :mod:`.modulus`.
+``fit_modulus(curve, bluntness_nm, ...)``; see :mod:`.bluntness` and :mod:`.modulus`;
+batches over files and folders in :mod:`.batch`.
 """
 
 from .bluntness import (
@@ -13,9 +14,10 @@ from .bluntness import (
 )
 from .core import HertzFit, fit_hertz
 from .modulus import ModulusFit, fit_modulus
-from .p0 import P0Model, p0_model
+from .p0 import fit_p0_model
 from .prepare import PreparedCurve, prepare_curve
+from .quality import FitQualityWarning
 
 __all__ = ["BluntnessFit", "PointwiseBluntness", "fit_bluntness", "limit_displacement",
            "pointwise_bluntness", "HertzFit", "fit_hertz", "ModulusFit", "fit_modulus",
-           "P0Model", "p0_model", "PreparedCurve", "prepare_curve"]
+           "fit_p0_model", "PreparedCurve", "prepare_curve", "FitQualityWarning"]

@@ -1,23 +1,28 @@
 """From a measured curve (or two arrays) to the elastic window a model is fitted to.
 
-Steps: thermal drift (when the file has a hold), loading segment (markers, else up to the
-maximum load), first pop-in found automatically and the window cut before it, and a first
-guess of the contact point ``h0`` that the fits refine.
+Steps, all from :mod:`nanoindent_ase.io.prepare`: thermal drift (``drift="auto"`` follows
+the file's flag), the surface (contact point), every pop-in, and the window from the
+surface to just before the first real pop-in (or a load or depth limit). What was done is
+recorded in the :class:`PreparedCurve`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..io import (
-    MeasuredCurve,
+from ..io import MeasuredCurve
+from ..io.prepare import (
+    DriftCorrection,
     PopIn,
+    Surface,
     correct_thermal_drift,
     elastic_window,
-    estimate_contact_point,
+    find_surface,
+    first_loading_stop,
 )
+from .quality import PLASTIC_FRACTION, plastic_fraction
 
 __all__ = ["PreparedCurve", "as_measured_curve", "prepare_curve", "MIN_FIT_POINTS"]
 
@@ -29,15 +34,27 @@ NEGATIVE_LOAD_FRACTION = 0.05
 
 @dataclass(frozen=True)
 class PreparedCurve:
-    """The elastic window of one curve, in instrument depth (not yet shifted by h0).
+    """The elastic window of one curve, in the file's depth (not yet shifted by h0).
 
     Attributes
     ----------
     depth_nm, load_mN : ndarray
+        The window.
     contact_guess_nm : float
-        First guess of the contact depth ``h0`` (P^(2/3) back-extrapolation).
+        First guess of the contact depth ``h0`` (the surface found, or the user's).
+    surface : Surface
     pop_in : PopIn or None
-    drift_rate_nm_per_s : float or None
+        The first pop-in (the window ends before it).
+    pop_ins : tuple of PopIn
+        Every burst on the first loading.
+    drift : DriftCorrection or None
+        None for plain arrays.
+    window : dict
+        Rows and depth/load limits of the window.
+    plastic_fraction : float or None
+        Unloading-vs-loading depth gap at a tenth of the peak load over the loaded depth.
+    not_elastic : bool
+        No pop-in closes the window and ``plastic_fraction`` exceeds the limit.
     notes : tuple of str
     name, source : str
     """
@@ -45,20 +62,33 @@ class PreparedCurve:
     depth_nm: np.ndarray
     load_mN: np.ndarray
     contact_guess_nm: float
+    surface: Surface
     pop_in: PopIn | None
-    drift_rate_nm_per_s: float | None
+    pop_ins: tuple
+    drift: DriftCorrection | None
+    window: dict
+    plastic_fraction: float | None
+    not_elastic: bool
     notes: tuple
     name: str = ""
     source: str = ""
+    time_s: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def drift_rate_nm_per_s(self) -> float | None:
+        """The drift rate removed (None when not applied)."""
+        return self.drift.rate_nm_per_s if self.drift is not None and self.drift.applied \
+            else None
 
     def to_dict(self) -> dict:
-        pop = self.pop_in
         return {
             "name": self.name, "source": self.source, "points": int(self.depth_nm.size),
-            "contact_guess_nm": self.contact_guess_nm,
-            "pop_in": None if pop is None else {"depth_nm": pop.depth_nm, "load_mN": pop.load_mN,
-                                                "jump_nm": pop.jump_nm},
-            "drift_rate_nm_per_s": self.drift_rate_nm_per_s, "notes": list(self.notes),
+            "contact_guess_nm": self.contact_guess_nm, "surface": self.surface.to_dict(),
+            "pop_in": None if self.pop_in is None else self.pop_in.to_dict(),
+            "pop_ins": [p.to_dict() for p in self.pop_ins],
+            "drift": None if self.drift is None else self.drift.to_dict(),
+            "window": dict(self.window), "plastic_fraction": self.plastic_fraction,
+            "not_elastic": self.not_elastic, "notes": list(self.notes),
         }
 
 
@@ -82,7 +112,7 @@ def as_measured_curve(curve) -> MeasuredCurve:
     return MeasuredCurve(depth, load, name="arrays")
 
 
-def _check_loads(depth: np.ndarray, load: np.ndarray, where: str) -> None:
+def _check_loads(load: np.ndarray, where: str) -> None:
     peak = float(np.max(load)) if load.size else 0.0
     if peak <= 0:
         raise ValueError(f"{where}: no positive load (max {peak:g} mN); loads are in mN, "
@@ -94,68 +124,83 @@ def _check_loads(depth: np.ndarray, load: np.ndarray, where: str) -> None:
             "maximum); check the sign and the load offset")
 
 
-def prepare_curve(curve, *, drift: bool = True, end_fraction_before_pop_in: float = 0.95,
-                  max_load_mN: float | None = None, min_load_mN: float = 0.0,
+def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
+                  surface_depth_nm: float | None = None, surface_index: int | None = None,
+                  end_fraction_before_pop_in: float = 0.95, max_load_mN: float | None = None,
+                  min_load_mN: float = 0.0, start_depth_nm: float | None = None,
                   contact_nm: float | None = None, **pop_in_options) -> PreparedCurve:
-    """Elastic window and contact guess of a curve.
+    """Drift, surface, pop-ins and the elastic window of a curve.
 
     Parameters
     ----------
     curve : MeasuredCurve or (depth_nm, load_mN)
-    drift : bool
-        Correct the thermal drift from a hold segment when the file has one.
+    drift : {"auto", True, False}
+        ``"auto"`` follows the file's flag (see :func:`~nanoindent_ase.io.correct_thermal_drift`).
+    surface_method : str
+        Method of :func:`~nanoindent_ase.io.find_surface`.
+    surface_depth_nm, surface_index : optional
+        The user's surface (overrides the method).
     end_fraction_before_pop_in : float
-        The window ends at this fraction of the pop-in load.
+        The window ends at this fraction of the first pop-in's load.
     max_load_mN : float, optional
-        Also end the window at this load (for curves without a pop-in that turn plastic).
+        Also end the window at this load.
     min_load_mN : float
         Drop points below this load.
+    start_depth_nm : float, optional
+        Start the window this far past the surface.
     contact_nm : float, optional
-        Known contact depth; otherwise estimated.
+        Known contact depth h0 (the fits keep it fixed); also the surface unless given.
     **pop_in_options
-        Passed to :func:`nanoindent_ase.io.find_pop_in`.
+        ``min_jump_nm``, ``jump_factor``, ``noise_factor``, ``baseline_window`` of
+        :func:`~nanoindent_ase.io.find_pop_ins`.
     """
     measured = as_measured_curve(curve)
     where = measured.source or measured.name or "curve"
-    _check_loads(measured.depth_nm, measured.load_mN, where)
+    _check_loads(measured.load_mN, where)
     notes = []
-    rate = None
-    if drift and measured.time_s is not None:
-        measured = correct_thermal_drift(measured)
-        rate = measured.metadata.get("drift_rate_nm_per_s")
-        notes.append(f"drift: {measured.metadata.get('drift_correction')}")
+    record = None
+    if measured.time_s is not None:
+        measured = correct_thermal_drift(measured, drift)
+        record = measured.metadata["drift"]
+        notes.append(f"drift: {record.note}")
+    elif drift is True or drift == "on":
+        notes.append("drift: not applied, the curve has no time data")
+    if contact_nm is not None and surface_depth_nm is None and surface_index is None:
+        surface_depth_nm = contact_nm
+    surface = find_surface(measured, surface_method, surface_depth_nm=surface_depth_nm,
+                           surface_index=surface_index)
+    notes += [f"surface: {n}" for n in surface.notes]
     try:
         window = elastic_window(measured, end_fraction_before_pop_in=end_fraction_before_pop_in,
-                                min_load_mN=min_load_mN, **pop_in_options)
+                                min_load_mN=min_load_mN, max_load_mN=max_load_mN,
+                                start_depth_nm=start_depth_nm, surface=surface,
+                                **pop_in_options)
     except ValueError as error:
         raise ValueError(f"{where}: no elastic points to fit before the pop-in ({error})") \
             from None
-    pop_in = window.metadata.get("pop_in")
+    pop_ins = window.metadata["pop_ins"]
+    pop_in = window.metadata["pop_in"]
+    info = window.metadata["window"]
     if pop_in is None:
-        notes.append("no pop-in found: the whole loading segment is the elastic window"
+        notes.append("no pop-in found: the window is the whole loading"
                      + ("" if max_load_mN else "; give max_load_mN if it turns plastic"))
     else:
-        notes.append(f"pop-in at {pop_in.depth_nm:.4g} nm, {pop_in.load_mN:.4g} mN "
-                     f"(burst {pop_in.jump_nm:.3g} nm); window ends at "
-                     f"{end_fraction_before_pop_in:g} of its load")
+        notes.append(f"{len(pop_ins)} pop-in(s); the first at {pop_in.depth_nm:.4g} nm, "
+                     f"{pop_in.load_mN:.4g} mN (burst {pop_in.jump_nm:.3g} nm); window ends "
+                     f"at {end_fraction_before_pop_in:g} of its load")
     depth, load = np.asarray(window.depth_nm), np.asarray(window.load_mN)
-    if max_load_mN is not None:
-        if not max_load_mN > 0:
-            raise ValueError(f"max_load_mN must be positive, got {max_load_mN!r}")
-        beyond = np.flatnonzero(load > max_load_mN)
-        stop = int(beyond[0]) if beyond.size else load.size
-        depth, load = depth[:stop], load[:stop]
-        notes.append(f"window ends at {max_load_mN:g} mN")
     if np.count_nonzero(load > 0) < MIN_FIT_POINTS:
         raise ValueError(f"{where}: the elastic window is empty ({np.count_nonzero(load > 0)} "
                          f"points with positive load, need {MIN_FIT_POINTS})")
-    if contact_nm is None:
-        guess = estimate_contact_point(measured)
-        if not np.isfinite(guess) or guess >= float(depth.max()):
-            guess = float(depth[np.argmax(load > 0)])
-    else:
-        guess = float(contact_nm)
-        if not np.isfinite(guess) or guess >= float(depth.max()):
+    stop = first_loading_stop(measured)
+    fraction = plastic_fraction(measured.depth_nm, measured.load_mN, surface.depth_nm, stop)
+    not_elastic = bool(pop_in is None and max_load_mN is None and fraction is not None
+                       and fraction > PLASTIC_FRACTION)
+    guess = float(surface.depth_nm if contact_nm is None else contact_nm)
+    if not np.isfinite(guess) or guess >= float(depth.max()):
+        if contact_nm is not None:
             raise ValueError(f"contact_nm = {contact_nm!r} is not below the window's depths")
-    return PreparedCurve(depth, load, float(guess), pop_in, rate, tuple(notes),
-                         measured.name, measured.source)
+        guess = float(depth[np.argmax(load > 0)])
+    return PreparedCurve(depth, load, guess, surface, pop_in, tuple(pop_ins), record, info,
+                         fraction, not_elastic, tuple(notes), measured.name, measured.source,
+                         None if window.time_s is None else np.asarray(window.time_s))

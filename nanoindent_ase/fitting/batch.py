@@ -1,0 +1,300 @@
+"""Fit every test of every file of a folder or glob: one row per test, failures included.
+
+``fit_batch(["data/", "runs/*.hld"], reduced_modulus_GPa=309.1, poisson=0.28, out="results")``
+writes ``fits.csv`` and ``fits.json`` (rows and the batch summary) and, with figures, one
+PNG per test (data, fits, residuals, surface, h0, window and pop-ins). A file that cannot
+be read or a test that cannot be fitted is a row with its error; the rest goes on.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import json
+import re
+import warnings
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["BatchResult", "BatchRow", "expand_inputs", "fit_batch", "summarise",
+           "check_output_dir"]
+
+_SKIP = re.compile(r"(^readme|\.md$|\.rst$|\.json$|\.csv$|\.png$|\.pdf$|^\.)", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class BatchRow:
+    """One test of one file (NaN/None where not computed; ``error`` set on failure)."""
+
+    file: str
+    test: str
+    status: str
+    error: str = ""
+    points: int | None = None
+    surface_nm: float | None = None
+    surface_method: str = ""
+    h0_nm: float | None = None
+    drift_applied: bool | None = None
+    drift_rate_nm_per_s: float | None = None
+    drift_source: str = ""
+    drift_shift_nm: float | None = None
+    pop_ins: int | None = None
+    pop_in_load_mN: float | None = None
+    pop_in_depth_nm: float | None = None
+    pop_in_burst_nm: float | None = None
+    window_start_nm: float | None = None
+    window_end_nm: float | None = None
+    d_td_nm: float | None = None
+    d_td_err_nm: float | None = None
+    d_td_ci95_nm: str = ""
+    d_no_td_nm: float | None = None
+    d_no_td_err_nm: float | None = None
+    hertz_radius_nm: float | None = None
+    hertz_exponent: float | None = None
+    reduced_modulus_GPa: float | None = None
+    reduced_modulus_err_GPa: float | None = None
+    reduced_modulus_no_td_GPa: float | None = None
+    hertz_modulus_GPa: float | None = None
+    flags: str = ""
+    reliable: bool = False
+    figure: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> BatchRow:
+        return cls(**data)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Rows, the summary over reliable rows, and the files written."""
+
+    rows: tuple
+    summary: dict
+    files: tuple = field(default=())
+
+    def to_dict(self) -> dict:
+        return {"rows": [r.to_dict() for r in self.rows], "summary": self.summary,
+                "files": list(self.files)}
+
+
+def expand_inputs(inputs) -> list[Path]:
+    """Files from paths, folders (recursively, data files only) and glob patterns."""
+    if isinstance(inputs, (str, Path)):
+        inputs = [inputs]
+    files: list[Path] = []
+    for item in inputs:
+        text = str(item)
+        path = Path(text)
+        if path.is_dir():
+            found = sorted(p for p in path.rglob("*") if p.is_file()
+                           and not _SKIP.search(p.name))
+        elif path.exists():
+            found = [path]
+        else:
+            found = sorted(Path(p) for p in glob.glob(text, recursive=True) if Path(p).is_file())
+            if not found:
+                raise FileNotFoundError(f"{text}: no such file, folder or matching files")
+        files += [p for p in found if p not in files]
+    return files
+
+
+def check_output_dir(out) -> Path:
+    """The output folder, created and probed for writing before any work."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise OSError(f"{path}: exists and is not a folder")
+    try:
+        (path / "figures").mkdir(parents=True, exist_ok=True)
+        probe = path / ".write_probe"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise OSError(f"{path}: cannot write results there ({error.strerror or error})") \
+            from None
+    return path
+
+
+def _value(x):
+    return None if x is None or (isinstance(x, float) and not np.isfinite(x)) else x
+
+
+def _row(path, curve, fits: dict, error: str, figure: str) -> BatchRow:
+    main = next((f for f in fits.values() if f is not None), None)
+    base = dict(file=str(path), test=curve.name if curve is not None else "", figure=figure)
+    if main is None:
+        return BatchRow(status="failed", error=error, **base)
+    prep = main.preparation
+    first = prep.pop_ins[0] if prep.pop_ins else None
+    td, no_td = fits.get("td"), fits.get("no-td")
+    flags = sorted({f for fit in fits.values() if fit is not None for f in fit.flags})
+    reliable = all(fit.reliable for fit in fits.values() if fit is not None)
+    is_modulus = not hasattr(main, "global_d_nm")
+    drift = prep.drift
+    return BatchRow(
+        status="ok" if reliable else "flagged", error=error, points=int(main.depth_nm.size),
+        surface_nm=prep.surface.depth_nm, surface_method=prep.surface.method,
+        h0_nm=main.contact_nm, drift_applied=None if drift is None else drift.applied,
+        drift_rate_nm_per_s=None if drift is None else drift.rate_nm_per_s,
+        drift_source="" if drift is None else drift.source,
+        drift_shift_nm=None if drift is None else drift.shift_nm, pop_ins=len(prep.pop_ins),
+        pop_in_load_mN=None if first is None else first.load_mN,
+        pop_in_depth_nm=None if first is None else first.depth_nm,
+        pop_in_burst_nm=None if first is None else first.jump_nm,
+        window_start_nm=prep.window.get("start_depth_nm"),
+        window_end_nm=prep.window.get("end_depth_nm"),
+        d_td_nm=None if td is None or is_modulus else td.d_nm,
+        d_td_err_nm=None if td is None or is_modulus else _value(td.d_err_nm),
+        d_td_ci95_nm="" if td is None or is_modulus or td.d_ci95_nm is None
+        else f"{td.d_ci95_nm[0]:.4g}..{td.d_ci95_nm[1]:.4g}",
+        d_no_td_nm=None if no_td is None or is_modulus else no_td.d_nm,
+        d_no_td_err_nm=None if no_td is None or is_modulus else _value(no_td.d_err_nm),
+        hertz_radius_nm=main.hertz.radius_nm, hertz_exponent=main.hertz_exponent,
+        reduced_modulus_GPa=main.reduced_modulus_GPa,
+        reduced_modulus_err_GPa=_value(main.reduced_modulus_err_GPa),
+        reduced_modulus_no_td_GPa=None if no_td is None else no_td.reduced_modulus_GPa,
+        hertz_modulus_GPa=main.hertz.reduced_modulus_GPa, flags=";".join(flags),
+        reliable=reliable, **base)
+
+
+def _stats(values, errors=None) -> dict | None:
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    if v.size == 0:
+        return None
+    std = float(v.std(ddof=1)) if v.size > 1 else 0.0
+    out = {"n": int(v.size), "mean": float(v.mean()), "std": std,
+           "sem": std / np.sqrt(v.size) if v.size > 1 else None, "median": float(np.median(v))}
+    if errors is not None:
+        e = np.asarray([x for x in errors if x is not None], dtype=float)
+        if e.size == v.size and v.size > 1:
+            within = float(np.mean(e ** 2))
+            # Random-effects view: the spread beyond the per-test errors is real test-to-
+            # test variation; each test's total error adds it in quadrature.
+            out["mean_error"] = float(np.sqrt(within))
+            out["between_test_std"] = float(np.sqrt(max(std ** 2 - within, 0.0)))
+            out["errors_cover_spread"] = bool(within >= 0.5 * std ** 2)
+    return out
+
+
+def summarise(rows) -> dict:
+    """Mean, test-to-test std and standard error of the mean over the reliable rows."""
+    good = [r for r in rows if r.reliable]
+    return {
+        "tests": len(rows), "reliable": len(good),
+        "failed": sum(r.status == "failed" for r in rows),
+        "flagged": sum(r.status == "flagged" for r in rows),
+        "d_td_nm": _stats([r.d_td_nm for r in good], [r.d_td_err_nm for r in good]),
+        "d_no_td_nm": _stats([r.d_no_td_nm for r in good], [r.d_no_td_err_nm for r in good]),
+        "hertz_radius_nm": _stats([r.hertz_radius_nm for r in good]),
+        "reduced_modulus_GPa": _stats([r.reduced_modulus_GPa for r in good],
+                                      [r.reduced_modulus_err_GPa for r in good]),
+    }
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "test"
+
+
+def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, tip=None,
+              models=("td", "no-td"), fit_modulus: bool = False, out=None,
+              figures: bool = True, progress: bool = True, tests=None,
+              **options) -> BatchResult:
+    """Fit every test of every file in `inputs` (paths, folders, globs).
+
+    With a tip that carries its radius (``"sphere:5323"``) and ``fit_modulus`` the modulus
+    is fitted at that radius (:func:`fit_modulus`); otherwise the bluntness
+    (:func:`fit_bluntness`, ``fit_modulus`` joint). ``poisson`` defaults to the file's
+    sample Poisson ratio. ``options`` go to the fit (window, drift, surface, pop-in).
+    """
+    from ..io import read_curves
+    from ..model import ModelValidityWarning
+    from .bluntness import fit_bluntness
+    from .modulus import fit_modulus as fit_modulus_at
+    from .p0 import resolve_tip
+
+    tip_obj = resolve_tip(tip)
+    sphere = getattr(tip_obj, "radius_nm", None) is not None
+    if material is None and reduced_modulus_GPa is None and not fit_modulus:
+        raise ValueError("give a material, a reduced modulus or fit the modulus")
+    if sphere and not fit_modulus:
+        raise ValueError(f"tip {tip_obj.label()} has its radius: use fit_modulus=True")
+    files = expand_inputs(inputs)
+    out_dir = None if out is None else check_output_dir(out)
+    wanted = None if not tests else {t.strip().lower() for t in tests}
+    jobs = []
+    rows = []
+    for path in files:
+        try:
+            curves = read_curves(path)
+        except (ValueError, OSError) as error:
+            rows.append(BatchRow(file=str(path), test="", status="failed",
+                                 error=f"{type(error).__name__}: {error}"))
+            continue
+        jobs += [(path, c) for c in curves if wanted is None or c.name.lower() in wanted]
+    # One P0 model per (model, nu) for a tip without a table (a BEM spline takes
+    # seconds): held here for this batch only.
+    p0_cache: dict = {}
+    limit = None
+    if sphere and jobs:
+        deepest = max(float(np.ptp(c.depth_nm)) for _, c in jobs) / tip_obj.radius_nm
+        limit = float(min(0.95, 1.5 * deepest + 0.01))
+    iterator = jobs
+    if progress and len(jobs) > 5:
+        from tqdm.auto import tqdm
+
+        iterator = tqdm(jobs, desc="fitting", unit="test")
+    for path, curve in iterator:
+        nu = poisson
+        if nu is None and material is None:
+            info = getattr(curve, "info", None)
+            nu = getattr(info, "sample_poisson", None) or curve.metadata.get("poissons_ratio")
+        fits, errors = {}, []
+        for model in models:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ModelValidityWarning)
+                warnings.simplefilter("ignore", UserWarning)
+                try:
+                    if sphere:
+                        key = (model, nu)
+                        if key not in p0_cache:
+                            from ..validation import check_poisson
+                            from .p0 import fit_p0_model
+
+                            p0_cache[key] = fit_p0_model(
+                                tip_obj, check_poisson(nu), tangential=model == "td",
+                                h_over_d_max=limit)
+                        fits[model] = fit_modulus_at(curve, None, material, model=model,
+                                                     poisson=nu, tip=tip_obj,
+                                                     p0_model=p0_cache[key], **options)
+                    else:
+                        fits[model] = fit_bluntness(
+                            curve, material, model=model, reduced_modulus_GPa=reduced_modulus_GPa,
+                            poisson=nu, tip=tip_obj, fit_modulus=fit_modulus, **options)
+                except (ValueError, ArithmeticError) as error:
+                    errors.append(f"{model}: {error}")
+        figure = ""
+        if out_dir is not None and figures and any(f is not None for f in fits.values()):
+            from .plots import plot_test
+
+            name = _safe(f"{path.stem}_{curve.name}") + ".png"
+            fig = plot_test(curve, {k: v for k, v in fits.items() if v is not None},
+                            title=f"{path.name} {curve.name}")
+            fig.savefig(out_dir / "figures" / name, dpi=90)
+            figure = str(Path("figures") / name)
+        rows.append(_row(path, curve, fits, "; ".join(errors), figure))
+    summary = summarise(rows)
+    written = []
+    if out_dir is not None:
+        table = [r.to_dict() for r in rows]
+        with open(out_dir / "fits.csv", "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(table[0]) if table else ["file"])
+            writer.writeheader()
+            writer.writerows(table)
+        (out_dir / "fits.json").write_text(json.dumps({"rows": table, "summary": summary},
+                                                      indent=1, default=float))
+        written = [str(out_dir / "fits.csv"), str(out_dir / "fits.json")]
+    return BatchResult(tuple(rows), summary, tuple(written))

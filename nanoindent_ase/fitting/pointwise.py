@@ -1,0 +1,185 @@
+"""Pointwise bluntness (the paper's Fig. 5): ``d_i`` at each depth, and its plateau.
+
+At each depth ``h_i`` the ``d_i`` whose model load matches the measured one (well within
+0.5 %); ``d_i`` is roughly constant above the *limit displacement* and is averaged over
+that plateau (Table 2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..tips import BluntedBerkovich
+from .core import model_load
+from .p0 import DEFAULT_MAX_H_OVER_D
+
+__all__ = ["PointwiseBluntness", "pointwise_bluntness", "limit_displacement"]
+
+
+@dataclass(frozen=True)
+class PointwiseBluntness:
+    """``d_i`` at depths ``h_i`` (relative to the contact point), as in the paper's Fig. 5.
+
+    Attributes
+    ----------
+    depth_nm, load_mN : ndarray
+        ``h_i`` and the measured load there (locally smoothed for dense data).
+    d_nm : ndarray
+        Matching bluntness (NaN where no ``d`` in range matches).
+    mismatch : ndarray
+        ``|P_model(h_i; d_i) - P_i| / P_i`` (the paper requires < 0.5 %).
+    limit_displacement_nm : float
+        Smallest ``h_i`` from which ``d_i`` stays within ``plateau_tolerance`` of the
+        plateau mean (NaN if there is no plateau).
+    plateau : ndarray of bool
+        The ``h_i`` averaged over.
+    d_plateau_nm, d_plateau_err_nm : float
+        Plateau mean and its standard error.
+    trend_per_nm : float
+        Relative slope ``(dd/dh)/d`` over the plateau (flat for an adequate model).
+    growth : float
+        Relative change of the fitted ``d`` line across the plateau.
+    plateau_tolerance : float
+    """
+
+    depth_nm: np.ndarray
+    load_mN: np.ndarray
+    d_nm: np.ndarray
+    mismatch: np.ndarray
+    limit_displacement_nm: float
+    plateau: np.ndarray
+    d_plateau_nm: float
+    d_plateau_err_nm: float
+    trend_per_nm: float
+    growth: float
+    plateau_tolerance: float
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        for key in ("depth_nm", "load_mN", "d_nm", "mismatch", "plateau"):
+            out[key] = np.asarray(out[key]).tolist()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> PointwiseBluntness:
+        values = dict(data)
+        for key in ("depth_nm", "load_mN", "d_nm", "mismatch"):
+            values[key] = np.asarray(values[key], dtype=float)
+        values["plateau"] = np.asarray(values["plateau"], dtype=bool)
+        return cls(**values)
+
+
+def _local_load(depth, load, at, half_width):
+    """Measured load at ``at``: quadratic fit within ``half_width`` (else interpolation)."""
+    out = np.empty(len(at))
+    order = np.argsort(depth)
+    ds, ls = depth[order], load[order]
+    for i, h in enumerate(at):
+        near = np.abs(ds - h) <= half_width
+        if np.count_nonzero(near) >= 7:
+            coeffs = np.polyfit(ds[near] - h, ls[near], 2)
+            out[i] = coeffs[-1]
+        else:
+            out[i] = np.interp(h, ds, ls)
+    return out
+
+
+def limit_displacement(depth_nm, d_nm, *, tolerance: float = 0.02, min_points: int = 3):
+    """``(h_limit, plateau mask)``: the smallest ``h_i`` from which every ``d_j`` (j >= i)
+    lies within ``tolerance`` of their mean; ``(nan, all False)`` if none."""
+    h = np.asarray(depth_nm, dtype=float)
+    d = np.asarray(d_nm, dtype=float)
+    ok = np.isfinite(d)
+    idx = np.flatnonzero(ok)
+    mask = np.zeros(h.size, dtype=bool)
+    for k in range(max(idx.size - min_points + 1, 0)):
+        sel = idx[k:]
+        mean = float(np.mean(d[sel]))
+        if np.max(np.abs(d[sel] / mean - 1.0)) <= tolerance:
+            mask[sel] = True
+            return float(h[sel[0]]), mask
+    return float("nan"), mask
+
+
+def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm=None,
+                        step_nm: float = 2.5, smoothing_nm: float | None = None,
+                        plateau_tolerance: float | None = None,
+                        max_h_over_d: float = DEFAULT_MAX_H_OVER_D,
+                        tip=None) -> PointwiseBluntness:
+    """Fig. 5: ``d_i`` at each depth (depths already relative to the contact point).
+
+    Sparse data (<= 60 points) are matched point by point; dense measured data at depths
+    ``step_nm, 2 step_nm, ...`` (the paper's 2.5 nm), the load there taken from a local
+    quadratic fit over ``+- smoothing_nm`` (default ``step_nm / 2``).
+    ``plateau_tolerance`` defaults to the larger of 2 % and three times the point-to-point
+    scatter of ``d_i`` in the deeper half.
+    """
+    depth = np.asarray(depth_nm, dtype=float)
+    load = np.asarray(load_mN, dtype=float)
+    positive = (depth > 0) & (load > 0)
+    if depths_nm is not None:
+        h = np.asarray(depths_nm, dtype=float)
+        h = h[(h > 0) & (h <= depth.max())]
+        P = _local_load(depth[positive], load[positive], h, smoothing_nm or step_nm / 2)
+    elif np.count_nonzero(positive) <= 60:
+        h, P = depth[positive], load[positive]
+    else:
+        if not step_nm > 0:
+            raise ValueError(f"step_nm must be positive, got {step_nm!r}")
+        h = np.arange(step_nm, depth[positive].max() + 1e-9, step_nm)
+        P = _local_load(depth[positive], load[positive], h, smoothing_nm or step_nm / 2)
+    if h.size < 3:
+        raise ValueError(f"only {h.size} depths for the pointwise fit; need 3")
+    d = np.full(h.size, np.nan)
+    mismatch = np.full(h.size, np.nan)
+    # Bisection in log d at every depth at once (the load grows with d at fixed depth).
+    valid = P > 0
+    hv, Pv = h[valid], P[valid]
+
+    tip = tip or BluntedBerkovich()
+    if tip.characteristic_length_nm(1.0) != 1.0:
+        raise ValueError(f"tip {tip.label()} carries its own length: no bluntness to match")
+
+    def f(log_d):
+        # One length parameter: P(h; d) = d^2 P(h/d; 1), so every depth's d at once.
+        d = np.exp(log_d)
+        return model_load(hv / d, 1.0, reduced_modulus_GPa, p0, tip=tip) * d ** 2 / Pv - 1.0
+
+    a = (np.log(hv / max_h_over_d) + 1e-9 if np.isfinite(max_h_over_d)
+         else np.log(1e-3 * hv))
+    b = np.full(hv.size, np.log(1e7))
+    fa, fb = f(a), f(b)
+    bracketed = fa * fb <= 0
+    for _ in range(48):
+        mid = 0.5 * (a + b)
+        fm = f(mid)
+        left = np.sign(fm) == np.sign(fa)
+        a = np.where(left, mid, a)
+        fa = np.where(left, fm, fa)
+        b = np.where(left, b, mid)
+    root = 0.5 * (a + b)
+    dv = np.where(bracketed, np.exp(root), np.nan)
+    mv = np.where(bracketed, np.abs(f(root)), np.nan)
+    d[valid], mismatch[valid] = dv, mv
+    finite = np.isfinite(d)
+    if plateau_tolerance is None:
+        deep = d[finite][np.count_nonzero(finite) // 2:]
+        scatter = (1.4826 * np.median(np.abs(np.diff(deep))) / np.sqrt(2) / np.mean(deep)
+                   if deep.size >= 3 else 0.0)
+        plateau_tolerance = max(0.02, 3.0 * scatter)
+    h_lim, mask = limit_displacement(h, d, tolerance=plateau_tolerance)
+    if not mask.any():
+        mask = finite.copy()
+    dp = d[mask]
+    mean = float(np.mean(dp)) if dp.size else float("nan")
+    err = float(np.std(dp, ddof=1) / np.sqrt(dp.size)) if dp.size > 1 else float("nan")
+    if dp.size >= 2:
+        slope = float(np.polyfit(h[mask], dp, 1)[0])
+        trend = slope / mean
+        growth = slope * float(np.ptp(h[mask])) / mean
+    else:
+        trend = growth = float("nan")
+    return PointwiseBluntness(h, P, d, mismatch, h_lim, mask, mean, err, trend, growth,
+                              float(plateau_tolerance))

@@ -1,0 +1,221 @@
+"""Least squares with honest intervals: profile likelihood, inflated for correlated residuals.
+
+Measured loading curves have hundreds of points whose residuals are not independent (a
+model that is slightly wrong, drift, vibration), so ``s^2 (J^T J)^-1`` understates the
+errors by the square root of the residuals' correlation length. Here:
+
+1. the full fit (scipy ``least_squares``, trust region with bounds, parameters ``log d``,
+   ``h0``, ``log E*`` as fitted);
+2. the variance inflation ``tau_j`` of each parameter from a heteroscedasticity- and
+   autocorrelation-consistent (Newey-West, Bartlett weights) covariance against the
+   naive one, the bandwidth set by where the residuals' autocorrelation dies out;
+3. the 95 % interval of each reported parameter from its profile: the values where the
+   residual sum of squares, minimised over the other parameters, rises by
+   ``chi2_1(0.95) s^2 tau_j``. Asymmetric intervals, and the correlation with ``h0`` and
+   ``E*``, are therefore in it. An interval that reaches a bound is flagged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+__all__ = ["ProfileFit", "fit_with_profile", "CHI2_95", "autocorrelation_inflation"]
+
+#: chi^2 quantile for one parameter at 95 %.
+CHI2_95 = 3.841458820694124
+METHOD = ("profile likelihood (95 %), threshold inflated by the Newey-West variance factor of "
+          "correlated residuals")
+
+
+@dataclass(frozen=True)
+class ProfileFit:
+    """Result of :func:`fit_with_profile` (parameters in the fit's own coordinates).
+
+    Attributes
+    ----------
+    names : tuple of str
+    x : ndarray
+        Best-fit parameters.
+    covariance : ndarray
+        Newey-West (HAC) covariance of ``x``.
+    correlation : ndarray
+    inflation : ndarray
+        Variance factor ``tau_j`` of each parameter (1 for independent residuals).
+    intervals : dict
+        ``name -> (lo, hi)`` 95 % profile intervals, for the names asked.
+    open_ends : dict
+        ``name -> list`` of the ends ("lower"/"upper") that reached a bound.
+    at_bound : tuple of str
+        Parameters whose best fit sits on a bound.
+    residuals : ndarray
+        Scaled residuals at the best fit.
+    rss, s2 : float
+    bandwidth : int
+        Lags in the HAC estimate.
+    success : bool
+    message : str
+    """
+
+    names: tuple
+    x: np.ndarray
+    covariance: np.ndarray
+    correlation: np.ndarray
+    inflation: np.ndarray
+    intervals: dict
+    open_ends: dict
+    at_bound: tuple
+    residuals: np.ndarray
+    rss: float
+    s2: float
+    bandwidth: int
+    success: bool
+    message: str
+    method: str = field(default=METHOD)
+
+
+def _autocorrelation(r: np.ndarray, max_lag: int) -> np.ndarray:
+    r = r - r.mean()
+    n = r.size
+    f = np.fft.rfft(r, 2 * n)
+    acov = np.fft.irfft(f * np.conj(f))[: max_lag + 1] / n
+    return acov
+
+
+def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(hac_covariance, tau, bandwidth)`` for residuals ``r`` and Jacobian ``J``.
+
+    The bandwidth is twice the first lag at which the residual autocorrelation falls
+    below ``2/sqrt(n)`` (at least 1, at most n/4).
+    """
+    n, p = J.shape
+    max_lag = max(1, n // 4)
+    acov = _autocorrelation(r, max_lag)
+    rho = acov / acov[0] if acov[0] > 0 else np.zeros_like(acov)
+    below = np.flatnonzero(rho[1:] < 2.0 / np.sqrt(n))
+    first = int(below[0]) + 1 if below.size else max_lag
+    bandwidth = int(min(max_lag, max(1, 2 * first)))
+    JtJ_inv = np.linalg.pinv(J.T @ J)
+    A = JtJ_inv @ J.T  # p x n
+    middle = acov[0] * (A @ A.T)
+    for k in range(1, bandwidth + 1):
+        w = 1.0 - k / (bandwidth + 1.0)
+        S = A[:, :-k] @ A[:, k:].T
+        middle += w * acov[k] * (S + S.T)
+    dof_scale = n / max(n - p, 1)
+    hac = middle * dof_scale
+    naive = JtJ_inv * float(r @ r) / max(n - p, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.where(np.diag(naive) > 0, np.diag(hac) / np.diag(naive), 1.0)
+    return hac, np.maximum(tau, 1.0), bandwidth
+
+
+def _crossing(excess, center: float, sign: float, bound: float, guess: float):
+    """``(value, open)``: where ``excess`` (profile rise over the threshold, minus 1) crosses
+    zero on one side of ``center``. Secant iterations on ``sqrt(rise)``, which is linear in
+    the distance for a quadratic profile, starting at the quadratic estimate ``guess``;
+    ``open`` when the bound is reached first."""
+    limit = abs(bound - center)
+    t, previous = min(guess, limit), None
+    for _ in range(10):
+        root = np.sqrt(max(excess(center + sign * t) + 1.0, 0.0))
+        if abs(root - 1.0) < 0.02:
+            return center + sign * t, False
+        if t >= limit and root < 1.0:
+            return float(bound), True
+        if previous is None or previous[1] == root:
+            t_new = t / root if root > 0 else 4.0 * t
+        else:
+            t0, r0 = previous
+            t_new = t + (1.0 - root) * (t - t0) / (root - r0)
+        previous = (t, root)
+        t = float(min(max(t_new, 0.25 * t), 4.0 * t, limit))
+    return center + sign * t, False
+
+
+def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=None,
+                     tol: float = 1e-10, jac=None) -> ProfileFit:
+    """Fit ``residual(x)`` and profile the parameters named in `profile`.
+
+    Parameters
+    ----------
+    residual : callable
+        ``x (full vector) -> residual vector`` (scaled to order 1).
+    names : sequence of str
+    x0, lower, upper : array_like
+        Start and bounds, one per name.
+    profile : sequence of str
+        Parameters to give a 95 % profile interval.
+    jac : callable, optional
+        ``x -> Jacobian`` of the residual (default finite differences).
+    """
+    names = tuple(names)
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    margin = 1e-9 * np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    x0 = np.clip(np.asarray(x0, dtype=float), lo + margin, hi - margin)
+    options = dict(method="trf", xtol=tol, ftol=tol, gtol=tol, max_nfev=500)
+    result = least_squares(residual, x0, bounds=(lo, hi), jac="2-point" if jac is None else jac,
+                           x_scale="jac" if x_scale is None else x_scale, **options)
+    x = result.x
+    r = result.fun
+    n, p = r.size, x.size
+    rss = float(r @ r)
+    s2 = rss / max(n - p, 1)
+    J = result.jac
+    cov, tau, bandwidth = autocorrelation_inflation(J, r)
+    sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+    corr = cov / np.outer(sd, sd)
+    span = hi - lo
+    near = 1e-6 * np.where(np.isfinite(span), span, np.abs(x) + 1.0)
+    at_bound = tuple(nm for nm, v, a, b in zip(names, x, lo, hi)
+                     if v - a <= near[names.index(nm)] or b - v <= near[names.index(nm)])
+    intervals, open_ends = {}, {}
+    for name in profile:
+        j = names.index(name)
+        others = [k for k in range(p) if k != j]
+        threshold = CHI2_95 * s2 * tau[j]
+        start = {"x": x.copy()}
+
+        def excess(v, j=j, others=others, threshold=threshold, start=start):
+            if not others:
+                full = x.copy()
+                full[j] = v
+                res = residual(full)
+                return (float(res @ res) - rss) / threshold - 1.0
+
+            def sub(y):
+                full = start["x"].copy()
+                full[others] = y
+                full[j] = v
+                return residual(full)
+
+            def sub_jac(y):
+                full = start["x"].copy()
+                full[others] = y
+                full[j] = v
+                return jac(full)[:, others]
+
+            y0 = np.clip(start["x"][others], lo[others] + margin[others],
+                         hi[others] - margin[others])
+            # Unbounded Levenberg-Marquardt: the nuisance parameters stay far from their
+            # bounds near the best fit, and MINPACK's overhead is a fraction of trf's.
+            inner = least_squares(sub, y0, jac="2-point" if jac is None else sub_jac,
+                                  method="lm", x_scale="jac", xtol=1e-8,
+                                  ftol=1e-10, gtol=1e-10, max_nfev=200)
+            start["x"][others] = inner.x
+            return (2.0 * inner.cost - rss) / threshold - 1.0
+
+        ends, flags = [], []
+        for sign, bound, label in ((-1.0, lo[j], "lower"), (1.0, hi[j], "upper")):
+            start["x"] = x.copy()
+            value, is_open = _crossing(excess, x[j], sign, bound, max(1.96 * sd[j], 1e-9))
+            if is_open:
+                flags.append(label)
+            ends.append(value)
+        intervals[name] = (min(ends), max(ends))
+        open_ends[name] = flags
+    return ProfileFit(names, x, cov, corr, tau, intervals, open_ends, at_bound, r, rss, s2,
+                      bandwidth, bool(result.success), str(result.message))
