@@ -309,6 +309,10 @@ def calibrate(
         )
         if not allow_negative_compliance:
             applied = 0.0
+    above = int(np.count_nonzero(1.0 / s <= applied))
+    if above:
+        warnings.append(f"{above} points with 1/S not above the frame compliance "
+                        f"{applied:.4g} nm/mN refused")
     area, hc, A, n_candidates = area_fit(applied)
     if hc.size < n_candidates:
         warnings.append(f"{n_candidates - hc.size} of {n_candidates} points left out of the area "

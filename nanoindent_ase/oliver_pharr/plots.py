@@ -63,6 +63,16 @@ def modulus_hardness_figure(result, *, reference_E_GPa: float | None = None) -> 
         ax_e.legend(fontsize=7)
     if reference_E_GPa is not None:
         ax_e.axhline(reference_E_GPa, color="k", lw=0.8, ls="--")
+    values = [p.E_GPa for p in result.profiles] + [[r.E_gamma1_GPa for r in rows]]
+    finite = np.concatenate([np.asarray(v, dtype=float) for v in values])
+    finite = finite[np.isfinite(finite)]
+    if finite.size:  # the first nanometres of CSM are noise: keep them off the scale
+        ax_e.set_ylim(0, 1.3 * float(np.percentile(finite, 98)))
+    hardness = [p.H_GPa for p in result.profiles] + [[r.H_GPa for r in rows]]
+    finite = np.concatenate([np.asarray(v, dtype=float) for v in hardness])
+    finite = finite[np.isfinite(finite)]
+    if finite.size:
+        ax_h.set_ylim(0, 1.3 * float(np.percentile(finite, 98)))
     ax_e.set_ylabel("E (GPa)")
     ax_h.set_ylabel("H (GPa)")
     ax_h.set_xlabel("contact depth hc (nm)")
