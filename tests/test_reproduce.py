@@ -65,6 +65,11 @@ GOLDEN = {
     "Fig. 5 growth of pointwise d without TD over 7.5-25 nm, KCl": (0.022, 6e-3),
     "Fig. 5 growth of pointwise d with TD over 7.5-25 nm, LiF": (0.0, 1e-4),
     "Fig. 5 growth of pointwise d with TD over 7.5-25 nm, KCl": (0.0, 1e-4),
+}
+
+#: The README's tungsten numbers: means over the 13 tests with a pop-in (the full run;
+#: --quick fits 3 of the 14 tests, so only the paper's tolerance applies to it).
+GOLDEN_TUNGSTEN = {
     "tungsten Hertz-equivalent radius at E* = 309.1 GPa (nm)": (183.6, 1.0),
     "tungsten bluntness d with TD (nm)": (8.72, 0.1),
     "tungsten bluntness d without TD (nm)": (9.97, 0.1),
@@ -84,7 +89,7 @@ def _run(tmp_path, capsys, *flags):
     return out, report, {c["quantity"]: c for c in report["comparisons"]}
 
 
-def _check_against_references(by_name):
+def _check_against_references(by_name, golden=GOLDEN):
     for quantity, (paper, tolerance) in PAPER.items():
         c = by_name[quantity]
         assert c["paper"] == pytest.approx(paper, rel=1e-3), quantity
@@ -92,7 +97,7 @@ def _check_against_references(by_name):
         assert c["tolerance"] <= tolerance * (1 + 1e-9), quantity
         assert abs(c["ours"] - paper) <= tolerance, (quantity, c["ours"])
         assert c["within_tolerance"] is True, quantity
-    for quantity, (ours, spread) in GOLDEN.items():
+    for quantity, (ours, spread) in golden.items():
         assert by_name[quantity]["ours"] == pytest.approx(ours, abs=spread), quantity
     for c in by_name.values():
         assert c["ours"] is not None and math.isfinite(c["ours"]), c
@@ -121,7 +126,7 @@ def test_reproduce_quick(tmp_path, capsys):
 def test_reproduce_full(tmp_path, capsys):
     _, report, by_name = _run(tmp_path, capsys)
     assert report["quick"] is False and report["from_scratch"] is False
-    _check_against_references(by_name)
+    _check_against_references(by_name, {**GOLDEN, **GOLDEN_TUNGSTEN})
 
 
 @pytest.mark.slow
