@@ -11,6 +11,7 @@ crystal x phi) arrays, no per-matrix LAPACK call. The numba backend
 
 from __future__ import annotations
 
+import sys
 from typing import Any, Sequence
 
 import numpy as np
@@ -19,7 +20,7 @@ from ..validation import MAX_MODULUS_GPA, as_int, check_modulus_GPa, check_vecto
 from .elastic import ElasticConstants, voigt_to_tensor
 from .moduli import plane_strain_modulus, vrh, youngs_and_poisson
 
-__all__ = ["indentation_moduli", "BACKENDS", "NUMBA_MIN_BATCH"]
+__all__ = ["indentation_moduli", "BACKENDS", "NUMBA_MIN_BATCH", "NUMBA_MIN_BATCH_LOADED"]
 
 DEFAULT_N_PHI = 48
 DEFAULT_N_OMEGA = 48
@@ -31,8 +32,12 @@ _ISOTROPY_RTOL = 1e-12
 # so the temporaries of one chunk stay near the cache.
 _CHUNK_ELEMENTS = 1 << 16
 
-#: ``backend="auto"`` compiles with numba from this many anisotropic crystals on.
-NUMBA_MIN_BATCH = 64
+#: ``backend="auto"`` takes numba from this many anisotropic crystals on: the first use in
+#: a process costs about 1.5 s (importing numba, loading the cached kernel; measured on
+#: the 2-core machine), which the ~1.3 ms per crystal it saves repay from ~1000 crystals.
+NUMBA_MIN_BATCH = 1000
+#: Once the kernel is loaded in this process, from this many crystals on.
+NUMBA_MIN_BATCH_LOADED = 16
 BACKENDS = ("auto", "numpy", "numba")
 
 
@@ -218,9 +223,10 @@ def indentation_moduli(
     backend : {"auto", "numpy", "numba"}
         ``numpy``: vectorised array arithmetic (no compilation). ``numba``: the same
         quadrature compiled (:mod:`.anisotropic_numba`; about 10x faster per crystal,
-        compiled once per machine and cached by numba, several seconds the first time;
-        needs an even ``n_omega``). ``auto``: numba for batches of at least
-        :data:`NUMBA_MIN_BATCH` anisotropic crystals when numba is installed, else numpy.
+        compiled once per machine and cached by numba, several seconds the first time,
+        about 1.5 s to load in a new process; needs an even ``n_omega``). ``auto``: numba
+        for batches of at least :data:`NUMBA_MIN_BATCH` anisotropic crystals (or
+        :data:`NUMBA_MIN_BATCH_LOADED` once loaded) when numba is installed, else numpy.
 
     Returns
     -------
@@ -261,7 +267,9 @@ def indentation_moduli(
 def _kernel(backend: str, count: int, n_omega: int) -> Any:
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
-    if backend == "numpy" or (backend == "auto" and (count < NUMBA_MIN_BATCH or n_omega % 2)):
+    loaded = "nanoindent_ase.materials.anisotropic_numba" in sys.modules
+    minimum = NUMBA_MIN_BATCH_LOADED if loaded else NUMBA_MIN_BATCH
+    if backend == "numpy" or (backend == "auto" and (count < minimum or n_omega % 2)):
         return _mean_g33
     try:
         from .anisotropic_numba import mean_g33
