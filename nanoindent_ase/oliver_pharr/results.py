@@ -24,6 +24,11 @@ class CycleResult:
     ``flags`` name what to look at (``creep``, ``outlier_hmax``, ``m_at_bound``,
     ``fit_rms_high``, ``partial_fit_range``, ``outside_calibration``,
     ``gamma_extrapolated``, ``ideal_area``); ``error`` is set when the cycle failed.
+
+    The ``*_err`` values are standard errors from the unloading fit's covariance (S moves
+    hc and A with it) and the area function's covariance; the frame compliance's own
+    error and the test-to-test scatter are not in them (see
+    :meth:`OliverPharrResult.summary` for the scatter).
     """
 
     file: str
