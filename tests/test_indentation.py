@@ -116,6 +116,32 @@ def test_lengths_in_metres_are_rejected():
         load_curve("LiF", bluntness_nm=31.7, depth_nm=30e-9)
 
 
+@pytest.mark.parametrize("kw, message", [
+    ({"bluntness_nm": "31.7"}, "bluntness_nm must be a number"),
+    ({"depth_nm": "30"}, "depth_nm must be numbers"),
+    ({"surface_normal": "001"}, "surface_normal must be a non-zero 3-vector"),
+    ({"surface_normal": (0, 0, 0)}, "non-zero 3-vector"),
+    ({"indenter": {"name": "x", "E_GPa": 1.141e12, "poisson": 0.07}}, "looks like Pa"),
+])
+def test_bad_values_are_refused_with_their_name(kw, message):
+    """Issue 17: strings where numbers belong, and moduli in Pa, refused by name."""
+    args = {"bluntness_nm": 31.7, "depth_nm": 30.0, "n_points": 3, **kw}
+    with pytest.raises(ValueError, match=message):
+        load_curve("LiF", **args)
+
+
+def test_sample_moduli_dict_round_trip_and_indenter_dicts():
+    from nanoindent_ase.indentation import SampleModuli
+
+    moduli = sample_moduli("Cu", indenter={"name": "steel", "E_GPa": 200.0, "poisson": 0.3},
+                           surface_normal=(1, 1, 1))
+    assert moduli.indenter == "steel"
+    assert SampleModuli.from_dict(moduli.to_dict()) == moduli
+    # E* = 1/(1/M + (1 - 0.09)/200) with M the Vlassak-Nix modulus of Cu(111)
+    expected = 1.0 / (1.0 / moduli.indentation_modulus_GPa + 0.91 / 200.0)
+    assert moduli.reduced_modulus_GPa == pytest.approx(expected, rel=1e-14)
+
+
 def test_unknown_material_suggests_close_names():
     with pytest.raises(KeyError, match="LiF"):
         load_curve("LiFF", bluntness_nm=31.7, depth_nm=30.0)
