@@ -143,7 +143,8 @@ def test_a_zip_that_is_no_workbook(capsys, tmp_path):
 def test_csv_under_a_file_is_refused(capsys, tmp_path):
     blocker = tmp_path / "blocker"
     blocker.write_text("x")
-    _fails(capsys, [*CURVE, "--csv", blocker / "out.csv"], "--csv", "blocker")
+    _fails(capsys, [*CURVE, "--csv", blocker / "out.csv"], "--csv", blocker / "out.csv",
+           f"{blocker} is a file, not a folder")
     assert blocker.read_text() == "x"
 
 
@@ -205,6 +206,18 @@ def test_a_failed_figure_leaves_nothing_and_keeps_the_old_file(capsys, tmp_path,
     _fails(capsys, [*CURVE, "--plot", target], "Input/output error", target)
     assert target.read_bytes() == b"old figure"
     _no_leftovers(tmp_path)
+
+
+def test_screen_refuses_bad_inputs_and_outputs_before_the_work(capsys, tmp_path):
+    garbage = _garbage(tmp_path / "garbage.db")
+    _fails(capsys, ["screen", "all", "--db", garbage, "--workers", "0"], "garbage.db")
+    _fails(capsys, ["screen", tmp_path / "missing.json", "--db", tmp_path / "s.db"],
+           "missing.json")
+    blocker = tmp_path / "blocker"
+    blocker.write_text("x")
+    _fails(capsys, ["screen", "all", "--db", tmp_path / "s.db", "--csv", blocker / "x.csv"],
+           "--csv", "is a file, not a folder")
+    assert not (tmp_path / "s.db").exists()  # refused before the database was made
 
 
 # -- the boundary itself: every expected kind of error, one line with its context ---------

@@ -99,7 +99,7 @@ def check_output_path(path, option: str, *, folder: bool = False,
     if folder:
         if path.exists() and not path.is_dir():
             raise ValueError(f"{option} {path}: exists and is not a folder")
-        _make_folder(path, option)
+        _make_folder(path, option, path)
         target_dir = path
     else:
         if path.is_dir() or text.endswith(("/", os.sep)):
@@ -113,7 +113,7 @@ def check_output_path(path, option: str, *, folder: bool = False,
             raise ValueError(f"{option} {path}: expected a file ending in "
                              f"{' or '.join(suffixes)}")
         target_dir = path.parent
-        _make_folder(target_dir, option)
+        _make_folder(target_dir, option, path)
         if path.exists() and not os.access(path, os.W_OK):
             raise PermissionError(13, f"{option}: cannot write", str(path))
     if not os.access(target_dir, os.W_OK | os.X_OK):
@@ -121,15 +121,13 @@ def check_output_path(path, option: str, *, folder: bool = False,
     return path
 
 
-def _make_folder(path: Path, option: str) -> None:
+def _make_folder(folder: Path, option: str, path: Path) -> None:
     try:
-        path.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise ValueError(f"{option} {path}: a part of the path is a file, not a "
-                         "folder") from None
-    except NotADirectoryError:
-        raise ValueError(f"{option} {path}: a part of the path is a file, not a "
-                         "folder") from None
+        folder.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        blocker = next((p for p in (folder, *folder.parents) if p.exists() and not p.is_dir()),
+                       folder)
+        raise ValueError(f"{option} {path}: {blocker} is a file, not a folder") from None
     except OSError as error:
-        raise OSError(error.errno, f"{option}: cannot create the folder "
+        raise OSError(error.errno, f"{option}: cannot create the folder {folder} "
                       f"({error.strerror})", str(path)) from None
