@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..materials import Indenter
+from ..materials import Indenter, sample_modulus_from_reduced
 from ..tips import Cone, Paraboloid, Pyramid, Sphere, Tip
 from .area import AreaFunction, ideal_area_function
 from .gamma import GammaModel, check_gamma, hbp_gamma, sharp_tip
@@ -56,11 +56,9 @@ def reduced_modulus(stiffness, area, beta, gamma):
 
 
 def plane_modulus(er_GPa, poisson: float, indenter: Indenter):
-    """Sample E from ``1/Er = (1 - nu^2)/E + (1 - nu_i^2)/E_i`` (inf where Er reaches the tip's)."""
-    er = np.asarray(er_GPa, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        denominator = 1.0 / er - indenter.compliance_term
-        return np.where(denominator > 0, (1.0 - poisson**2) / denominator, np.inf)
+    """Sample E from ``1/Er = (1 - nu^2)/E + (1 - nu_i^2)/E_i`` (inf where Er reaches the
+    tip's): :func:`nanoindent_ase.materials.sample_modulus_from_reduced`."""
+    return sample_modulus_from_reduced(er_GPa, poisson, indenter.compliance_term)
 
 
 @dataclass(frozen=True, eq=False)
