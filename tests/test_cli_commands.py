@@ -97,3 +97,30 @@ def test_emit_and_the_legacy_alias(capsys):
     assert capsys.readouterr().out.strip() == '{"a": 1.5, "b": [1, 2], "c": null, "d": [true]}'
     emit({"x": 1}, False, "text")
     assert capsys.readouterr().out == "text\n"
+
+
+def test_building_the_parser_loads_no_heavy_package():
+    """``nanoindent --help`` stays fast: command modules import the API inside ``func``."""
+    import subprocess
+
+    code = ("import sys\n"
+            "from nanoindent_ase.cli import build_parser\n"
+            "build_parser().format_help()\n"
+            "heavy = [m for m in ('scipy', 'ase', 'pymatgen', 'matplotlib', 'pandas')\n"
+            "         if m in sys.modules]\n"
+            "assert not heavy, heavy\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_console_script():
+    import shutil
+    import subprocess
+
+    script = shutil.which("nanoindent")
+    if script is None:
+        pytest.skip("the nanoindent console script is not installed")
+    done = subprocess.run([script, "modulus", "--material", "Unobtainium"],
+                          capture_output=True, text=True)
+    assert done.returncode == 2
+    assert done.stderr.startswith("nanoindent modulus: error: ")
+    assert len(done.stderr.strip().splitlines()) == 1
