@@ -79,7 +79,7 @@ class Settings:
     def create(
         cls, poisson, *, tip, bluntness_nm, indenter, beta, epsilon, gamma, gamma_model=None
     ) -> Settings:
-        from ..validation import check_poisson
+        from ..validation import check_length_nm, check_poisson
 
         nu = check_poisson(poisson, "poisson")
         tip = sharp_tip(tip, bluntness_nm)
@@ -99,7 +99,7 @@ class Settings:
         return cls(
             nu,
             tip,
-            None if bluntness_nm is None else float(bluntness_nm),
+            check_length_nm(bluntness_nm, "bluntness_nm", allow_none=True),
             as_indenter(indenter),
             beta,
             epsilon,
