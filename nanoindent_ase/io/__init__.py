@@ -12,7 +12,16 @@ from .prepare import (
     estimate_contact_point,
     find_pop_in,
 )
-from .readers import ReadFailure, detect_format, read_curves
+from .readers import (
+    ReaderOptions,
+    ReadFailure,
+    ReadResult,
+    detect_format,
+    read_curves,
+    register_reader,
+    registered_readers,
+    unregister_reader,
+)
 from .segments import SEGMENT_KINDS, Cycle, Segment, detect_segments
 
 __all__ = [
@@ -25,10 +34,15 @@ __all__ = [
     "MeasuredCurve",
     "PopIn",
     "ReadFailure",
+    "ReadResult",
+    "ReaderOptions",
     "correct_thermal_drift",
     "detect_format",
     "elastic_window",
     "estimate_contact_point",
     "find_pop_in",
     "read_curves",
+    "register_reader",
+    "registered_readers",
+    "unregister_reader",
 ]

@@ -229,7 +229,8 @@ class MeasuredCurve:
         )
         metadata = dict(self.metadata)
         if note:
-            metadata["history"] = [*metadata.get("history", []), note]
+            history = metadata.get("history", [])
+            metadata["history"] = [*(history if isinstance(history, list) else []), note]
         return dataclasses.replace(
             self,
             depth_nm=self.depth_nm[start:stop],
@@ -265,7 +266,8 @@ class MeasuredCurve:
         if not np.isfinite(h0_nm):
             raise ValueError(f"h0_nm must be finite, got {h0_nm}")
         metadata = dict(self.metadata)
-        metadata["depth_offset_nm"] = float(metadata.get("depth_offset_nm", 0.0)) + h0_nm
+        offset = metadata.get("depth_offset_nm", 0.0)
+        metadata["depth_offset_nm"] = float(offset) + h0_nm  # type: ignore[arg-type]
         return dataclasses.replace(self, depth_nm=self.depth_nm - h0_nm, metadata=metadata)
 
     def window(

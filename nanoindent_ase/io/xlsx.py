@@ -152,7 +152,7 @@ class XlsxWorkbook:
         return LimitedStream(self._zip, self._info(member), self.path, limit, self.limits)
 
     def _read_member(self, member: str) -> bytes:
-        chunks = []
+        chunks: list[bytes] = []
         with self._open(member, _MAX_SMALL_PART) as stream:
             while True:
                 chunk = stream.read()

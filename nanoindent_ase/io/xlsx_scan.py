@@ -67,13 +67,14 @@ def _column_index(letters: bytes) -> int:
 
 def _typed_cells(text: bytes) -> list[tuple[bytes, bytes, bytes, bytes]]:
     """Cells with a ``t`` attribute, found from the (few) ``' t="'`` in the chunk."""
-    found = []
+    found: list[tuple[bytes, bytes, bytes, bytes]] = []
     position = text.find(b' t="')
     while position >= 0:
         start = text.rfind(b"<c ", 0, position)
         match = _TYPED.match(text, start) if start >= 0 else None
         if match is not None and match.start(3) - 4 == position:
-            found.append(match.groups())
+            key, row, kind, content = match.groups()
+            found.append((key, row, kind, content))
             position = text.find(b' t="', match.end())
         else:
             position = text.find(b' t="', position + 1)

@@ -71,7 +71,7 @@ def _info(results: dict[str, object]) -> InstrumentInfo:
 
 def _table(lines: list[str], start: int, source: str) -> tuple[np.ndarray, int]:
     """Numeric rows from line `start` on, until the first line that is not three numbers."""
-    values = []
+    values: list[list[float | None]] = []
     number = start
     while number < len(lines):
         fields = lines[number].split("\t")

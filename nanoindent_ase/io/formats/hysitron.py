@@ -56,10 +56,12 @@ def _segments_in_header(header: Sequence[tuple[str, str]]) -> list[dict[str, str
 
 def _markers(segments: Sequence[Mapping[str, str]], time_s: np.ndarray) -> dict[str, int]:
     """End-of-loading / end-of-hold rows from the segment begin times and demands."""
-    begins = [leading_number(segment.get("Segment Begin Time", "")) for segment in segments]
-    ends = [leading_number(segment.get("Segment End Demand", "")) for segment in segments]
-    if not segments or None in begins or None in ends:
+    begin_values = [leading_number(s.get("Segment Begin Time", "")) for s in segments]
+    end_values = [leading_number(s.get("Segment End Demand", "")) for s in segments]
+    if not segments or None in begin_values or None in end_values:
         return {}
+    begins = [float(value or 0.0) for value in begin_values]
+    ends = [float(value or 0.0) for value in end_values]
     loading = int(np.argmax(ends))  # first segment that reaches the peak demand
     markers: dict[str, int] = {}
 
@@ -78,14 +80,14 @@ def _markers(segments: Sequence[Mapping[str, str]], time_s: np.ndarray) -> dict[
 
 def _file_segments(segments: Sequence[Mapping[str, str]], time_s: np.ndarray) -> list[Segment]:
     """The load function's segments as row ranges, kinds from the begin/end demands."""
-    parsed = []
+    parsed: list[list[float]] = []
     for segment in segments:
         values = [leading_number(segment.get(key, "")) for key in (
             "Segment Begin Time", "Segment End Time", "Segment Begin Demand",
             "Segment End Demand")]
         if None in values:
             return []
-        parsed.append(values)
+        parsed.append([float(value or 0.0) for value in values])
     if not parsed:
         return []
     peak = max(max(abs(v[2]), abs(v[3])) for v in parsed) or 1.0

@@ -48,7 +48,7 @@ def sniff_micromaterials(path: Path, head: bytes) -> bool:
 
 
 def _parse(text: str, source: str) -> np.ndarray:
-    rows = []
+    rows: list[list[float]] = []
     for number, line in enumerate(text.splitlines(), 1):
         fields = line.split()
         if not fields:
