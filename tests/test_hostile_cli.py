@@ -245,6 +245,22 @@ def test_boundary_messages_name_the_input(tmp_path):
         assert fragment in line, (fragment, line)
 
 
+def test_missing_optional_package_is_one_line_other_imports_are_bugs(capsys, monkeypatch):
+    from nanoindent_ase.commands import solve
+
+    missing = ModuleNotFoundError("No module named 'matplotlib'", name="matplotlib")
+    assert is_expected(missing)
+    assert "pip install matplotlib" in one_line("curve", missing)
+    assert not is_expected(ModuleNotFoundError("No module named 'nanoindent_ase.oops'",
+                                               name="nanoindent_ase.oops"))
+
+    def needs_dask(args):
+        raise ModuleNotFoundError("No module named 'dask'", name="dask")
+
+    monkeypatch.setattr(solve, "run", needs_dask)
+    _fails(capsys, SOLVE, "optional package dask", "nanoindent_ase[dask]")
+
+
 def test_boundary_type_errors():
     import numpy as np
 

@@ -39,6 +39,17 @@ _NAMELESS = (("sqlite3", "Error"), ("concurrent.futures.process", "BrokenProcess
              ("zipfile", "BadZipFile"), ("xml.etree.ElementTree", "ParseError"),
              ("json", "JSONDecodeError"), ("builtins", "UnicodeError"),
              ("builtins", "EOFError"))
+#: Optional packages a command may need -> how to get them. A ModuleNotFoundError for one
+#: of these is the user's missing install, reported in one line; any other missing module
+#: is a bug and keeps its traceback.
+OPTIONAL_PACKAGES = {
+    "matplotlib": "pip install matplotlib (figures: --plot, reproduce)",
+    "dask": "pip install 'nanoindent_ase[dask]' (--scheduler)",
+    "distributed": "pip install 'nanoindent_ase[dask]' (--scheduler)",
+    "xlrd": "pip install 'nanoindent_ase[xls]' (legacy .xls files)",
+    "pyfftw": "pip install pyfftw (the FFTW backend)",
+    "tqdm": "pip install tqdm (progress bars)",
+}
 # Attributes of the parsed arguments that name input files or databases.
 _INPUT_OPTIONS = ("file", "input", "files", "sources", "db", "material", "calibration")
 
@@ -73,8 +84,16 @@ def _raised_in_numerics(error: BaseException) -> bool:
     return "numpy" in parts or "scipy" in parts
 
 
+def _missing_optional(error: BaseException) -> str | None:
+    if isinstance(error, ModuleNotFoundError) and error.name:
+        return OPTIONAL_PACKAGES.get(error.name.split(".")[0])
+    return None
+
+
 def is_expected(error: BaseException) -> bool:
     """Whether ``error`` is a user-caused failure to report in one line."""
+    if _missing_optional(error) is not None:
+        return True
     if isinstance(error, (OSError, ValueError, KeyError, EOFError, MemoryError,
                           KeyboardInterrupt)):
         return True
@@ -96,6 +115,9 @@ def _input_paths(args: Any) -> list[str]:
 def _message(error: BaseException) -> str:
     if isinstance(error, KeyboardInterrupt):
         return "interrupted"
+    hint = _missing_optional(error)
+    if hint is not None:
+        return f"this needs the optional package {error.name}: {hint}"  # type: ignore[attr-defined]
     if isinstance(error, MemoryError):
         return "out of memory; use a smaller grid, fewer points or fewer workers"
     if isinstance(error, OSError) and error.filename is not None:
