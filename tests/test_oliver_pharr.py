@@ -164,6 +164,13 @@ def test_negative_compliance_is_warned_and_not_applied(tmp_path):
     again = Calibration.from_json(path)
     assert again.area_coefficients == calibration.area_coefficients
     assert again.frame_compliance_fit_nm_per_mN == calibration.frame_compliance_fit_nm_per_mN
+    # A calibration file whose area function turns down where it was calibrated is refused.
+    broken = calibration.to_dict()
+    broken["area_coefficients"] = [24.5, -20000.0]
+    broken["area_covariance"] = [[0.0, 0.0], [0.0, 0.0]]
+    broken["area_coefficient_errors"] = [0.0, 0.0]
+    with pytest.raises(ValueError, match="not monotonic"):
+        Calibration.from_dict(broken)
 
 
 def test_result_round_trips_and_writes_csv_and_json(tmp_path):
