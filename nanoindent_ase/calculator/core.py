@@ -47,16 +47,6 @@ class IndentationCalculator(Calculator):
     (eq. 17), the contact stiffness, the modulus bias of eq. 11 and the TD correction
     ``gamma`` of the stiffness.
 
-    Units
-    -----
-    ``calc.results`` and ``get_property`` follow ASE: moduli in eV/Å^3 (``ase.units.GPa``
-    per GPa), depths in Å, loads in eV/Å and stiffness in eV/Å^2 (factors in
-    :mod:`nanoindent_ase.calculator.units`). The getters return the package's units and
-    say so in their names: ``get_reduced_modulus_GPa()``, ``get_stiffness_mN_per_nm()``;
-    ``get_load_curve()`` returns a :class:`LoadCurve` with ``depth_nm`` and ``load_mN``.
-    The unit-less names of earlier versions (``get_reduced_modulus()``, ...) still return
-    GPa with a DeprecationWarning. Parameters are given in nm (their names say so).
-
     Parameters
     ----------
     bluntness_nm : float or None
@@ -89,8 +79,18 @@ class IndentationCalculator(Calculator):
     tol : float
         Relative tolerance of P0.
 
-    Where the elastic constants come from
-    -------------------------------------
+    Notes
+    -----
+    **Units.**
+    ``calc.results`` and ``get_property`` follow ASE: moduli in eV/Å^3 (``ase.units.GPa``
+    per GPa), depths in Å, loads in eV/Å and stiffness in eV/Å^2 (factors in
+    :mod:`nanoindent_ase.calculator.units`). The getters return the package's units and
+    say so in their names: ``get_reduced_modulus_GPa()``, ``get_stiffness_mN_per_nm()``;
+    ``get_load_curve()`` returns a :class:`LoadCurve` with ``depth_nm`` and ``load_mN``.
+    The unit-less names of earlier versions (``get_reduced_modulus()``, ...) still return
+    GPa with a DeprecationWarning. Parameters are given in nm (their names say so).
+
+    **Where the elastic constants come from.**
     ``elastic=`` when given (then the atoms do not matter at all). Otherwise the atoms
     through :func:`resolve_material` on a *copy* (``atoms.calc`` is this calculator, which
     has no stress): with ``elastic_calculator`` attached to the copy, finite-strain
@@ -98,15 +98,13 @@ class IndentationCalculator(Calculator):
     reduced formula looked up in the shipped database, which the constants' ``source``
     records (``get_sample_moduli``/``get_elastic_constants``).
 
-    When results are recomputed
-    ---------------------------
+    **When results are recomputed.**
     ``check_state`` reports changes of cell, numbers, pbc and the elastic data in
     ``atoms.info``; positions (and initial magnetic moments and charges) are ignored
     unless the constants come from ``elastic_calculator``, so rattling the atoms does not
     trigger a new solve. With ``elastic=`` no change of the atoms triggers one.
 
-    Keeping results through ASE's writers
-    -------------------------------------
+    **Keeping results through ASE's writers.**
     ``.traj``, ``.extxyz`` and ase.db keep only ASE's standard properties of a
     calculator. :func:`~nanoindent_ase.calculator.store_results` copies the scalar results
     (names with units: ``indentation_reduced_modulus_GPa``, ``indentation_max_load_mN``, ...)
@@ -114,8 +112,7 @@ class IndentationCalculator(Calculator):
     ``key_value_pairs=calc.key_value_pairs()`` to ``db.write``.
     :func:`~nanoindent_ase.calculator.read_results` reads them back from atoms or a row.
 
-    Serialisation
-    -------------
+    **Serialisation.**
     ``IndentationCalculator(**calc.todict())`` rebuilds every setting (tips and indenters
     by name or full spec, elastic constants by name or Voigt matrix), except
     ``elastic_calculator``: an interatomic potential is not serialisable; ``todict`` writes

@@ -5,7 +5,7 @@ Theory
 For an axisymmetric indenter on an anisotropic half-space, Vlassak & Nix
 [1, 2] showed that the isotropic contact formulas hold with E/(1-nu^2)
 replaced by an indentation modulus M. With the in-plane Fourier transform of
-the surface Green's function written as
+the surface Green's function written as::
 
     u_3(k) = g_33(phi) p(k) / |k|,
 
@@ -13,7 +13,7 @@ phi being the direction of the wave vector k in the surface, M is
 
     M = 2 / <g_33>_phi .
 
-For an isotropic solid, u_3(k) = 2(1-nu^2)/(E|k|) p(k) (the 2-D transform of
+For an isotropic solid, ``u_3(k) = 2(1-nu^2)/(E |k|) p(k)`` (the 2-D transform of
 Boussinesq's (1-nu^2)/(pi E r)), so g_33 = 2(1-nu^2)/E and M = E/(1-nu^2).
 
 g_33 from the Barnett-Lothe integral formalism
@@ -26,7 +26,7 @@ surface displacement under a line force f is
     u(s) = -(1/pi) ln|s| L^{-1} f + odd terms,
 
 where L is the (real, symmetric, positive definite) Barnett-Lothe tensor of
-the plane [3, 4]; since the 1-D transform of -(1/pi) ln|s| is 1/|k|,
+the plane [3, 4]; since the 1-D transform of ``-(1/pi) ln|s|`` is ``1/|k|``,
 
     g_33(phi) = n . L(m(phi), n)^{-1} . n .
 
@@ -133,7 +133,7 @@ def surface_green_g33(
 ) -> np.ndarray:
     """Normal-normal surface Green's function g_33(phi) in 1/GPa.
 
-    Defined by u_3(k) = g_33(phi) p(k)/|k| for a normal pressure p on the
+    Defined by ``u_3(k) = g_33(phi) p(k)/|k|`` for a normal pressure p on the
     surface with unit normal ``normal``; phi is the angle of k measured in the
     surface from a fixed in-plane axis (see ``_surface_basis``). For an
     isotropic solid g_33 = 2(1-nu^2)/E for every phi.
