@@ -1,150 +1,155 @@
-"""``nanoindent fit FILE``: bluntness (and Hertz radius) of every curve in a file."""
+"""``nanoindent fit FILE|DIR|GLOB ...``: bluntness (or, with a sphere, the modulus) of every
+test, as a table; ``--out DIR`` writes ``fits.csv``, ``fits.json`` and a figure per test."""
 
 from __future__ import annotations
 
 import re
-import warnings
-
-import numpy as np
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "fit", help="fit the tip bluntness d (TD and/or no-TD) to measured loading curves")
-    p.add_argument("file", help="instrument file (xlsx, hld, TriboScan txt, csv)")
+        "fit", help="fit the tip bluntness d (TD and no-TD) or, for a sphere, E* to measured "
+                    "loading curves: files, folders or globs")
+    p.add_argument("inputs", nargs="+", metavar="FILE_DIR_OR_GLOB",
+                   help="instrument files (xlsx, xls, hld, TriboScan txt, csv), folders or globs")
     p.add_argument("--material", help="sample material (name or MP JSON), e.g. W")
     p.add_argument("--reduced-modulus", type=float, dest="reduced_modulus",
                    help="reduced modulus E* in GPa (overrides the material's)")
-    p.add_argument("--poisson", type=float, help="sample Poisson ratio (overrides the material's)")
+    p.add_argument("--poisson", type=float,
+                   help="sample Poisson ratio (default the material's, else the file's)")
     p.add_argument("--indenter", default=None, help="indenter preset (default diamond)")
     p.add_argument("--model", choices=("td", "no-td", "both"), default="both")
     p.add_argument("--method", choices=("global", "pointwise"), default="global")
     p.add_argument("--tip", default="berkovich",
-                   help="berkovich (paper's cap, h < d) or berkovich-exact (any depth, slower)")
+                   help="berkovich (paper's cap), berkovich-exact, or sphere:R_nm "
+                        "(with --fit-modulus)")
+    p.add_argument("--fit-modulus", action="store_true", dest="fit_modulus",
+                   help="fit E* (at the sphere's radius, or jointly with d)")
     p.add_argument("--test", action="append", default=None,
                    help="only curves with this name (repeatable), e.g. 'Test 3'")
-    p.add_argument("--max-load", type=float, dest="max_load",
+    p.add_argument("--max-load-mN", "--max-load", type=float, dest="max_load",
                    help="end the elastic window at this load (mN)")
-    p.add_argument("--no-drift", action="store_true", help="skip the thermal-drift correction")
-    p.add_argument("--plot", help="write a figure (png/pdf) of the fits")
+    p.add_argument("--start-depth-nm", type=float, dest="start_depth",
+                   help="start the window this far past the surface (nm)")
+    p.add_argument("--pop-in-threshold", type=float, dest="pop_in_threshold", default=10.0,
+                   help="pop-in step threshold in local noise levels (default 10)")
+    p.add_argument("--pop-in-min-nm", type=float, dest="pop_in_min", default=1.0,
+                   help="smallest pop-in step (nm, default 1)")
+    p.add_argument("--surface-method", default="auto", dest="surface_method",
+                   choices=("auto", "threshold", "gradient", "extrapolate", "marker"))
+    p.add_argument("--surface-depth-nm", type=float, dest="surface_depth",
+                   help="the surface depth (nm, file's zero): overrides the detection")
+    p.add_argument("--surface-index", type=int, dest="surface_index",
+                   help="the surface row: overrides the detection")
+    p.add_argument("--drift", choices=("auto", "on", "off"), default="auto",
+                   help="thermal drift: auto follows the file's flag (default)")
+    p.add_argument("--no-drift", action="store_true", help="same as --drift off")
+    p.add_argument("--out", help="folder for fits.csv, fits.json and figures/")
+    p.add_argument("--no-figures", action="store_true", help="with --out: no figure per test")
+    p.add_argument("--plot", help="write a figure (png/pdf) of the fits (Fig. 5 style)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def _collapse(messages) -> list:
-    """One line per kind of warning (numbers ignored), with how many curves raised it."""
-    groups = {}
+    """One line per kind of message (numbers ignored), with how many tests raised it."""
+    groups: dict = {}
     for m in messages:
         groups.setdefault(re.sub(r"\d+(\.\d+)?(e[-+]?\d+)?", "#", m), []).append(m)
     return [v[0] if len(v) == 1 else f"{v[0]} (and {len(v) - 1} more like it)"
             for v in groups.values()]
 
 
-def _summary(fits_by_model) -> dict:
-    out = {}
-    for model, fits in fits_by_model.items():
-        ok = [f for f in fits if f is not None and f.pop_in_load_mN is not None]
-        use = ok or [f for f in fits if f is not None]
-        if not use:
-            continue
-        d = np.array([f.d_nm for f in use])
-        radius = np.array([f.hertz.radius_nm for f in use])
-        limit = np.array([f.limit_displacement_nm for f in use])
-        out[model] = {
-            "curves": len(use), "d_mean_nm": float(d.mean()),
-            "d_std_nm": float(d.std(ddof=1)) if d.size > 1 else 0.0,
-            "d_median_nm": float(np.median(d)),
-            "limit_displacement_median_nm": float(np.nanmedian(limit))
-            if np.any(np.isfinite(limit)) else None,
-            "hertz_radius_mean_nm": float(radius.mean()),
-            "hertz_radius_median_nm": float(np.median(radius)),
-            "max_h_over_d": float(max(f.max_h_over_d for f in use)),
-            "only_curves_with_pop_in": bool(ok),
-        }
-    return out
+def _fmt(value, spec=".4g", width=10) -> str:
+    return f"{'-':>{width}}" if value is None else f"{value:>{width}{spec}}"
+
+
+def _text(result, args, elapsed) -> str:
+    rows = result.rows
+    lines = [f"{len(rows)} tests from {', '.join(args.inputs)}, {args.tip} tip "
+             f"({elapsed:.2f} s)"]
+    lines.append(f"  {'file':<28}{'test':<12}{'surface':>9}{'h0':>9}{'pop-in mN':>10}"
+                 f"{'d_td':>9}{'+-':>7}{'d_no-td':>9}{'Hertz R':>9}{'E*':>9}  flags / error")
+    for r in rows:
+        name = r.file.rsplit("/", 1)[-1][:27]
+        lines.append(
+            f"  {name:<28}{r.test[:11]:<12}{_fmt(r.surface_nm, '.2f', 9)}"
+            f"{_fmt(r.h0_nm, '.2f', 9)}{_fmt(r.pop_in_load_mN, '.3g', 10)}"
+            f"{_fmt(r.d_td_nm, '.3f', 9)}{_fmt(r.d_td_err_nm, '.2g', 7)}"
+            f"{_fmt(r.d_no_td_nm, '.3f', 9)}{_fmt(r.hertz_radius_nm, '.4g', 9)}"
+            f"{_fmt(r.reduced_modulus_GPa, '.4g', 9)}  {r.flags or ''}"
+            f"{(' ' + r.error) if r.error else ''}")
+    s = result.summary
+    lines.append(f"  {s['reliable']} reliable, {s['flagged']} flagged, {s['failed']} failed")
+    for key, label, unit in (("d_td_nm", "d with TD", "nm"), ("d_no_td_nm", "d without TD", "nm"),
+                             ("hertz_radius_nm", "Hertz R", "nm"),
+                             ("reduced_modulus_GPa", "E*", "GPa")):
+        st = s.get(key)
+        if st:
+            extra = ""
+            if "between_test_std" in st:
+                extra = (f"; per-test error {st['mean_error']:.3g}, between-test "
+                         f"{st['between_test_std']:.3g}")
+            sem = "" if st["sem"] is None else f", sem {st['sem']:.3g}"
+            lines.append(f"  {label}: mean {st['mean']:.4g} {unit}, std {st['std']:.3g}{sem}"
+                         f" over {st['n']}{extra}")
+    lines += [f"  written: {f}" for f in result.files]
+    return "\n".join(lines)
 
 
 def run(args) -> None:
-    from ..fitting import fit_bluntness
-    from ..io import read_curves
+    import time
 
-    if args.material is None and (args.reduced_modulus is None or args.poisson is None):
-        raise ValueError("give --material, or both --reduced-modulus and --poisson")
-    curves = read_curves(args.file)
-    if args.test:
-        wanted = {t.strip().lower() for t in args.test}
-        curves = [c for c in curves if c.name.lower() in wanted]
-        if not curves:
-            raise ValueError(f"no curve named {', '.join(args.test)} in {args.file}")
+    from ..cli.output import check_output_path, emit
+    from ..fitting.batch import check_output_dir, fit_batch
+
+    if args.material is None and args.reduced_modulus is None and not args.fit_modulus:
+        raise ValueError("give --material, --reduced-modulus (with --poisson) or --fit-modulus")
+    if args.material is None and args.poisson is None and not args.fit_modulus \
+            and args.reduced_modulus is not None:
+        raise ValueError("give --poisson with --reduced-modulus (it sets the TD term)")
+    if args.plot:
+        check_output_path(args.plot, "--plot", figure=True)
+    if args.out:
+        check_output_dir(args.out)
     models = ("td", "no-td") if args.model == "both" else (args.model,)
-    fits = {m: [] for m in models}
-    errors = []
-    caught = []
-    for curve in curves:
-        for model in models:
-            with warnings.catch_warnings(record=True) as record:
-                warnings.simplefilter("always")
-                try:
-                    fit = fit_bluntness(
-                        curve, args.material, model=model, method=args.method,
-                        reduced_modulus_GPa=args.reduced_modulus, poisson=args.poisson,
-                        indenter=args.indenter, tip=args.tip, max_load_mN=args.max_load,
-                        drift=not args.no_drift)
-                except ValueError as error:
-                    if len(curves) == 1:
-                        raise
-                    fit = None
-                    errors.append(f"{curve.name} ({model}): {error}")
-            caught += [str(w.message) for w in record]
-            fits[model].append(fit)
-    if all(f is None for fl in fits.values() for f in fl):
-        raise ValueError("no curve could be fitted: " + "; ".join(errors))
-    summary = _summary(fits)
-    out = {
-        "file": args.file, "tip": args.tip, "method": args.method,
-        "curves": [
-            {"name": c.name, **{m: (None if fits[m][i] is None
-                                    else fits[m][i].to_dict(arrays=False))
-                                for m in models}}
-            for i, c in enumerate(curves)
-        ],
-        "summary": summary, "errors": errors,
-        "warnings": _collapse(caught),
-    }
+    drift = "off" if args.no_drift else args.drift
+    options = dict(drift=drift, max_load_mN=args.max_load, start_depth_nm=args.start_depth,
+                   surface_method=args.surface_method, surface_depth_nm=args.surface_depth,
+                   surface_index=args.surface_index, pop_in_noise_factor=args.pop_in_threshold,
+                   pop_in_min_jump_nm=args.pop_in_min)
+    from ..tips import as_tip
+
+    tip = as_tip(args.tip, "--tip")
+    if getattr(tip, "radius_nm", None) is None:
+        options["method"] = args.method
+    else:
+        options.pop("method", None)
+    start = time.perf_counter()
+    result = fit_batch(args.inputs, material=args.material,
+                       reduced_modulus_GPa=args.reduced_modulus, poisson=args.poisson,
+                       tip=tip, models=models, fit_modulus=args.fit_modulus, out=args.out,
+                       figures=not args.no_figures, progress=not args.json, tests=args.test,
+                       keep_fits=bool(args.plot),
+                       **({"indenter": args.indenter} if args.indenter else {}), **options)
+    elapsed = time.perf_counter() - start
+    if args.test and not result.rows:
+        raise ValueError(f"no curve named {', '.join(args.test)} in {', '.join(args.inputs)}")
+    if not result.rows:
+        raise ValueError(f"no test found in {', '.join(args.inputs)}")
+    if not any(r.status != "failed" for r in result.rows):
+        errors = "; ".join(f"{r.test or r.file}: {r.error}" for r in result.rows[:5])
+        raise ValueError(f"no curve could be fitted: {errors}")
+    out = {"inputs": args.inputs, "tip": args.tip, "method": args.method, "models": models,
+           "drift": drift, **result.to_dict(), "seconds": elapsed,
+           "warnings": _collapse(f for r in result.rows if r.error for f in [r.error])}
     if args.plot:
         from ..fitting.plots import plot_fits
 
-        plot_fits({m: [f for f in fl if f is not None] for m, fl in fits.items()}, args.plot)
-        out["plot"] = args.plot
-    lines = [f"{args.file}: {len(curves)} curves, {args.tip} tip, {args.method} fit"]
-    header = "  curve      " + "".join(
-        f"{'d_' + m + ' (nm)':>16}{'limit (nm)':>12}" for m in models) + f"{'Hertz R (nm)':>14}"
-    lines.append(header)
-    for i, c in enumerate(curves):
-        row = f"  {c.name:<10} "
-        radius = None
-        for m in models:
-            f = fits[m][i]
-            if f is None:
-                row += f"{'failed':>16}{'':>12}"
-                continue
-            radius = f.hertz.radius_nm
-            row += f"{f.d_nm:>10.3f} +- {f.d_err_nm:<3.1g}{f.limit_displacement_nm:>12.3g}"
-        row += f"{radius:>14.4g}" if radius is not None else ""
-        if all(fits[m][i] is not None and fits[m][i].pop_in_load_mN is None for m in models):
-            row += "  (no pop-in: not in the summary)"
-        lines.append(row)
-    for m, s in summary.items():
-        lines.append(
-            f"  {m}: d = {s['d_mean_nm']:.3f} +- {s['d_std_nm']:.2g} nm over {s['curves']} "
-            f"curves; limit displacement {s['limit_displacement_median_nm']} nm; Hertz R = "
-            f"{s['hertz_radius_mean_nm']:.4g} nm; h/d up to {s['max_h_over_d']:.3g}")
-    lines += [f"  error: {e}" for e in errors]
-    lines += [f"  warning: {w}" for w in _collapse(caught)]
-    if args.plot:
-        lines.append(f"  figure: {args.plot}")
-    from ..cli import _emit
-
-    _emit(out, args.json, "\n".join(lines))
+        by_model = {m: [f[m] for f in result.fits if f.get(m) is not None
+                        and hasattr(f[m], "pointwise")] for m in models}
+        plot_fits(by_model, args.plot)
+        out["plot"] = str(args.plot)
+    emit(out, args.json, _text(result, args, elapsed))

@@ -21,7 +21,8 @@ import numpy as np
 __all__ = ["BatchResult", "BatchRow", "expand_inputs", "fit_batch", "summarise",
            "check_output_dir"]
 
-_SKIP = re.compile(r"(^readme|\.md$|\.rst$|\.json$|\.csv$|\.png$|\.pdf$|^\.)", re.IGNORECASE)
+_SKIP = re.compile(r"(^readme|\.md$|\.rst$|\.json$|\.png$|\.pdf$|^\.|^fits\.csv$)",
+                   re.IGNORECASE)
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,8 @@ class BatchResult:
     rows: tuple
     summary: dict
     files: tuple = field(default=())
+    #: With ``keep_fits``: per test, a dict model -> fit result (None where it failed).
+    fits: tuple = field(default=(), repr=False)
 
     def to_dict(self) -> dict:
         return {"rows": [r.to_dict() for r in self.rows], "summary": self.summary,
@@ -202,7 +205,7 @@ def _safe(name: str) -> str:
 def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, tip=None,
               models=("td", "no-td"), fit_modulus: bool = False, out=None,
               figures: bool = True, progress: bool = True, tests=None,
-              **options) -> BatchResult:
+              keep_fits: bool = False, **options) -> BatchResult:
     """Fit every test of every file in `inputs` (paths, folders, globs).
 
     With a tip that carries its radius (``"sphere:5323"``) and ``fit_modulus`` the modulus
@@ -227,6 +230,7 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
     wanted = None if not tests else {t.strip().lower() for t in tests}
     jobs = []
     rows = []
+    kept = []
     for path in files:
         try:
             curves = read_curves(path)
@@ -286,6 +290,8 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
             fig.savefig(out_dir / "figures" / name, dpi=90)
             figure = str(Path("figures") / name)
         rows.append(_row(path, curve, fits, "; ".join(errors), figure))
+        if keep_fits:
+            kept.append({m: fits.get(m) for m in models})
     summary = summarise(rows)
     written = []
     if out_dir is not None:
@@ -297,4 +303,4 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
         (out_dir / "fits.json").write_text(json.dumps({"rows": table, "summary": summary},
                                                       indent=1, default=float))
         written = [str(out_dir / "fits.csv"), str(out_dir / "fits.json")]
-    return BatchResult(tuple(rows), summary, tuple(written))
+    return BatchResult(tuple(rows), summary, tuple(written), tuple(kept))

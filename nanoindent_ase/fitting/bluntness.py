@@ -167,10 +167,19 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
     if not fit.success:
         warns.append("least squares did not converge")
     h_rel = depth - fit.contact_nm
-    pw = pointwise_bluntness(h_rel, load, fit.reduced_modulus_GPa, p0,
-                             depths_nm=pointwise_depths_nm, step_nm=step_nm,
-                             plateau_tolerance=plateau_tolerance,
-                             max_h_over_d=p0.h_over_d_range[1], tip=tip_obj)
+    try:
+        pw = pointwise_bluntness(h_rel, load, fit.reduced_modulus_GPa, p0,
+                                 depths_nm=pointwise_depths_nm, step_nm=step_nm,
+                                 plateau_tolerance=plateau_tolerance,
+                                 max_h_over_d=p0.h_over_d_range[1], tip=tip_obj)
+    except ValueError as error:
+        if method == "pointwise":
+            raise
+        notes.append(f"no pointwise fit: {error}")
+        empty = np.empty(0)
+        nan = float("nan")
+        pw = PointwiseBluntness(empty, empty, empty, empty, nan, np.empty(0, bool), nan, nan,
+                                nan, nan, nan)
     if np.any(np.isfinite(pw.mismatch)) and np.nanmax(pw.mismatch) > MATCH_TOLERANCE:
         warns.append("some pointwise d_i match the load only to "
                      f"{100 * np.nanmax(pw.mismatch):.2g} %")

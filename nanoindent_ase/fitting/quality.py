@@ -93,7 +93,8 @@ def check_indentation_curve(depth, load, noise_mN: float, where: str) -> float:
     n, _ = free_exponent(depth, load, float(np.min(depth)))
     if n < 1.15:
         raise ValueError(f"{where}: the load grows as depth^{n:.2f}, not faster than "
-                         "linearly: not an elastic indentation curve (no bluntness to fit)")
+                         "linearly: not an elastic indentation curve (no bluntness to fit; if "
+                         "it turns plastic without a pop-in, end the window with max_load_mN)")
     return n
 
 
