@@ -21,6 +21,8 @@ from .unloading import DEFAULT_FIT_RANGE, check_fit_range, creep_term, epsilon_f
 
 __all__ = ["oliver_pharr"]
 
+#: The area function must be positive and rising from this fraction of hc up to hc.
+AREA_CHECK_FRACTION = 0.5
 #: A creep term above this fraction of the measured 1/S flags the cycle ``creep``.
 CREEP_FLAG_FRACTION = 0.05
 #: A fit whose rms residual exceeds this fraction of Pmax is flagged ``fit_rms_high``.
@@ -80,12 +82,16 @@ def _first_pass(
             f"contact depth hc = {hc:.4g} nm is not positive (hmax {hmax:.4g} nm, "
             f"Pmax/S {fit.Pmax_mN / stiffness:.4g} nm): is the depth zeroed at the surface?"
         )
-    where = area.first_non_monotonic(hc)
+    # The area must rise over the contact depths a cycle spans while it unloads elastically
+    # (hc/2 to hc); below that, instrument fits (Hysitron C0..C5) often turn down: flagged.
+    where = area.first_non_monotonic(hc, AREA_CHECK_FRACTION * hc)
     if where is not None:
         raise ValueError(
             f"area function {format_coefficients(area.coefficients)} is not monotonic "
             f"below hc = {hc:.4g} nm (A not positive and rising at {where:.4g} nm)"
         )
+    if area.first_non_monotonic(hc, 0.1 * hc) is not None:
+        flags.append("area_turns_down_below_hc")
     # S error scaled like S by the frame correction: dS_s/dS = (S_s/S)^2.
     s_err = fit.S_err_mN_per_nm * (stiffness / fit.S_mN_per_nm) ** 2
     return dict(

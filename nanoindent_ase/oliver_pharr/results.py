@@ -23,7 +23,8 @@ class CycleResult:
     gamma = 1, Hay-Bolshakov-Pharr's and the refined model's; ``E_GPa`` uses ``gamma``.
     ``flags`` name what to look at (``creep``, ``outlier_hmax``, ``m_at_bound``,
     ``fit_rms_high``, ``partial_fit_range``, ``outside_calibration``,
-    ``gamma_extrapolated``, ``ideal_area``); ``error`` is set when the cycle failed.
+    ``gamma_extrapolated``, ``ideal_area``, ``area_turns_down_below_hc``); ``error`` is
+    set when the cycle failed.
 
     The ``*_err`` values are standard errors from the unloading fit's covariance (S moves
     hc and A with it) and the area function's covariance; the frame compliance's own
