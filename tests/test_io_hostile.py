@@ -242,3 +242,18 @@ def test_segments_survive_take_and_round_trip():
         Segment("press", 0, 3)
     with pytest.raises(ValueError, match="start < stop"):
         Segment("hold", 5, 5)
+
+
+def test_multi_letter_columns_and_rows_without_numbers(tmp_path):
+    header = '<row r="1"><c r="Z1" t="s"><v>0</v></c><c r="AB1" t="s"><v>1</v></c></row>'
+    rows = "".join(f'<row r="{r}"><c r="Z{r}"><v>{r}</v></c><c r="AB{r}"><v>{3 * r}</v></c>'
+                   f"</row>" for r in range(2, 7))
+    (curve,) = read_curves(_workbook(tmp_path / "wide.xlsx", [("Test 1", header + rows)],
+                                     _STRINGS.encode()))
+    np.testing.assert_array_equal(curve.load_mN, 3 * curve.depth_nm)
+    plain = "".join(f'<row><c r="A{r}"><v>{r}</v></c><c r="B{r}"><v>{r + 1}</v></c></row>'
+                    for r in range(2, 7))
+    header = '<row><c r="A1" t="s"><v>0</v></c><c r="B1" t="s"><v>1</v></c></row>'
+    (curve,) = read_curves(_workbook(tmp_path / "norow.xlsx", [("Test 1", header + plain)],
+                                     _STRINGS.encode()))
+    np.testing.assert_array_equal(curve.load_mN, curve.depth_nm + 1)

@@ -151,6 +151,49 @@ def _aligned(text: bytes, total: int):
     widths = v_ends - v_starts
     if widths.min() < 0 or widths.max() > 40 or np.any(v_starts < starts):
         return None
+    following = buffer[np.minimum(starts + 1, buffer.size - 1)]
+    first = buffer[starts].astype(np.int64)
+    if np.all((following >= 48) & (following <= 57)) and np.all((first >= 65) & (first <= 90)):
+        # Single-letter columns (A..Z, every instrument export): rows from the <row> tags.
+        column = first - 64
+        row_starts = _positions(buffer, opening, b'<row r="') + 8
+        if row_starts.size == 0:
+            return None
+        row_numbers = _parse_integers(buffer, row_starts)
+        if row_numbers is None:
+            return None
+        owner = np.searchsorted(row_starts, starts) - 1
+        if owner.min() < 0:
+            return None
+        row = row_numbers[owner]
+    else:
+        parsed = _references(buffer, starts, total)
+        if parsed is None:
+            return None
+        row, column = parsed
+    width = max(int(widths.max()), 1)
+    value_text = _gather(buffer, v_starts, widths, width).view(f"S{width}").reshape(-1)
+    return row, (column - 1).astype(np.int32), value_text
+
+
+def _parse_integers(buffer: np.ndarray, starts: np.ndarray) -> np.ndarray | None:
+    """Digits from each start up to the closing quote, as integers (None if not digits)."""
+    chars = _gather(buffer, starts, np.full(starts.size, 10), 10)
+    quote = np.argmax(chars == 34, axis=1)
+    if np.any(quote == 0):
+        return None
+    value = np.zeros(starts.size, dtype=np.int64)
+    for k in range(10):
+        code = chars[:, k].astype(np.int64)
+        inside = k < quote
+        if np.any(inside & ((code < 48) | (code > 57))):
+            return None
+        value = np.where(inside, value * 10 + (code - 48), value)
+    return value
+
+
+def _references(buffer: np.ndarray, starts: np.ndarray, total: int):
+    """(row, 1-based column) of every ``r="AB12"`` reference, or None."""
     references = _gather(buffer, starts, np.full(total, 10), 10)
     letters = (references >= 65) & (references <= 90)
     count = np.argmin(letters, axis=1)
@@ -166,9 +209,7 @@ def _aligned(text: bytes, total: int):
         if np.any(in_row & ((code < 48) | (code > 57))):
             return None
         row = np.where(in_row, row * 10 + (code - 48), row)
-    width = max(int(widths.max()), 1)
-    value_text = _gather(buffer, v_starts, widths, width).view(f"S{width}").reshape(-1)
-    return row, (column - 1).astype(np.int32), value_text
+    return row, column
 
 
 def _scan_chunk(text: bytes, rows, columns, values, typed) -> None:
