@@ -74,7 +74,7 @@ def peer_run():
 
 def ours_run(gamma, beta):
     from nanoindent_ase.io import read_curves
-    from nanoindent_ase.oliver_pharr import calibrate, oliver_pharr
+    from nanoindent_ase.oliverpharr import calibrate, oliver_pharr
 
     start = time.process_time()
     fs, nial = read_curves(FS), read_curves(NIAL)

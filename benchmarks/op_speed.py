@@ -33,7 +33,7 @@ def main(argv=None) -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args(argv)
     from nanoindent_ase.io import read_curves
-    from nanoindent_ase.oliver_pharr import GammaModel, calibrate, oliver_pharr
+    from nanoindent_ase.oliverpharr import GammaModel, calibrate, oliver_pharr
 
     warnings.simplefilter("ignore")
     read_s, curves = _cpu(lambda: read_curves(args.file))

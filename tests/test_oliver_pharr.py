@@ -15,7 +15,7 @@ import pytest
 from nanoindent_ase.io import MeasuredCurve
 from nanoindent_ase.io.info import InstrumentInfo
 from nanoindent_ase.materials import Indenter
-from nanoindent_ase.oliver_pharr import (
+from nanoindent_ase.oliverpharr import (
     AreaFunction,
     Calibration,
     OliverPharrResult,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from nanoindent_ase.cli import main
-from nanoindent_ase.oliver_pharr import GammaModel
-from nanoindent_ase.oliver_pharr.plots import gamma_chart
+from nanoindent_ase.oliverpharr import GammaModel
+from nanoindent_ase.oliverpharr.plots import gamma_chart
 from nanoindent_ase.tips import Cone, Paraboloid, hay_gamma
 
 FS = (Path(__file__).resolve().parents[2] / "shared" / "data" / "instruments" / "agilent"

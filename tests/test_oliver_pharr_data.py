@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from nanoindent_ase.io import read_curves
-from nanoindent_ase.oliver_pharr import calibrate, oliver_pharr
+from nanoindent_ase.oliverpharr import calibrate, oliver_pharr
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "instruments" / "agilent"
 FS, NIAL = DATA / "FS_Calibration.xls", DATA / "NiAl_GM3.xls"

@@ -1,7 +1,7 @@
 """``nanoindent calibrate FILE... --modulus-GPa 72 --poisson 0.18 --out calib.json``.
 
 Frame compliance and tip-area function from reference tests of known modulus (see
-:func:`nanoindent_ase.oliver_pharr.calibrate`); with ``--plots`` the 1/S against
+:func:`nanoindent_ase.oliverpharr.calibrate`); with ``--plots`` the 1/S against
 1/sqrt(P) plot and the area function beside the JSON.
 """
 
@@ -46,8 +46,8 @@ def run(args) -> None:
     import os
 
     from ..cli.output import atomic_output, check_output_path, emit
-    from ..oliver_pharr import calibrate
-    from ..oliver_pharr.gamma import check_gamma
+    from ..oliverpharr import calibrate
+    from ..oliverpharr.gamma import check_gamma
 
     for path in args.files:
         if not os.path.isfile(path):
@@ -63,7 +63,7 @@ def run(args) -> None:
         calibration.to_json(tmp)
     written = [str(out)]
     if args.plots:
-        from ..oliver_pharr.plots import area_figure, compliance_figure
+        from ..oliverpharr.plots import area_figure, compliance_figure
         from ..plotting.save import save_figure
 
         for name, figure in (("compliance", compliance_figure), ("area", area_figure)):

@@ -53,7 +53,7 @@ def _floats(text: str, option: str) -> list[float]:
 
 def parse_gamma(text: str):
     """``refined``, ``hbp`` or a number, checked."""
-    from ..oliver_pharr.gamma import check_gamma
+    from ..oliverpharr.gamma import check_gamma
 
     return check_gamma(text)
 
@@ -63,8 +63,8 @@ def run(args) -> None:
     import os
 
     from ..cli.output import atomic_output, check_output_path, emit
-    from ..oliver_pharr import Calibration, oliver_pharr
-    from ..oliver_pharr.unloading import check_fit_range
+    from ..oliverpharr import Calibration, oliver_pharr
+    from ..oliverpharr.unloading import check_fit_range
 
     for path in args.files:
         if not os.path.isfile(path):
@@ -109,7 +109,7 @@ def run(args) -> None:
 
 def _figures(result, out, args, fit_range) -> list[str]:
     from ..io import read_curves
-    from ..oliver_pharr.plots import modulus_hardness_figure, unloading_figure
+    from ..oliverpharr.plots import modulus_hardness_figure, unloading_figure
     from ..plotting.save import save_figure
 
     written = []
