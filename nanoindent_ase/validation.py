@@ -214,8 +214,9 @@ def check_n_points(value: Any, name: str = "n_points", *, minimum: int = 2) -> i
 
 def check_vector3(value: Any, name: str) -> np.ndarray:
     """A finite, non-zero 3-vector (e.g. a surface normal), returned as floats."""
-    if isinstance(value, (str, bytes)):
-        raise ValueError(f"{name} must be a non-zero 3-vector, got {value!r}")
+    if isinstance(value, (str, bytes)) or (
+            isinstance(value, (list, tuple)) and any(isinstance(v, (str, bytes)) for v in value)):
+        raise ValueError(f"{name} must be a non-zero 3-vector of numbers, got {value!r}")
     try:
         vector = np.asarray(value, dtype=float).ravel()
     except (TypeError, ValueError):
