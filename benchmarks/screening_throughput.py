@@ -1,9 +1,14 @@
-"""Screening throughput: the table method (database writes included) and the BEM scaling.
+"""Screening throughput: crystals per second, database writes included.
 
-    PYTHONPATH=. python benchmarks/screening_throughput.py [--n-table 4000] [--n-bem 8]
+    python -m benchmarks.screening_throughput [--n-table 2000] [--repeat 3] [--n-bem 0]
 
-Ratios are against a baseline run in this same process (the table method in the main
-process; the BEM computed serially in the main process), so machine load cancels in part.
+Every variant screens the same random cubic crystals into a fresh ase.db in the main
+process (the vectorised table path). Times are CPU seconds of this process
+(``time.process_time``; the machine is shared), best of ``--repeat`` runs with the
+variants interleaved. The baseline, measured in the same run, is writing the very rows
+the paper's tip produces straight into an ase.db through its API (no computation, no
+guard): the floor that database writes set. Each variant is printed as crystals per
+CPU second and as its ratio to that floor.
 """
 
 from __future__ import annotations
@@ -17,66 +22,104 @@ from pathlib import Path
 import numpy as np
 
 from nanoindent_ase.materials import ElasticConstants
-from nanoindent_ase.screening import screen
+from nanoindent_ase.model.universal import table_for
+from nanoindent_ase.screening import compute_table_batch, make_settings, screen
+from nanoindent_ase.tips import tip_from_name
+
+SETTINGS = dict(bluntness_nm=100.0, depth_nm=(20.0, 50.0, 80.0))
 
 
 def random_cubic(n, seed=0):
+    """``n`` random stable cubic crystals (C11 50-500 GPa)."""
     rng = np.random.default_rng(seed)
     c11 = rng.uniform(50, 500, n)
     return [ElasticConstants.cubic(a, a * r, c, name=f"r{i}") for i, (a, r, c) in
             enumerate(zip(c11, rng.uniform(0.2, 0.7, n), rng.uniform(20, 200, n)))]
 
 
-def run(items, tmp, label, **kwargs):
-    db = Path(tmp) / f"{label}.db"
+def _fresh(tmp, label):
+    db = Path(tmp) / f"{label.replace(' ', '_').replace(':', '')}.db"
     if db.exists():
         db.unlink()
-    cpu = time.process_time()
+    return db
+
+
+def bare_writes(items, tmp):
+    """CPU seconds to write the paper tip's rows for ``items`` with ase.db alone."""
+    import ase.db
+    from ase import Atoms
+
+    settings = make_settings(**SETTINGS, method="table")
+    rows = compute_table_batch([c.voigt_GPa for c in items], [c.name for c in items],
+                               settings)
+    db = ase.db.connect(str(_fresh(tmp, "bare")), use_lock_file=False)
+    empty = Atoms()
+    start = time.process_time()
+    for first in range(0, len(rows), 512):
+        with db:
+            for i, (kv, data) in enumerate(rows[first:first + 512], first):
+                kv = dict(kv, screen_key=f"k{i}", name=items[i].name, status="ok")
+                db.write(empty, key_value_pairs=kv, data=dict(data))
+    return time.process_time() - start
+
+
+def screen_cpu(items, tmp, label, **kwargs):
+    """CPU seconds of one screen() into a fresh database; checks nothing failed."""
+    db = _fresh(tmp, label)
+    start = time.process_time()
     summary = screen(items, db=db, progress=False, **kwargs)
-    cpu = time.process_time() - cpu
-    print(f"  {label:28s} {summary.n_done:6d} items  {summary.seconds:7.2f} s  "
-          f"{summary.throughput:8.1f} items/s  (main-process CPU {cpu:.2f} s)")
-    assert summary.n_failed == 0
-    return summary
+    cpu = time.process_time() - start
+    assert summary.n_failed == 0 and summary.n_done == len(items), summary.failures[:3]
+    return cpu
+
+
+def variants():
+    """(label, screen keyword arguments) of the variants whose table is shipped."""
+    found = [("paper tip (berkovich)", dict(SETTINGS, tip="berkovich")),
+             ("paper tip, surface normal (1,1,1)",
+              dict(SETTINGS, tip="berkovich", surface_normal=(1.0, 1.0, 1.0)))]
+    for name, d in (("berkovich-exact", 100.0), ("sphere", 400.0), ("cone:70.3", None)):
+        tip = tip_from_name(name)
+        if table_for(tip) is None:
+            print(f"  ({name}: no shipped table here, skipped)")
+            continue
+        found.append((f"{name} table", dict(SETTINGS, tip=name, bluntness_nm=d,
+                                            method="table")))
+    return found
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--n-table", type=int, default=4000)
-    parser.add_argument("--n-bem", type=int, default=8)
-    parser.add_argument("--skip-dask", action="store_true")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n-table", type=int, default=2000)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--n-bem", type=int, default=0,
+                        help="also time the BEM (tol 1e-2) serially and on 2 workers")
     args = parser.parse_args()
-    print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()}")
-    settings = dict(bluntness_nm=100.0, depth_nm=(20.0, 50.0, 80.0))
+    print(f"cores: {os.cpu_count()}, load average: "
+          f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    items = random_cubic(args.n_table)
     with tempfile.TemporaryDirectory() as tmp:
-        print("table method (ase.db writes included, one transaction per chunk):")
-        items = random_cubic(args.n_table)
-        base = run(items, tmp, "main process (default)", **settings)
-        two = run(items, tmp, "2 worker processes", workers=2, chunk_size=512, **settings)
-        print(f"  ratio 2 workers / main process: {two.throughput / base.throughput:.2f}")
-        resumed = screen(items, db=Path(tmp) / "main process (default).db", progress=False,
-                         **settings)
-        print(f"  resume of a finished run: {resumed.n_skipped} skipped in "
-              f"{resumed.seconds:.3f} s")
-
-        print(f"BEM (tol 1e-2, 3 curve depths, {args.n_bem} items):")
-        bem = dict(bluntness_nm=100.0, depth_nm=50.0, method="bem", tol=1e-2, n_points=3)
-        items = random_cubic(args.n_bem, seed=1)
-        serial = run(items, tmp, "serial, main process", workers=0, **bem)
-        one = run(items, tmp, "1 worker process", workers=1, **bem)
-        two = run(items, tmp, "2 worker processes", workers=2, **bem)
-        print(f"  ratio 1 worker / serial: {one.throughput / serial.throughput:.2f}; "
-              f"2 workers / 1 worker: {two.throughput / one.throughput:.2f}; "
-              f"2 workers / serial: {two.throughput / serial.throughput:.2f}")
-        if not args.skip_dask:
-            from dask.distributed import Client, LocalCluster
-
-            with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster, Client(cluster) as client:
-                client.submit(sum, [1]).result()  # workers up before timing
-                dask = run(items, tmp, "Dask LocalCluster, 2 workers",
-                           executor=client.get_executor(), **bem)
-            print(f"  ratio Dask 2 workers / serial: {dask.throughput / serial.throughput:.2f}")
+        cases = variants()
+        best = {"bare ase.db writes (baseline)": float("inf")}
+        best.update({label: float("inf") for label, _ in cases})
+        for _ in range(args.repeat):  # interleaved: load changes hit every variant
+            best["bare ase.db writes (baseline)"] = min(
+                best["bare ase.db writes (baseline)"], bare_writes(items, tmp))
+            for label, kwargs in cases:
+                best[label] = min(best[label], screen_cpu(items, tmp, label, **kwargs))
+        floor = best["bare ase.db writes (baseline)"]
+        print(f"{args.n_table} crystals, best of {args.repeat}, CPU time of this process:")
+        for label, cpu in best.items():
+            print(f"  {label:38s} {cpu:6.2f} s  {args.n_table / cpu:7.0f} crystals/s  "
+                  f"{cpu / floor:5.2f}x the baseline")
+        if args.n_bem:
+            bem = dict(bluntness_nm=100.0, depth_nm=50.0, method="bem", tol=1e-2, n_points=3)
+            few = random_cubic(args.n_bem, seed=1)
+            for label, workers in (("BEM serial", 0), ("BEM 2 workers", 2)):
+                start = time.perf_counter()
+                screen(few, db=_fresh(tmp, label), progress=False, workers=workers, **bem)
+                wall = time.perf_counter() - start
+                print(f"  {label:38s} {wall:6.2f} s wall  {args.n_bem / wall:7.1f} crystals/s")
 
 
 if __name__ == "__main__":

@@ -119,3 +119,10 @@ def test_table_batch_matches_the_one_item_path_for_other_tips_and_a_surface_norm
         w, cu = batch[1][0], batch[0][0]
         assert w["M_GPa"] == pytest.approx(w["E_GPa"] / (1 - w["nu"] ** 2), rel=1e-3)
         assert abs(cu["M_GPa"] / (cu["E_GPa"] / (1 - cu["nu"] ** 2)) - 1) > 0.01
+
+
+def test_depths_beyond_a_table_fail_per_item_with_table_and_run_the_bem_with_auto(tmp_path):
+    settings = make_settings(bluntness_nm=200.0, depth_nm=(20.0, 80.0), tip="sphere",
+                             method="table")  # h/R = 0.4: beyond the sphere table's 0.25
+    out = compute_table_batch([get_material("Cu").voigt_GPa], ["Cu"], settings)
+    assert isinstance(out[0], str) and "beyond the sphere table" in out[0]

@@ -104,7 +104,7 @@ def compute_one(voigt, name, settings: ScreenSettings):
             moduli.reduced_modulus_GPa, moduli.poisson, bluntness_nm=settings.bluntness_nm,
             depth_nm=depths, tip=settings.tip, tangential=tangential, method=settings.method,
             tol=settings.tol) for tangential in (True, False))
-    b, P0_half, dev_formula = _eq8(settings, moduli.poisson, depths)
+    b, P0_half, dev_formula = _eq8(settings, moduli.poisson, depths, formula_for(settings.tip))
     return _row(name, moduli.E_GPa, moduli.poisson, moduli.indentation_modulus_GPa,
                 moduli.reduced_modulus_GPa, moduli.zener_ratio, settings, depths=depths,
                 P0_td=td.P0, P0_no=no.P0, load_td=td.load_mN, load_no=no.load_mN,
@@ -113,9 +113,9 @@ def compute_one(voigt, name, settings: ScreenSettings):
                 error_estimate=max(td.error_estimate, no.error_estimate))
 
 
-def _eq8(settings, nu, depths):
-    """b(nu), P0(nu=0.5) and eq. 8 at the depths, from the Table-1 fit of the tip."""
-    formula = formula_for(settings.tip)
+def _eq8(settings, nu, depths, formula):
+    """b(nu), P0(nu=0.5) and eq. 8 at the depths, from ``formula``, the Table-1 fit of
+    the tip (``formula_for(tip)``; NaN where there is none)."""
     if formula is None or not settings.bluntness_nm:
         nan = np.full(len(depths), np.nan)
         return float("nan"), float("nan"), nan
@@ -135,7 +135,10 @@ def _one_by_one(voigts, names, settings):
 
 
 def _covered(table, h_over_d, poisson) -> np.ndarray:
-    """Per crystal: whether the table covers every depth at its Poisson ratio."""
+    """Per crystal: whether the table covers every depth at its Poisson ratio (one
+    vectorised check when all are covered, the usual case; else crystal by crystal)."""
+    if table.covers(h_over_d[None, :], poisson[:, None], True):
+        return np.ones(len(poisson), bool)
     return np.fromiter((table.covers(h_over_d, nu, True) for nu in poisson), bool,
                        count=len(poisson))
 
@@ -170,14 +173,18 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
     stable = (nu > -1) & (nu <= 0.5) & np.isfinite(E) & (E > 0)
     ok = units_ok & stable
     ok[ok] = _covered(table, h, nu[ok])
-    nu_ok = np.where(ok, nu, 0.3)[:, None]
-    P0 = table(h, nu_ok, True)
-    P0_no = table(h, nu_ok, False)
-    load_td, S_td = load_and_stiffness(tip, depth, d, Er[:, None],
-                                       (P0, table.derivative(h, nu_ok, True)))
-    load_no, S_no = load_and_stiffness(tip, depth, d, Er[:, None],
-                                       (P0_no, table.derivative(h, nu_ok, False)))
+    # The table and eq. 17 once for all covered crystals: arrays (n_covered, n_depths).
+    index = np.cumsum(ok) - 1  # row of crystal i among the covered ones
+    nu_ok = nu[ok][:, None]
+    P0 = P0_no = load_td = S_td = load_no = S_no = np.empty((0, h.size))
+    if ok.any():
+        P0, P0_no = table(h, nu_ok, True), table(h, nu_ok, False)
+        load_td, S_td = load_and_stiffness(tip, depth, d, Er[ok][:, None],
+                                           (P0, table.derivative(h, nu_ok, True)))
+        load_no, S_no = load_and_stiffness(tip, depth, d, Er[ok][:, None],
+                                           (P0_no, table.derivative(h, nu_ok, False)))
     error = float(table.error_estimate)
+    formula = formula_for(tip)
     out = []
     for i, name in enumerate(names):
         if not units_ok[i]:
@@ -195,12 +202,13 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
             out.append(f"nu = {nu[i]:.3g} at h/d up to {float(h.max()):.3g} is beyond the "
                        f"{tip.label()} table; use method='bem' or 'auto'")
             continue
-        b, P0_half, dev_formula = _eq8(settings, float(nu[i]), depth)
+        b, P0_half, dev_formula = _eq8(settings, float(nu[i]), depth, formula)
+        j = index[i]
         out.append(_row(
             name, float(E[i]), float(nu[i]), float(M[i]), float(Er[i]),
             None if zeners is None else zeners[i], settings, depths=depth,
-            P0_td=P0[i], P0_no=P0_no[i], load_td=load_td[i], load_no=load_no[i],
-            S_td=S_td[i], S_no=S_no[i], dev_formula_h=dev_formula, b=b, P0_half=P0_half,
+            P0_td=P0[j], P0_no=P0_no[j], load_td=load_td[j], load_no=load_no[j],
+            S_td=S_td[j], S_no=S_no[j], dev_formula_h=dev_formula, b=b, P0_half=P0_half,
             method="table", error_estimate=error))
     return out
 

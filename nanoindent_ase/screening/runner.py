@@ -331,7 +331,7 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
         As for ``load_curve``; ``n_points`` depths up to ``max(depth_nm)`` for the
         curves in ``data``; ``hf_nm`` the final depth of the unloading for the bias.
     chunk_size : int, optional
-        Items per task and per database transaction (default 512 for the table method,
+        Items per task and per database transaction (default 1024 for the table method,
         1 otherwise; at most 4000).
     progress : bool
         A tqdm progress bar.
@@ -361,7 +361,7 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
     table = table_for(settings.tip)
     batch = settings.method == "table" or (
         settings.method == "auto" and table is not None and table.error_estimate <= tol)
-    chunk_size = as_int((512 if batch else 1) if chunk_size is None else chunk_size,
+    chunk_size = as_int((1024 if batch else 1) if chunk_size is None else chunk_size,
                         "chunk_size", minimum=1, maximum=MAX_CHUNK)
     if workers is not None:
         workers = as_int(workers, "workers", minimum=0)
