@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from nanoindent_ase.screening import runner, screen
+from nanoindent_ase.screening import pool, screen
 
 ROOT = Path(__file__).resolve().parents[1]
 D, DEPTH = 100.0, 50.0
@@ -38,7 +38,7 @@ def test_bad_settings_are_refused_before_any_pool_or_database(tmp_path, monkeypa
     def no_pool(workers):
         raise AssertionError("a pool was started before the settings were checked")
 
-    monkeypatch.setattr(runner, "_make_pool", no_pool)
+    monkeypatch.setattr(pool, "make_pool", no_pool)
     kwargs = dict(bluntness_nm=D, depth_nm=DEPTH, db=tmp_path / "s.db", progress=False,
                   method="bem", workers=2)
     kwargs.update(bad)
@@ -128,14 +128,14 @@ def test_worker_pool_initializer_exits_when_the_parent_is_already_gone(monkeypat
             calls.append(args)
             return 0
 
-    monkeypatch.setattr(runner.ctypes, "CDLL", lambda *a, **k: Libc())
-    monkeypatch.setattr(runner.os, "_exit", lambda code: exits.append(code))
-    monkeypatch.setattr(runner.threading, "Thread", lambda **kw: type(
+    monkeypatch.setattr(pool.ctypes, "CDLL", lambda *a, **k: Libc())
+    monkeypatch.setattr(pool.os, "_exit", lambda code: exits.append(code))
+    monkeypatch.setattr(pool.threading, "Thread", lambda **kw: type(
         "T", (), {"start": lambda self: None})())
-    runner._die_with_parent(os.getppid() + 10 ** 7)  # a pid that is not our parent
+    pool._die_with_parent(os.getppid() + 10 ** 7)  # a pid that is not our parent
     assert exits == [1]
     if sys.platform.startswith("linux"):
         assert calls[0][:2] == (1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
     exits.clear()
-    runner._die_with_parent(os.getppid())
+    pool._die_with_parent(os.getppid())
     assert exits == []

@@ -15,6 +15,7 @@ The package, one job per module:
 * :mod:`.store` -- the ase.db file with its uniqueness guard (no key written twice, also
   with two writers at once);
 * :mod:`.runner` -- the run: chunks, worker processes or any executor, resume;
+* :mod:`.pool` -- local worker processes that die with their parent;
 * :mod:`.export` -- records, CSV, pandas.
 
 Units: depth and bluntness in nm, load in mN, moduli in GPa, stiffness in mN/nm.

@@ -4,19 +4,14 @@
   before any worker process starts.
 * Only the main process writes, one transaction per chunk (:class:`ScreenStore`), so an
   interrupted run loses at most the chunk being written and a rerun resumes.
-* Worker processes of the local pool die with their parent (``PR_SET_PDEATHSIG`` on
-  Linux, and a thread that watches the parent's pid everywhere); a worker that dies
-  ends the run with :class:`WorkerDiedError`, which says that a rerun resumes.
+* Worker processes of the local pool (:mod:`.pool`) die with their parent; a worker that
+  dies ends the run with :class:`WorkerDiedError`, which says that a rerun resumes.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
-import ctypes
 import os
-import signal
-import sys
-import threading
 import time
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -27,6 +22,7 @@ import numpy as np
 
 from ..model.universal import table_for
 from ..validation import as_bool, as_int
+from . import pool
 from .compute import run_chunk
 from .inputs import ScreenItem, item_key, iter_items
 from .settings import ScreenSettings, make_settings
@@ -34,10 +30,6 @@ from .store import ScreenStore
 
 __all__ = ["screen", "ScreenSummary", "WorkerDiedError"]
 
-#: Environment variables that pin BLAS/OpenMP pools to one thread in worker processes.
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
-                "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")
-_PR_SET_PDEATHSIG = 1
 #: Most items per chunk: one transaction each, below ase.db's intermediate commit (5000).
 MAX_CHUNK = 4000
 
@@ -89,60 +81,6 @@ class ScreenSummary:
                    tuple(tuple(f) for f in data.get("failures", ())),
                    float(data.get("seconds", 0.0)), float(data.get("throughput", 0.0)),
                    data.get("db"), tuple(tuple(m) for m in data.get("merged", ())))
-
-
-# ---------------------------------------------------------------------- worker processes
-def _die_with_parent(parent_pid: int) -> None:
-    """Make this worker exit when ``parent_pid`` dies (also by SIGKILL)."""
-    if sys.platform.startswith("linux"):
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-        except (OSError, AttributeError):
-            pass  # the watching thread below still works
-    if os.getppid() != parent_pid:  # the parent died before prctl
-        os._exit(1)
-    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True,
-                     name="nanoindent-watch-parent").start()
-
-
-def _watch_parent(parent_pid: int, interval_s: float = 0.5) -> None:
-    while True:
-        time.sleep(interval_s)
-        if os.getppid() != parent_pid:  # re-parented: the parent is gone
-            os._exit(1)
-
-
-def _init_worker(parent_pid: int) -> None:
-    for var in _THREAD_VARS:
-        os.environ[var] = "1"
-    _die_with_parent(parent_pid)
-
-
-def _noop(x):
-    return x
-
-
-def _make_pool(workers: int) -> cf.ProcessPoolExecutor:
-    import multiprocessing
-
-    # 'spawn' children read the one-thread BLAS settings at start-up (a forked child has
-    # the parent's pools already); the variables are set only while the pool starts.
-    saved = {var: os.environ.get(var) for var in _THREAD_VARS}
-    for var in _THREAD_VARS:
-        os.environ[var] = "1"
-    try:
-        pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
-                                      initargs=(os.getpid(),),
-                                      mp_context=multiprocessing.get_context("spawn"))
-        list(pool.map(_noop, range(workers)))  # start every worker now
-    finally:
-        for var, value in saved.items():
-            if value is None:
-                os.environ.pop(var, None)
-            else:
-                os.environ[var] = value
-    return pool
 
 
 # ---------------------------------------------------------------------- one run
@@ -375,7 +313,7 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
         if workers is None:
             workers = 0 if batch else (os.cpu_count() or 1)
         if workers > 0:
-            own_pool = executor = _make_pool(workers)
+            own_pool = executor = pool.make_pool(workers)
     limit = 2 * max(1, workers or 2) if executor is not None else 0
     bar = _progress_bar(progress, _count(items))
     run = _Run(store, settings, batch, executor, chunk_size, limit, resume, bar, on_chunk)
