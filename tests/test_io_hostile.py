@@ -257,3 +257,16 @@ def test_multi_letter_columns_and_rows_without_numbers(tmp_path):
     (curve,) = read_curves(_workbook(tmp_path / "norow.xlsx", [("Test 1", header + plain)],
                                      _STRINGS.encode()))
     np.testing.assert_array_equal(curve.load_mN, curve.depth_nm + 1)
+
+
+def test_a_load_drop_at_a_burst_is_not_an_unloading():
+    # displacement control: the load falls by 10 % at a pop-in while the depth jumps on
+    depth = np.concatenate([np.linspace(0, 40, 200), np.linspace(40.2, 60, 20),
+                            np.linspace(60, 120, 300), np.full(100, 120.0),
+                            np.linspace(120, 90, 200)])
+    load = np.concatenate([np.linspace(0, 1.0, 200), np.linspace(1.0, 0.9, 20),
+                           np.linspace(0.9, 3.0, 300), np.full(100, 3.0),
+                           np.linspace(3.0, 0.0, 200)])
+    curve = MeasuredCurve(depth_nm=depth, load_mN=load)
+    assert [s.kind for s in curve.segments] == ["loading", "hold", "unloading"]
+    assert len(curve.loading_segment()) >= 500

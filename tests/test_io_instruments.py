@@ -112,6 +112,8 @@ def test_hysitron_approach_before_contact(read):
         assert before, name
         load = curve.load_mN[before[0].start: before[-1].stop]
         assert np.median(np.abs(load)) < 0.01 * curve.load_mN.max(), name
+        # one load-hold-unload cycle: the load drop at a pop-in is no unloading
+        assert len(curve.cycles) == 1, (name, curve.segments)
 
 
 def test_triboscan_liftoff_and_reapproach(read):

@@ -164,7 +164,8 @@ def _plateaus(values: np.ndarray, band: float, min_points: int) -> list[tuple[in
     return _runs(covered)
 
 
-def _detect_after_contact(load: np.ndarray, contact: int, sigma: float) -> list[Segment]:
+def _detect_after_contact(load: np.ndarray, depth: np.ndarray, contact: int,
+                          sigma: float) -> list[Segment]:
     """Loading / hold / unloading / reloading / drift segments from the contact on."""
     n = load.size
     factor = max(1, -(-(n - contact) // _MAX_WORK_POINTS))
@@ -189,21 +190,31 @@ def _detect_after_contact(load: np.ndarray, contact: int, sigma: float) -> list[
         begin = turn
     if begin < work.size - 1:
         pieces.append(("down" if work[-1] < work[begin] else "up", begin, work.size - 1))
+    work_depth = _block_means(depth[contact:], factor)
+    depth_noise = 3.0 * _robust_sigma(work_depth)
     labels = np.empty(work.size, dtype=object)
-    seen_loading = False
+    unloaded = False
     for kind, a, b in pieces:
         if kind == "up":
-            labels[a: b + 1] = "reloading" if seen_loading else "loading"
-            seen_loading = True
-        else:
+            labels[a: b + 1] = "reloading" if unloaded else "loading"
+        elif work_depth[b] < work_depth[a] - depth_noise:
             labels[a + 1: b + 1] = "unloading"
+            unloaded = True
+        else:
+            # The load falls while the depth does not: a burst (pop-in) under
+            # displacement control, part of the loading, not an unloading.
+            labels[a + 1: b + 1] = labels[a] or "loading"
     if labels[0] is None:
         labels[0] = "loading"
     # Holds: the load stays within a small band for a while, above the contact level.
     min_points = max(5, int(0.01 * work.size))
     band = max(6.0 * noise, 0.004 * span)
     peak_index = int(np.argmax(work))
+    turn_rows = np.array(turns)
     for a, b in _plateaus(work, band, min_points):
+        at_turn = bool(np.any((turn_rows >= a - min_points) & (turn_rows <= b + min_points)))
+        if b - a < (2 if at_turn else 3) * min_points:
+            continue  # a sharp turn or a short pause in a ramp is not a hold
         level = float(np.median(work[a:b]))
         if level < 0.02 * span + float(work.min()):
             if a > peak_index and b >= work.size - 1:
@@ -253,5 +264,5 @@ def detect_from_data(curve: MeasuredCurve) -> tuple[Segment, ...]:
         segments.append(Segment("liftoff", 0, found.liftoff_stop))
     if found.contact > found.liftoff_stop:
         segments.append(Segment("approach", found.liftoff_stop, found.contact))
-    segments.extend(_detect_after_contact(load, found.contact, found.noise))
+    segments.extend(_detect_after_contact(load, depth, found.contact, found.noise))
     return tuple(segments)

@@ -157,14 +157,15 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def _relabel_reloading(segments: list[Segment]) -> list[Segment]:
-    """The first (re)loading after contact is "loading"; later ones "reloading"."""
+    """A (re)loading after an unloading is "reloading"; before any unloading "loading"."""
     out: list[Segment] = []
-    seen = False
+    unloaded = False
     for segment in segments:
         kind = segment.kind
         if kind in ("loading", "reloading"):
-            kind = "reloading" if seen else "loading"
-            seen = True
+            kind = "reloading" if unloaded else "loading"
+        elif kind == "unloading":
+            unloaded = True
         if kind != segment.kind:
             segment = Segment(kind, segment.start, segment.stop, segment.source, segment.label)
         out.append(segment)
