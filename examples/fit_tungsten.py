@@ -1,11 +1,13 @@
-"""Tip bluntness from the tungsten calibration curves (14 tests), with and without TD.
+"""Tip bluntness from the tungsten calibration curves (14 tests), with and without TD,
+with the thermal drift off (the published analysis) and on.
 
 Run: python examples/fit_tungsten.py [--exact] [--plot fig.png]
 
-Prints, per test, the Hertz-equivalent radius at the publisher's E* = 309.1 GPa (published
-178 nm) and the bluntness d of the paper's tip with and without tangential displacements.
-With --exact the exact Berkovich geometry (cap joined to the faces) is fitted as well: the
-tungsten depths reach h/d ~ 3-4, beyond the paraboloid cap of eq. 5 (valid for h < d).
+Prints, per test, the surface, the first pop-in, the Hertz-equivalent radius at the
+publisher's E* = 309.1 GPa (published 178 nm) and the bluntness d of the paper's tip with
+and without tangential displacements, each with its error (profile likelihood, correlated
+residuals, window systematic) and quality flags; then the batch summary (mean, test-to-test
+std, standard error of the mean) over the reliable tests, for drift off and on.
 """
 
 import argparse
@@ -20,9 +22,15 @@ from nanoindent_ase.io import read_curves
 DATA = Path(__file__).resolve().parents[1] / "data" / "tungsten" / "Tungsten_TipRadius.xlsx"
 
 
+def _summary(values):
+    v = np.asarray(values, dtype=float)
+    std = v.std(ddof=1)
+    return f"{v.mean():.3f} +- {std:.3f} (sem {std / np.sqrt(v.size):.3f}, n = {v.size})"
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--exact", action="store_true", help="also fit the exact tip (slower)")
+    parser.add_argument("--exact", action="store_true", help="also fit the exact tip")
     parser.add_argument("--plot", help="figure of the fits and pointwise d (Fig. 5 style)")
     args = parser.parse_args()
     tips = ["berkovich"] + (["berkovich-exact"] if args.exact else [])
@@ -30,35 +38,42 @@ def main():
     results = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # h/d > 1 for the paraboloid cap: reported below
+        for drift in (False, True):
+            for tip in tips:
+                for model in ("td", "no-td"):
+                    results[drift, tip, model] = [
+                        fit_bluntness(c, reduced_modulus_GPa=309.1, poisson=0.28, model=model,
+                                      tip=tip, drift=drift) for c in curves]
+    first = results[False, "berkovich", "td"]
+    print(f"{'test':<8}{'surface':>8}{'pop-in':>8}{'R (nm)':>8}{'d TD':>14}{'d no-TD':>14}"
+          "  flags")
+    for i, c in enumerate(curves):
+        f, g = first[i], results[False, "berkovich", "no-td"][i]
+        pop = "-" if f.pop_in_load_mN is None else f"{f.pop_in_load_mN:.2f}"
+        print(f"{c.name:<8}{f.preparation.surface.depth_nm:>8.2f}{pop:>8}"
+              f"{f.hertz.radius_nm:>8.1f}{f.d_nm:>8.2f} +-{f.d_err_nm:>4.2f}"
+              f"{g.d_nm:>8.2f} +-{g.d_err_nm:>4.2f}  {', '.join(f.flags)}")
+    for drift in (False, True):
+        keep = [i for i, f in enumerate(results[drift, "berkovich", "td"]) if f.reliable]
+        fits = results[drift, "berkovich", "td"]
+        shift = np.mean([fits[i].preparation.drift.shift_nm for i in keep])
+        print(f"\ndrift {'on' if drift else 'off'} (mean depth shift at the peak "
+              f"{shift:+.2f} nm): Hertz R = "
+              f"{_summary([fits[i].hertz.radius_nm for i in keep])} nm (published 178 nm)")
         for tip in tips:
             for model in ("td", "no-td"):
-                results[tip, model] = [
-                    fit_bluntness(c, reduced_modulus_GPa=309.1, poisson=0.28, model=model,
-                                  tip=tip) for c in curves]
-    print(f"{'test':<8}{'Hertz R (nm)':>13}" + "".join(
-        f"{tip[:14] + ' ' + m:>24}" for tip, m in results))
-    for i, c in enumerate(curves):
-        first = results["berkovich", "td"][i]
-        row = f"{c.name:<8}{first.hertz.radius_nm:>13.1f}"
-        for fits in results.values():
-            f = fits[i]
-            row += f"{f.d_nm:>10.2f} nm, lim {f.limit_displacement_nm:>4.1f}"
-        print(row + ("   no pop-in: excluded" if first.pop_in_load_mN is None else ""))
-    keep = [i for i, f in enumerate(results["berkovich", "td"]) if f.pop_in_load_mN is not None]
-    radius = np.array([results["berkovich", "td"][i].hertz.radius_nm for i in keep])
-    print(f"\nHertz R at E* = 309.1 GPa: mean {radius.mean():.1f} nm, median "
-          f"{np.median(radius):.1f} nm (published 178 nm) over {len(keep)} tests")
-    for (tip, model), fits in results.items():
-        d = np.array([fits[i].d_nm for i in keep])
-        lim = np.array([fits[i].limit_displacement_nm for i in keep])
-        hd = max(fits[i].max_h_over_d for i in keep)
-        print(f"{tip:>16} {model:<6}: d = {d.mean():.2f} +- {d.std(ddof=1):.2f} nm, limit "
-              f"displacement median {np.nanmedian(lim):.1f} nm, h/d up to {hd:.2f}")
+                fits = results[drift, tip, model]
+                ok = [fits[i] for i in keep]
+                err = np.sqrt(np.mean([f.d_err_nm ** 2 for f in ok]))
+                print(f"  {tip:>16} {model:<6}: d = {_summary([f.d_nm for f in ok])} nm, "
+                      f"rms per-test error {err:.2f} nm, h/d up to "
+                      f"{max(f.max_h_over_d for f in ok):.2f}")
     if args.plot:
         from nanoindent_ase.fitting.plots import plot_fits
 
-        plot_fits({m: [results["berkovich", m][i] for i in keep] for m in ("td", "no-td")},
-                  args.plot)
+        keep = [f.reliable for f in first]
+        plot_fits({m: [f for f, k in zip(results[False, "berkovich", m], keep) if k]
+                   for m in ("td", "no-td")}, args.plot)
         print(f"figure: {args.plot}")
 
 

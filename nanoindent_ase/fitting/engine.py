@@ -2,7 +2,9 @@
 
 Parameters ``log d``, ``h0`` and ``log E*`` (each fitted or fixed); 95 % intervals by the
 profile likelihood of :mod:`.uncertainty`; the drift rate's own uncertainty (when drift was
-removed) added by refitting with the rate moved by one standard error; parameters on
+removed) added by refitting with the rate moved by one standard error; a window
+systematic (d refitted on the lower part of the window, its shift beyond the statistics of
+the nested fits) added in quadrature; parameters on
 bounds and near-degenerate pairs flagged.
 """
 
@@ -24,6 +26,8 @@ DEGENERATE_CORRELATION = 0.98
 D_BOUNDS_NM = (1e-2, 1e7)
 E_BOUNDS_GPA = (1e-3, 2000.0)
 Z95 = 1.959963984540054
+#: The window check refits below this fraction of the window's largest load.
+WINDOW_CHECK_FRACTION = 0.6
 
 
 @dataclass(frozen=True)
@@ -45,6 +49,7 @@ class EngineResult:
     warnings: tuple
     error_method: str
     drift_contribution_nm: float | None
+    window_contribution_nm: float | None
     degenerate: bool
     er_sqrt_d: float | None
     er_sqrt_d_rel_err: float | None
@@ -115,7 +120,7 @@ def _solve(depth, load, p0, tip, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
 
 
 def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_d=True,
-            fit_contact=True, fit_modulus=False) -> EngineResult:
+            fit_contact=True, fit_modulus=False, window_check: bool = True) -> EngineResult:
     """Least squares of the model over the window with profile intervals and flags."""
     profile = [n for n, f in (("log_d", fit_d), ("log_E", fit_modulus)) if f]
     fit, names, (d, c, E), scale, unpack = _solve(
@@ -157,6 +162,22 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
             d_err = float(np.hypot(d_err, drift_part))
             d_ci = (max(d_ci[0] - _widen(d_ci[0], d, drift_part), 0.0),
                     d_ci[1] + _widen(d_ci[1], d, drift_part))
+    window_part = None
+    sub = load <= WINDOW_CHECK_FRACTION * float(np.max(load))
+    if window_check and fit_d and np.count_nonzero(sub) >= 4 * MIN_FIT_POINTS:
+        # Model inadequacy shows as a d that moves with the window: refit on the lower
+        # part and count the shift beyond what the statistics of the nested fits explain
+        # (var(difference) = var(sub) - var(full) for nested least squares).
+        shorter, *_ = _solve(depth[sub], load[sub], p0, tip, d0=d, E0=E, h0=c, fit_d=fit_d,
+                             fit_contact=fit_contact, fit_modulus=fit_modulus, profile=())
+        k = names.index("log_d")
+        shift = float(np.exp(shorter.x[k])) - d
+        expected = d * d * max(float(shorter.covariance[k, k] - fit.covariance[k, k]), 0.0)
+        window_part = float(np.sqrt(max(shift * shift - expected, 0.0)))
+        if d_err is not None and window_part > 0:
+            d_err = float(np.hypot(d_err, window_part))
+            d_ci = (max(d_ci[0] - _widen(d_ci[0], d, window_part), 0.0),
+                    d_ci[1] + _widen(d_ci[1], d, window_part))
     correlation = {}
     for i in range(len(names)):
         for j in range(i + 1, len(names)):
@@ -179,9 +200,12 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
     inflation = {labels[n]: float(t) for n, t in zip(names, fit.inflation)}
     residuals = load - model_load_and_stiffness(depth - c, d, E, p0, tip)[0]
     method = METHOD + (f"; drift-rate error added ({drift_part:.2g} nm)" if drift_part else "")
+    if window_part:
+        method += (f"; window systematic added ({window_part:.2g} nm: d refitted below "
+                   f"{WINDOW_CHECK_FRACTION:g} of the window's load)")
     return EngineResult(float(d), d_err, d_ci, float(c), c_err, float(E), E_err, E_ci,
                         residuals, correlation, inflation, tuple(flags), tuple(warns), method,
-                        drift_part, degenerate, er_sqrt_d, rel, fit.success)
+                        drift_part, window_part, degenerate, er_sqrt_d, rel, fit.success)
 
 
 def _widen(end: float, center: float, drift_part: float) -> float:
