@@ -22,6 +22,7 @@ import os
 import threading
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import scipy.fft
@@ -29,7 +30,7 @@ import scipy.fft
 from .kernels import cell_kernels
 
 __all__ = ["Grid", "FFTOperator", "DenseOperator", "make_operator", "transfer",
-           "DENSE_MAX_CELLS"]
+           "DENSE_MAX_CELLS", "padded_spectra", "periodic_inverse_spectrum"]
 
 #: Largest grid side for which a dense matrix is assembled on request (4096 unknowns).
 DENSE_MAX_CELLS = 64
@@ -166,10 +167,10 @@ def _thread_transforms(count: int, size: int) -> _Transforms:
     return transforms
 
 
-@lru_cache(maxsize=16)
-def _kernel_spectra(n: int) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
-    """Real FFTs of the unit-cell tables, zero padded for linear (non-periodic) convolution."""
-    tables = cell_kernels(n)
+def padded_spectra(tables) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
+    """Real FFTs of unit-cell tables (a :class:`~.kernels.CellKernels`), zero padded for
+    linear (non-periodic) convolution: ``(shape, normal, tangential_x, tangential_y)``."""
+    n = tables.n
     size = scipy.fft.next_fast_len(2 * n - 1, real=True)
     shape = (size, size)
     spectra = tuple(
@@ -181,9 +182,8 @@ def _kernel_spectra(n: int) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np
     return (shape, *spectra)
 
 
-@lru_cache(maxsize=16)
-def _periodic_inverse_spectrum(n: int) -> np.ndarray:
-    """Reciprocal spectrum of the normal table wrapped onto a periodic ``2n`` grid.
+def periodic_inverse_spectrum(normal: np.ndarray, n: int) -> np.ndarray:
+    """Reciprocal spectrum of a normal table wrapped onto a periodic ``2n`` grid.
 
     The wrapped single-layer table has a positive real spectrum, so its reciprocal is a
     symmetric positive definite approximate inverse of ``K``: the preconditioner of the
@@ -192,11 +192,28 @@ def _periodic_inverse_spectrum(n: int) -> np.ndarray:
     size = 2 * n
     wrapped = np.zeros((size, size))
     idx = np.arange(-(n - 1), n) % size
-    wrapped[np.ix_(idx, idx)] = cell_kernels(n).normal
+    wrapped[np.ix_(idx, idx)] = normal
     spectrum = scipy.fft.rfft2(wrapped, workers=_workers(size)).real
     inverse = 1.0 / spectrum
     inverse.setflags(write=False)
     return inverse
+
+
+@lru_cache(maxsize=16)
+def _kernel_spectra(n: int) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
+    """Spectra of the isotropic unit-cell tables (cached: pure in ``n``)."""
+    return padded_spectra(cell_kernels(n))
+
+
+@lru_cache(maxsize=16)
+def _periodic_inverse_spectrum(n: int) -> np.ndarray:
+    """The preconditioner of the isotropic normal table (cached: pure in ``n``)."""
+    return periodic_inverse_spectrum(cell_kernels(n).normal, n)
+
+
+def _tables(kernels, n: int):
+    """Unit-cell tables: the isotropic ones, or those of an anisotropic kernel source."""
+    return cell_kernels(n) if kernels is None else kernels.tables(n)
 
 
 def _check_coupling(grid: Grid, coupling):
@@ -225,6 +242,11 @@ class FFTOperator:
     coupling : (tx, ty) arrays of the grid's shape, or None
         TD coupling vector ``t(M)`` at each collocation point; None (or all zeros) gives
         the symmetric normal-only operator of the model without TD.
+    kernels : AnisotropicKernels or None
+        Source of the cell tables: None for the isotropic half-space (Boussinesq tables of
+        :func:`~.kernels.cell_kernels`, cached per grid size in this module), or an object
+        with ``tables(n)``, ``spectra(n)`` and ``periodic_inverse(n)`` such as
+        :class:`~.anisotropic.AnisotropicKernels` (which caches them itself).
 
     Notes
     -----
@@ -235,15 +257,18 @@ class FFTOperator:
 
     grid: Grid
     coupling: tuple[np.ndarray, np.ndarray] | None = None
+    kernels: Any = None
     _spectra: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "coupling", _check_coupling(self.grid, self.coupling))
-        object.__setattr__(self, "_spectra", _kernel_spectra(self.grid.cells))
+        n = self.grid.cells
+        spectra = _kernel_spectra(n) if self.kernels is None else self.kernels.spectra(n)
+        object.__setattr__(self, "_spectra", spectra)
 
     def __reduce__(self):
         # The kernel spectra are a cache of the grid size: rebuilt, not pickled.
-        return (FFTOperator, (self.grid, self.coupling))
+        return (FFTOperator, (self.grid, self.coupling, self.kernels))
 
     @property
     def symmetric(self) -> bool:
@@ -295,7 +320,7 @@ class FFTOperator:
         enter or leave the contact.
         """
         n = self.grid.cells
-        tables = cell_kernels(n)
+        tables = _tables(self.kernels, n)
         kernels = (tables.normal,) if self.coupling is None else (
             tables.normal, tables.tangential_x, tables.tangential_y)
         sums = [np.zeros((n, n)) for _ in kernels]
@@ -313,7 +338,9 @@ class FFTOperator:
 
     def approximate_inverse(self, r: np.ndarray) -> np.ndarray:
         """Apply the periodic approximate inverse of the normal part (a preconditioner)."""
-        inverse = _periodic_inverse_spectrum(self.grid.cells)
+        n = self.grid.cells
+        inverse = (_periodic_inverse_spectrum(n) if self.kernels is None
+                   else self.kernels.periodic_inverse(n))
         # Double precision: numpy's single-precision forward FFT along a strided axis is
         # 5x slower than its double one (numpy 2.4), which outweighs the halved data.
         transforms = self._transforms(periodic=True)
@@ -327,6 +354,7 @@ class DenseOperator:
 
     grid: Grid
     coupling: tuple[np.ndarray, np.ndarray] | None = None
+    kernels: Any = None
     matrix: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -337,7 +365,7 @@ class DenseOperator:
                 f"use the FFT operator above {DENSE_MAX_CELLS} cells per side"
             )
         object.__setattr__(self, "coupling", _check_coupling(self.grid, self.coupling))
-        tables = cell_kernels(n)
+        tables = _tables(self.kernels, n)
         idx = np.arange(n)
         # Offset (collocation minus source) + n - 1 indexes the tables.
         di = idx[:, None] - idx[None, :] + n - 1
@@ -366,10 +394,11 @@ class DenseOperator:
         return (self.matrix[:, np.asarray(index)] @ np.asarray(values, dtype=float)).reshape(n, n)
 
 
-def make_operator(grid: Grid, coupling=None, kind: str = "fft"):
-    """Build the operator of the requested ``kind`` (``"fft"`` or ``"dense"``)."""
+def make_operator(grid: Grid, coupling=None, kind: str = "fft", kernels=None):
+    """Build the operator of the requested ``kind`` (``"fft"`` or ``"dense"``) with the
+    isotropic tables (``kernels=None``) or an anisotropic kernel source."""
     if kind == "fft":
-        return FFTOperator(grid, coupling)
+        return FFTOperator(grid, coupling, kernels)
     if kind == "dense":
-        return DenseOperator(grid, coupling)
+        return DenseOperator(grid, coupling, kernels)
     raise ValueError(f"unknown operator kind {kind!r}; choose 'fft' or 'dense'")
