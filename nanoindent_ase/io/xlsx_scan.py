@@ -230,7 +230,7 @@ def _scan_chunk(text: bytes, rows, columns, values, typed) -> None:
             reference = f"{column_index(int(column_numbers[keep][bad]))}" \
                 f"{int(row_numbers[keep][bad])}"
             raise ValueError(reference, value_text[bad].decode("utf-8", "replace")) from None
-        rows.append(row_numbers[keep])
+        rows.append(row_numbers[keep].astype(np.int32))
         columns.append(column_numbers[keep])
         values.append(numbers)
     else:
@@ -241,7 +241,7 @@ def _scan_chunk(text: bytes, rows, columns, values, typed) -> None:
         if numeric:
             letters, row_text, value_text = zip(*numeric)
             columns.append(_columns_of(letters))
-            rows.append(np.array(row_text).astype(np.int64))
+            rows.append(np.array(row_text).astype(np.int32))
             values.append(_as_floats(list(zip(letters, row_text)), value_text))
     for key, row, kind, content in typed_cells:
         kind_text = kind.decode("ascii")
@@ -295,5 +295,5 @@ def scan_sheet(stream) -> SheetCells:
     if rows:
         return SheetCells(np.concatenate(rows), np.concatenate(columns),
                           np.concatenate(values), typed)
-    empty = np.zeros(0, dtype=np.int64)
+    empty = np.zeros(0, dtype=np.int32)
     return SheetCells(empty, empty.astype(np.int32), np.zeros(0), typed)

@@ -35,12 +35,12 @@ def sheet_curve_from_cells(
 ) -> MeasuredCurve:
     """One sheet: names in the first row, units in the second if it holds only text."""
     text_rows = np.array([row for row, *_ in cells.typed], dtype=np.int64)
-    all_rows = np.concatenate([cells.rows, text_rows])
-    if all_rows.size == 0:
+    if cells.rows.size + text_rows.size == 0:
         raise CurveReadError(f"{source}: the sheet is empty; expected a header row and data")
-    header_row = int(all_rows.min())
-    later = all_rows[all_rows > header_row]
-    second_row = int(later.min()) if later.size else None
+    header_row = int(min(cells.rows.min(initial=2**31 - 1), text_rows.min(initial=2**31 - 1)))
+    later = [int(part[part > header_row].min()) for part in (cells.rows, text_rows)
+             if np.any(part > header_row)]
+    second_row = min(later) if later else None
     width = int(max(cells.columns.max(initial=-1),
                     max((column for _, column, *_ in cells.typed), default=-1))) + 1
     names: list[object] = [None] * width
@@ -64,7 +64,7 @@ def sheet_curve_from_cells(
         names, units, source=source, units_override=options.units,
         locate_column=lambda column: f"sheet {sheet!r} column {column_index_to_letters(column)}",
     )
-    last_row = int(all_rows.max())
+    last_row = int(max(cells.rows.max(initial=0), text_rows.max(initial=0)))
     size = max(last_row - first_data + 1, 0)
     row_ids = np.arange(first_data, first_data + size)
     wanted = set(columns.index.values())
