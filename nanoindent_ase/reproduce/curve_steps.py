@@ -49,24 +49,35 @@ def step_fig4_6(ctx: RunContext) -> None:
     ctx.save(plot_paper_curves(curves), "fig4_6.png", dpi=110, bbox_inches=None)
 
 
-def _paper_b(nu: float) -> float:
-    nus = np.array(sorted(PAPER_TABLE1) + [0.5])
-    bs = np.array([PAPER_TABLE1[n][0] for n in sorted(PAPER_TABLE1)] + [0.0])
+def _interpolated_b(nu: float, b_by_poisson: dict) -> float:
+    """b(nu) linear between Table 1's Poisson ratios, with b(0.5) = 0 (no TD effect)."""
+    nus = np.array(sorted(b_by_poisson) + [0.5])
+    bs = np.array([b_by_poisson[n] for n in sorted(b_by_poisson)] + [0.0])
     return float(np.interp(nu, nus, bs))
 
 
 def step_bias(ctx: RunContext) -> None:
+    paper_b = {nu: row[0] for nu, row in PAPER_TABLE1.items()}
+    bem_b = {r.poisson: r.b for r in ctx.results.get("table1", [])}
     rows = []
     for sample, name in PAPER_SAMPLES.items():
         nu = get_material(name).poisson_vrh
-        bias = modulus_bias(nu, 1.0)
-        rows.append({"sample": sample, "poisson": nu, **bias.to_dict()})
-        ctx.compare(f"modulus bias E_TD/E_noTD (eq. 12), {sample}", bias.ratio_eq12,
-                    1 - _paper_b(nu), 0.005, "eq. 12 with our b(nu) against the paper's b(nu)",
-                    "eq. 12 with b(nu) of the shipped table's fit")
+        bias = modulus_bias(nu, 1.0, method=_method(ctx))
+        row = {"sample": sample, "poisson": nu, **bias.to_dict()}
+        if ctx.from_scratch and bem_b:
+            eq12 = 1.0 - _interpolated_b(nu, bem_b)
+            eq12_source = "eq. 12 with b(nu) of this run's BEM Table 1 (linear in nu)"
+            row["ratio_eq12_from_scratch"] = eq12
+        else:
+            eq12 = bias.ratio_eq12
+            eq12_source = "eq. 12 with b(nu) of the shipped table's fit"
+        rows.append(row)
+        ctx.compare(f"modulus bias E_TD/E_noTD (eq. 12), {sample}", eq12,
+                    1 - _interpolated_b(nu, paper_b), 0.005,
+                    "eq. 12 with our b(nu) against the paper's b(nu)", eq12_source)
         ctx.compare(f"modulus bias from BEM stiffness, {sample} (h_max = d)", bias.ratio_bem,
-                    bias.ratio_eq12, 0.02, "direct stiffness ratio vs eq. 12's expansion",
-                    "stiffness of the converged curves")
+                    eq12, 0.02, "direct stiffness ratio vs eq. 12's expansion",
+                    f"stiffness of the converged curves (P0 by {bias.method})")
     ctx.write_json("modulus_bias.json", rows)
 
 

@@ -87,7 +87,11 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
             bar.update()
     if bar is not None:
         bar.close()
-    if not from_scratch:
+    if from_scratch:
+        ctx.notes.append("--from-scratch: every BEM number above was recomputed by BEM; the "
+                         "bluntness fits (Table 2, tungsten) evaluate P0 with the fitting's "
+                         "own P0 model, as fits always do.")
+    else:
         ctx.notes.append("Numbers whose source is a shipped converged table were taken from "
                          "it because its stored error is below the comparison's tolerance; "
                          "`nanoindent reproduce --from-scratch` recomputes them by BEM.")
