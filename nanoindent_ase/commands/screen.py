@@ -99,7 +99,7 @@ def register(subparsers) -> None:
     p.add_argument("--method", default="auto", choices=_METHODS)
     p.add_argument("--tol", type=options.tol("--tol"), default=1e-4)
     p.add_argument("--lock-timeout-s", type=options.number("--lock-timeout-s", minimum=0.0),
-                   default=10.0, help="how long to wait for another writer of --db (s)")
+                   default=15.0, help="how long to wait for another writer of --db (s)")
     p.add_argument("--no-resume", action="store_true", help="recompute items already done")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=run)

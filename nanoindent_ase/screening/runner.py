@@ -2,8 +2,9 @@
 
 * All settings are validated and the database opened (its lock and folder checked)
   before any worker process starts.
-* Only the main process writes, one transaction per chunk (:class:`ScreenStore`), so an
-  interrupted run loses at most the chunk being written and a rerun resumes.
+* Only the main process writes, in transactions of at most 256 rows
+  (:class:`ScreenStore`), so an interrupted run loses at most the rows being written and
+  a rerun resumes.
 * Worker processes of the local pool (:mod:`.pool`) die with their parent; a worker that
   dies ends the run with :class:`WorkerDiedError`, which says that a rerun resumes.
 """
@@ -30,7 +31,7 @@ from .store import ScreenStore
 
 __all__ = ["screen", "ScreenSummary", "WorkerDiedError"]
 
-#: Most items per chunk: one transaction each, below ase.db's intermediate commit (5000).
+#: Most items per chunk (one task; its rows are written 256 a transaction).
 MAX_CHUNK = 4000
 
 
@@ -269,8 +270,8 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
         As for ``load_curve``; ``n_points`` depths up to ``max(depth_nm)`` for the
         curves in ``data``; ``hf_nm`` the final depth of the unloading for the bias.
     chunk_size : int, optional
-        Items per task and per database transaction (default 1024 for the table method,
-        1 otherwise; at most 4000).
+        Items per task (default 1024 for the table method, 1 otherwise; at most 4000);
+        each chunk is written in transactions of at most 256 rows.
     progress : bool
         A tqdm progress bar.
     on_chunk : callable, optional

@@ -6,13 +6,14 @@ transaction). The uniqueness guard is a small table of our own in the same SQLit
 
     nanoindent_screen_keys(key TEXT PRIMARY KEY, row_id INTEGER NOT NULL, status TEXT NOT NULL)
 
-mapping each ``screen_key`` to its row. Every write is one transaction that starts with
-``BEGIN IMMEDIATE`` (so two writers, in two processes or on two machines sharing the
-file, are serialised), looks the chunk's keys up in the guard *inside* that transaction,
+mapping each ``screen_key`` to its row. Every write of up to :data:`WRITE_BATCH` rows is
+one transaction that starts with ``BEGIN IMMEDIATE`` (so two writers, in two processes
+or on two machines sharing the file, are serialised), looks its keys up in the guard
+*inside* that transaction,
 writes only keys that are new (or whose row failed, or every key when results are to be
 replaced: upsert semantics, in place by row id), and records them in the guard before the
 commit. Rows and guard entries are committed together or not at all, so a killed process
-leaves neither half a chunk nor a row without its guard entry.
+leaves neither half a transaction nor a row without its guard entry.
 
 ase.db ignores tables it does not know, so the file stays a normal ase.db (``ase db
 screen.db`` works). A database written before the guard existed gets its guard built from
@@ -33,7 +34,7 @@ from typing import Any, Iterable, Sequence
 
 from ..validation import as_float
 
-__all__ = ["ScreenStore", "DatabaseLockedError", "GUARD_TABLE"]
+__all__ = ["ScreenStore", "DatabaseLockedError", "GUARD_TABLE", "WRITE_BATCH"]
 
 #: Name of the uniqueness-guard table in the database file.
 GUARD_TABLE = "nanoindent_screen_keys"
@@ -42,6 +43,9 @@ _SCHEMA = (f"CREATE TABLE IF NOT EXISTS {GUARD_TABLE} (key TEXT PRIMARY KEY, "
 _UPSERT = (f"INSERT INTO {GUARD_TABLE} (key, row_id, status) VALUES (?, ?, ?) "
            "ON CONFLICT(key) DO UPDATE SET row_id = excluded.row_id, status = excluded.status")
 _MAX_VARIABLES = 500  # keys per IN (...) query, well below SQLite's variable limit
+#: Rows per write transaction: about 0.1 s on a quiet core, so that a second writer's
+#: wait for the lock stays far below the timeout even on a loaded machine.
+WRITE_BATCH = 256
 
 
 class DatabaseLockedError(OSError):
@@ -67,7 +71,7 @@ class ScreenStore:
         :class:`DatabaseLockedError`.
     """
 
-    def __init__(self, db: Any = "screen.db", *, lock_timeout_s: float = 10.0):
+    def __init__(self, db: Any = "screen.db", *, lock_timeout_s: float = 15.0):
         self.lock_timeout_s = as_float(lock_timeout_s, "lock_timeout_s")
         if self.lock_timeout_s < 0:
             raise ValueError(f"lock_timeout_s must be >= 0, got {lock_timeout_s!r}")
@@ -232,12 +236,19 @@ class ScreenStore:
 
     # ------------------------------------------------------------------ writes
     def write(self, rows: Sequence[tuple], *, replace_ok: bool = False) -> list[bool]:
-        """Write ``(key, atoms, kv, data, status)`` rows in one transaction.
+        """Write ``(key, atoms, kv, data, status)`` rows, :data:`WRITE_BATCH` a transaction.
 
         A key that has an ``ok`` row is left alone (unless ``replace_ok``); a key with a
         ``failed`` row is overwritten in place; a new key gets a new row. Returns, per
-        row, whether it was written.
+        row, whether it was written. Short transactions keep another writer's wait for
+        the lock short (well inside ``lock_timeout_s``).
         """
+        written: list[bool] = []
+        for start in range(0, len(rows), WRITE_BATCH):
+            written += self._write(rows[start:start + WRITE_BATCH], replace_ok)
+        return written
+
+    def _write(self, rows: Sequence[tuple], replace_ok: bool) -> list[bool]:
         from ase import Atoms
 
         empty = Atoms()
