@@ -79,7 +79,7 @@ class Settings:
     def create(
         cls, poisson, *, tip, bluntness_nm, indenter, beta, epsilon, gamma, gamma_model=None
     ) -> Settings:
-        from ..validation import check_length_nm, check_poisson
+        from ..validation import as_float, check_length_nm, check_poisson
 
         nu = check_poisson(poisson, "poisson")
         tip = sharp_tip(tip, bluntness_nm)
@@ -88,12 +88,15 @@ class Settings:
                 raise ValueError(f"epsilon must be a number or 'auto' (from m), got {epsilon!r}")
             epsilon = "auto"
         else:
-            epsilon = float(epsilon)
+            epsilon = as_float(epsilon, "epsilon")
             if not 0.5 <= epsilon <= 1.0:
                 raise ValueError(
                     f"epsilon must be between 0.5 and 1 (0.75 for a paraboloid), got {epsilon}"
                 )
-        beta = default_beta(tip) if beta is None else float(beta)
+        beta = default_beta(tip) if beta is None else as_float(beta, "beta")
+        if gamma_model is not None and not isinstance(gamma_model, GammaModel):
+            raise ValueError(f"gamma_model must be a GammaModel (GammaModel.create(...)), got "
+                             f"{type(gamma_model).__name__} {gamma_model!r}")
         if not 0.8 <= beta <= 1.3:
             raise ValueError(f"beta must be between 0.8 and 1.3, got {beta}")
         return cls(
@@ -199,10 +202,9 @@ def choose_compliance(frame_compliance, calibration, curve) -> tuple[float, str]
     """Frame compliance (nm/mN) by priority: argument > calibration > the file's (when its
     depths are not already corrected) > 0; with its source."""
     if frame_compliance is not None:
-        value = float(frame_compliance)
-        if not np.isfinite(value):
-            raise ValueError(f"frame_compliance_nm_per_mN must be finite, got {frame_compliance!r}")
-        return value, "user"
+        from ..validation import as_float
+
+        return as_float(frame_compliance, "frame_compliance_nm_per_mN"), "user"
     if calibration is not None:
         return float(calibration.frame_compliance_nm_per_mN), "calibration"
     info = getattr(curve, "info", None)

@@ -73,7 +73,9 @@ def expand_sources(source) -> list[SourceItem]:
         try:
             curves, failures = read_curves(path, errors="collect")
         except (OSError, ValueError) as error:
-            items.append(SourceItem(label, "", None, f"{path}: {error}"))
+            message = str(error)
+            items.append(SourceItem(label, "", None,
+                                    message if path in message else f"{path}: {message}"))
             continue
         items.extend(SourceItem(label, c.name, c) for c in curves)
         for failure in failures:

@@ -12,9 +12,11 @@ import dataclasses
 
 import numpy as np
 
+from ..validation import as_bool, as_float
 from ._common import Settings, choose_area, choose_compliance, plane_modulus, reduced_modulus
 from ._cycles import CycleData, curve_cycles, drift_corrected, expand_sources, zeroed_depth
 from .area import AreaFunction, format_coefficients
+from .calibration import as_calibration
 from .csm import csm_profile, has_csm
 from .results import CycleResult, OliverPharrResult
 from .unloading import DEFAULT_FIT_RANGE, check_fit_range, creep_term, epsilon_from_m, fit_unloading
@@ -270,6 +272,14 @@ def oliver_pharr(
         ``.profiles`` (CSM), ``.warnings``, ``.settings``.
     """
     fit_range = check_fit_range(fit_range)
+    calibration = as_calibration(calibration)
+    creep_correction = as_bool(creep_correction, "creep_correction")
+    csm = as_bool(csm, "csm")
+    if not (drift is False or drift is True or drift == "auto"):
+        raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
+    if frame_compliance_nm_per_mN is not None:
+        frame_compliance_nm_per_mN = as_float(frame_compliance_nm_per_mN,
+                                              "frame_compliance_nm_per_mN")
     settings = Settings.create(
         poisson,
         tip=tip,
@@ -288,15 +298,25 @@ def oliver_pharr(
             f"the calibration was made with gamma={calibration.gamma}, this analysis "
             f"uses gamma={settings.gamma}: E scales with their ratio"
         )
-    if frame_compliance_nm_per_mN is not None and float(frame_compliance_nm_per_mN) < 0:
+    if frame_compliance_nm_per_mN is not None and frame_compliance_nm_per_mN < 0:
         warnings.append(
-            f"negative frame compliance {float(frame_compliance_nm_per_mN):.4g} nm/mN "
+            f"negative frame compliance {frame_compliance_nm_per_mN:.4g} nm/mN "
             "applied because it was given explicitly (it is unphysical: it usually "
             "absorbs creep or a size effect)"
         )
+    elif (frame_compliance_nm_per_mN is None and calibration is not None
+          and calibration.frame_compliance_nm_per_mN < 0):
+        warnings.append(
+            f"negative frame compliance {calibration.frame_compliance_nm_per_mN:.4g} nm/mN "
+            "of the calibration applied (it is unphysical: it usually absorbs creep or a "
+            "size effect; override with frame_compliance_nm_per_mN=0)"
+        )
+    items = expand_sources(source)
+    if not items:
+        raise ValueError(f"source holds no test to analyse, got {source!r}")
     cores: list = []
     csm_inputs: list = []
-    for item in expand_sources(source):
+    for item in items:
         if item.curve is None:
             cores.append(CycleResult(item.file, item.test, error=item.error))
             continue

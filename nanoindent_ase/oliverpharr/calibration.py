@@ -20,17 +20,21 @@ is 0) unless ``allow_negative_compliance=True``. A non-monotonic area function i
 from __future__ import annotations
 
 import json
+import os
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..validation import as_bool, as_float, as_int, check_length_nm
 from ._common import MN_PER_NM2_IN_GPA, Settings
 from ._cycles import curve_cycles, expand_sources, zeroed_depth
+from ._files import write_atomically
 from .area import AreaFunction, fit_area_points, ideal_area_function
 from .csm import csm_points, has_csm
 from .unloading import DEFAULT_FIT_RANGE, epsilon_from_m, fit_unloading
 
-__all__ = ["Calibration", "calibrate"]
+__all__ = ["Calibration", "as_calibration", "calibrate"]
 
 #: Points deeper than this fraction of the deepest enter the compliance fit.
 COMPLIANCE_DEPTH_FRACTION = 0.5
@@ -93,28 +97,54 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data) -> Calibration:
-        """Inverse of :meth:`to_dict`; refuses a non-monotonic area function."""
+        """Inverse of :meth:`to_dict`; refuses a non-monotonic area function, and numbers
+        that are not numbers (a hand-edited file)."""
+        if not isinstance(data, Mapping):
+            raise ValueError(f"a calibration must be a dict of its fields, got "
+                             f"{type(data).__name__}")
         values = dict(data)
         for key in ("area_coefficients", "area_coefficient_errors", "depth_range_nm", "warnings"):
+            if isinstance(values[key], (str, bytes)):
+                raise ValueError(f"calibration field {key} must be a list, got {values[key]!r}")
             values[key] = tuple(values[key])
         values["area_covariance"] = tuple(tuple(r) for r in values["area_covariance"])
+        for key in _FINITE_FIELDS:
+            values[key] = as_float(values[key], f"calibration field {key}")
+        for key in _NUMBER_FIELDS:
+            # Errors and the alternative compliance may be NaN (not determined); JSON null too.
+            values[key] = _NAN if values[key] is None else as_float(
+                values[key], f"calibration field {key}", finite=False)
+        if len(values["depth_range_nm"]) != 2:
+            raise ValueError(f"calibration field depth_range_nm must be (low, high), got "
+                             f"{values['depth_range_nm']!r}")
+        values["depth_range_nm"] = tuple(
+            as_float(v, "calibration field depth_range_nm") for v in values["depth_range_nm"])
         calibration = cls(**values)
         low, high = calibration.depth_range_nm
         calibration.area.check_monotonic(high, "calibrated area function", hc_min_nm=low)
         return calibration
 
     def to_json(self, path) -> None:
-        """Save as JSON (see :meth:`from_json`)."""
-        with open(path, "w", encoding="utf-8") as handle:
-            json.dump(self.to_dict(), handle, indent=1)
+        """Save as JSON (see :meth:`from_json`); written whole or not at all."""
+        data = self.to_dict()
+        write_atomically(path, lambda handle: json.dump(data, handle, indent=1),
+                         what="calibration file")
 
     @classmethod
     def from_json(cls, path) -> Calibration:
-        """Load a calibration saved by :meth:`to_json`."""
+        """Load a calibration saved by :meth:`to_json`.
+
+        Raises
+        ------
+        OSError
+            The file cannot be opened (the message names it).
+        ValueError
+            It is not a calibration file; the message starts with the path.
+        """
         try:
             with open(path, encoding="utf-8") as handle:
                 data = json.load(handle)
-        except json.JSONDecodeError as error:
+        except (json.JSONDecodeError, UnicodeDecodeError) as error:
             raise ValueError(f"{path}: not a calibration JSON file ({error})") from None
         try:
             return cls.from_dict(data)
@@ -122,6 +152,28 @@ class Calibration:
             raise ValueError(
                 f"{path}: not a calibration file (missing or bad field {error})"
             ) from None
+        except ValueError as error:
+            raise ValueError(f"{path}: {error}") from None
+
+
+#: Fields that must be finite numbers in a saved calibration.
+_FINITE_FIELDS = ("frame_compliance_nm_per_mN", "modulus_GPa", "poisson",
+                  "reduced_modulus_GPa", "beta")
+#: Fields that are numbers, NaN allowed.
+_NUMBER_FIELDS = ("frame_compliance_err_nm_per_mN", "frame_compliance_fit_nm_per_mN",
+                  "frame_compliance_stiffness_nm_per_mN", "frame_compliance_iterative_nm_per_mN",
+                  "area_rms_relative")
+_NAN = float("nan")
+
+
+def as_calibration(value) -> Calibration | None:
+    """None, a :class:`Calibration`, or a path to one saved by :meth:`Calibration.to_json`."""
+    if value is None or isinstance(value, Calibration):
+        return value
+    if isinstance(value, (str, os.PathLike)):
+        return Calibration.from_json(value)
+    raise ValueError(f"calibration must be a Calibration or the path of its JSON file, got "
+                     f"{type(value).__name__} {value!r}")
 
 
 def _collect(sources, use_csm: bool, use_unloading: bool, fit_range, epsilon):
@@ -179,6 +231,9 @@ def _line_intercept(x, y):
     """Intercept, its standard error and the slope of a straight line through (x, y)."""
     if x.size < 3:
         raise ValueError(f"the compliance fit needs at least 3 points, got {x.size}")
+    if np.ptp(x) <= 1e-9 * float(np.max(np.abs(x))):
+        raise ValueError(f"the compliance fit needs tests at different peak loads; all "
+                         f"{x.size} points share 1/sqrt(Pmax) = {float(x[0]):.4g}")
     coefficients, cov = np.polyfit(x, y, 1, cov=True)
     return float(coefficients[1]), float(np.sqrt(max(cov[1, 1], 0.0))), float(coefficients[0])
 
@@ -261,6 +316,12 @@ def calibrate(
     from ..validation import check_modulus_GPa
 
     modulus = check_modulus_GPa(modulus_GPa, "modulus_GPa")
+    n_terms = as_int(n_terms, "n_terms", minimum=1)
+    C0 = None if C0 is None else as_float(C0, "C0")
+    allow_negative_compliance = as_bool(allow_negative_compliance, "allow_negative_compliance")
+    use_csm = as_bool(use_csm, "use_csm")
+    use_unloading = as_bool(use_unloading, "use_unloading")
+    min_depth = check_length_nm(min_depth_nm, "min_depth_nm", allow_zero=True, allow_none=True)
     settings = Settings.create(
         poisson,
         tip=tip,
@@ -275,8 +336,11 @@ def calibrate(
     h, p, s, eps, kind, n_tests, notes = _collect(
         sources, use_csm, use_unloading, fit_range, settings.epsilon
     )
-    floor = MIN_DEPTH_FRACTION * float(h.max()) if min_depth_nm is None else float(min_depth_nm)
+    floor = MIN_DEPTH_FRACTION * float(h.max()) if min_depth is None else min_depth
     keep = h >= floor
+    if not np.any(keep):
+        raise ValueError(f"calibration: min_depth_nm = {min_depth:g} leaves no point (the "
+                         f"deepest is at {float(h.max()):.4g} nm)")
     h, p, s, eps, kind = h[keep], p[keep], s[keep], eps[keep], kind[keep]
     settings = settings.with_gamma_model(float(h.max()))
     warnings = list(notes)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import ModelValidityWarning, evaluate_P0, load_curve_from_modulus
-from ..tips import BluntedBerkovich, Cone, Pyramid, Tip, hay_gamma
+from ..tips import BluntedBerkovich, Cone, Pyramid, Tip, as_tip, hay_gamma
 from ..validation import check_poisson
 
 __all__ = ["GAMMA_CHOICES", "GammaModel", "check_gamma", "hbp_gamma", "sharp_tip"]
@@ -44,7 +44,9 @@ H_OVER_D_MIN = 0.02
 
 
 def check_gamma(gamma) -> str | float:
-    """``"refined"``, ``"hbp"`` or a positive number; ValueError otherwise."""
+    """``"refined"``, ``"hbp"`` or a positive number; ValueError otherwise (True too)."""
+    if isinstance(gamma, (bool, np.bool_)):
+        raise ValueError(f"gamma must be 'refined', 'hbp' or a positive number, got {gamma!r}")
     if isinstance(gamma, str):
         key = gamma.strip().lower()
         if key in GAMMA_CHOICES:
@@ -73,7 +75,7 @@ def sharp_tip(tip: Tip | None, bluntness_nm: float | None) -> Tip:
     exact blunted Berkovich (spherical cap joined to the faces, any depth).
     """
     if tip is not None:
-        return tip
+        return as_tip(tip)
     return Pyramid.berkovich() if bluntness_nm is None else BluntedBerkovich(shape="exact")
 
 

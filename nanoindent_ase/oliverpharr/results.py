@@ -9,6 +9,8 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
+from ._files import write_atomically
+
 __all__ = ["CsmProfile", "CycleResult", "OliverPharrResult"]
 
 _NAN = float("nan")
@@ -237,19 +239,24 @@ class OliverPharrResult:
 
     def to_json(self, path) -> None:
         """Write :meth:`to_dict` as strict JSON (NaN as null)."""
-        with open(path, "w", encoding="utf-8") as handle:
-            json.dump(_clean(self.to_dict()), handle, indent=1, default=_json_default)
+        data = _clean(self.to_dict())
+        write_atomically(path, lambda handle: json.dump(data, handle, indent=1,
+                                                        default=_json_default),
+                         what="JSON file")
 
     def to_csv(self, path) -> None:
         """One row per cycle (flags joined by ``;``)."""
         names = [f.name for f in fields(CycleResult)]
-        with open(path, "w", newline="", encoding="utf-8") as handle:
+
+        def write(handle) -> None:
             writer = csv.writer(handle)
             writer.writerow(names)
             for row in self.cycles:
                 values = row.to_dict()
                 values["flags"] = ";".join(row.flags)
                 writer.writerow(["" if values[n] is None else values[n] for n in names])
+
+        write_atomically(path, write, what="CSV file", newline="")
 
     def profiles_to_csv(self, path) -> None:
         """CSM profiles in long form: one row per point of every test."""
@@ -266,10 +273,12 @@ class OliverPharrResult:
             "E_hbp_GPa",
             "E_refined_GPa",
         ]
-        with open(path, "w", newline="", encoding="utf-8") as handle:
+        def write(handle) -> None:
             writer = csv.writer(handle)
             writer.writerow(["file", "test", *columns])
             for p in self.profiles:
                 data = np.column_stack([getattr(p, c) for c in columns])
                 for line in data:
                     writer.writerow([p.file, p.test, *(f"{v:.6g}" for v in line)])
+
+        write_atomically(path, write, what="CSV file", newline="")
