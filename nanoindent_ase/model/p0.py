@@ -155,6 +155,12 @@ class P0Model:
         if h_max is not None and h_max <= 0:
             raise ValueError(f"h_over_d_max must be positive, got {h_over_d_max!r}")
         h_min = None if h_over_d_min is None else as_float(h_over_d_min, "h_over_d_min")
+        if h_min is not None and h_min < 0:
+            raise ValueError(f"h_over_d_min must be non-negative, got {h_over_d_min!r}")
+        if h_min is not None and h_max is not None and h_min > h_max:
+            raise ValueError(f"h_over_d_min ({h_over_d_min!r}) must not exceed h_over_d_max "
+                             f"({h_over_d_max!r})")
+        nodes = as_int(nodes, "nodes", minimum=4, maximum=200)
         table = table_for(tip)
         if method == "auto":
             method = "bem"
@@ -174,18 +180,25 @@ class P0Model:
                        tol, _source=source)
         high = _depth_limit(tip)
         if method == "spline":
-            return _spline_model(cls, tip, nu, tangential, tol, h_max, as_int(
-                nodes, "nodes", minimum=4, maximum=200), high)
+            return _spline_model(cls, tip, nu, tangential, tol, h_max, nodes, high)
         error = tol if method == "bem" else float("nan")
         return cls(tip, nu, tangential, method, error, (0.0, high), tol)
 
     # -- evaluation -------------------------------------------------------------------
 
     def _depths(self, h_over_d: Any) -> np.ndarray:
-        h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
-        low, high_h = (float(h.min()), float(h.max())) if h.size else (np.nan, np.nan)
+        values = np.asarray(h_over_d)
+        if values.dtype.kind not in "iuf":
+            raise ValueError(f"h_over_d must be numbers, got {h_over_d!r}")
+        h = np.atleast_1d(values.astype(float))
+        if h.size == 0:
+            raise ValueError("h_over_d is empty: give at least one depth")
+        low, high_h = float(h.min()), float(h.max())
         if not (low > 0 and np.isfinite(high_h)):  # NaN fails both comparisons
-            raise ValueError("depths must be positive and finite")
+            bad = h[~(np.isfinite(h) & (h > 0))]
+            raise ValueError(f"h_over_d must be positive and finite, got {bad[0]!r}"
+                             if bad.size else
+                             f"h_over_d must be positive and finite, got {high_h!r}")
         message = self.tip.depth_limit_error(high_h)
         if message:
             raise ValueError(message)
@@ -334,9 +347,12 @@ def evaluate_P0(tip: Tip, h_over_d, poisson, *, tangential=True, method="auto", 
 
     A thin wrapper: ``P0Model.create(..., h_over_d_max=max(h_over_d)).evaluate(h_over_d)``.
     """
-    h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
-    if np.any(~np.isfinite(h)) or np.any(h <= 0):
-        raise ValueError("depths must be positive and finite")
+    values = np.asarray(h_over_d)
+    if values.dtype.kind not in "iuf":
+        raise ValueError(f"h_over_d must be numbers, got {h_over_d!r}")
+    h = np.atleast_1d(values.astype(float))
+    if h.size == 0 or np.any(~np.isfinite(h)) or np.any(h <= 0):
+        raise ValueError(f"h_over_d must be positive and finite, got {h_over_d!r}")
     model = P0Model.create(tip, poisson, tangential=tangential, method=method, tol=tol,
                            h_over_d_max=float(h.max()), h_over_d_min=float(h.min()))
     return model.evaluate(h, progress=progress)
