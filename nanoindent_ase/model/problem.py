@@ -19,6 +19,7 @@ import numpy as np
 from ..bem import ConvergenceError, Grid, NewtonReport, make_operator, solve_contact, transfer
 from ..tips import Tip, as_tip, check_h_over_d
 from ..validation import as_bool, check_poisson
+from .substrate import as_substrate
 
 __all__ = [
     "ContactProblem", "GridSolution", "ModelValidityWarning", "td_epsilon",
@@ -114,6 +115,11 @@ class ContactProblem:
         :meth:`create` to give a Poisson ratio instead.
     operator : {"fft", "dense"}
     inner : {"auto", "direct", "cg", "gmres", "bicgstab"}
+    kernels : AnisotropicKernels or None
+        The cell tables of a crystal face (:class:`~nanoindent_ase.bem.anisotropic.
+        AnisotropicKernels`, normalised by the Vlassak-Nix modulus), or None for the
+        isotropic half-space. Their tangential tables carry the TD strength, so ``eps`` is
+        then 1 (TD) or 0 (no TD).
     """
 
     tip: Tip
@@ -121,12 +127,20 @@ class ContactProblem:
     eps: float
     operator: str = "fft"
     inner: str = "auto"
+    kernels: Any = None
 
     @classmethod
-    def create(cls, tip: Any, h_over_d: Any, poisson: Any, *, tangential: bool = True,
-               operator: str = "fft", inner: str = "auto") -> ContactProblem:
-        """The problem at Poisson ratio ``poisson`` (``tangential=False``: no TD)."""
-        eps = td_epsilon(poisson) if as_bool(tangential, "tangential") else 0.0
+    def create(cls, tip: Any, h_over_d: Any, poisson: Any = None, *, tangential: bool = True,
+               operator: str = "fft", inner: str = "auto",
+               substrate: Any = None) -> ContactProblem:
+        """The problem at Poisson ratio ``poisson``, or on ``substrate`` (a
+        :class:`~nanoindent_ase.model.substrate.Substrate`); ``tangential=False``: no TD."""
+        tangential = as_bool(tangential, "tangential")
+        medium = as_substrate(substrate, poisson)
+        if medium.is_anisotropic:
+            return cls(as_tip(tip), check_h_over_d(h_over_d), 1.0 if tangential else 0.0,
+                       operator, inner, medium.kernels)
+        eps = td_epsilon(medium.poisson) if tangential else 0.0
         return cls(as_tip(tip), check_h_over_d(h_over_d), eps, operator, inner)
 
     @property
@@ -169,7 +183,7 @@ class ContactProblem:
 
     def operator_on(self, grid: Grid, gradient: tuple[np.ndarray, np.ndarray] | None = None):
         """The discrete ``K`` (with the TD coupling) on ``grid``."""
-        return make_operator(grid, self.coupling(grid, gradient), self.operator)
+        return make_operator(grid, self.coupling(grid, gradient), self.operator, self.kernels)
 
     def solve_on(self, grid: Grid, initial: np.ndarray | None = None, *,
                  tol: float | None = None, warm_start: bool = False,

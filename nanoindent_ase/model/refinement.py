@@ -16,9 +16,10 @@ import numpy as np
 
 from ..bem import ConvergenceError, Grid
 from ..tips import as_tip, check_h_over_d
-from ..validation import check_grid_cells, check_poisson, check_tol
-from .problem import ContactProblem, GridSolution, ModelValidityWarning, td_epsilon
+from ..validation import as_bool, check_grid_cells, check_tol
+from .problem import ContactProblem, GridSolution, ModelValidityWarning
 from .solution import ContactSolution, build_solution
+from .substrate import as_substrate
 
 __all__ = [
     "solve", "refine", "error_estimate", "richardson", "parse_grid", "AUTO_GRID_SEQUENCE",
@@ -168,13 +169,14 @@ def _solve_fixed(problem: ContactProblem, target: Grid) -> tuple[list[GridSoluti
 def solve(
     tip: Any,
     h_over_d: float,
-    poisson: float,
+    poisson: float | None = None,
     *,
     tangential: bool = True,
     grid: Any = "auto",
     tol: float = 1e-4,
     operator: str = "fft",
     inner: str = "auto",
+    substrate: Any = None,
 ) -> ContactSolution:
     """Solve the dimensionless contact problem (eq. 15).
 
@@ -185,8 +187,8 @@ def solve(
     h_over_d : float
         Depth over the tip's length parameter (the bluntness ``d``; the radius for a
         paraboloid or sphere). Enters only the TD term (and exact caps).
-    poisson : float
-        Poisson ratio of the sample, ``-1 < nu <= 0.5``.
+    poisson : float, optional
+        Poisson ratio of the sample, ``-1 < nu <= 0.5`` (or give ``substrate``).
     tangential : bool
         Couple the tangential displacements (the refined model); False gives the model
         "without TD".
@@ -202,6 +204,13 @@ def solve(
         How the operator is applied (same numbers to round-off).
     inner : {"auto", "direct", "cg", "gmres", "bicgstab"}
         Linear solver inside the Newton iteration.
+    substrate : Substrate, optional
+        ``Substrate.isotropic(poisson)`` (what ``poisson`` alone gives) or
+        ``Substrate.anisotropic(voigt_GPa, surface_normal=(0, 0, 1), tip_azimuth_deg=0)``:
+        a crystal face, whose normal and TD coupling kernels come from its surface Green's
+        tensor. Its P0 is scaled by the face's Vlassak-Nix modulus ``M``: eq. 17 with
+        ``1/lambda = pi M`` (see :mod:`nanoindent_ase.model.substrate`, also for the
+        orientation convention). Keep the object to reuse its cached kernels.
 
     Returns
     -------
@@ -219,7 +228,8 @@ def solve(
     start = time.perf_counter()
     tip = as_tip(tip)
     h_over_d = check_h_over_d(h_over_d)
-    nu = check_poisson(poisson)
+    medium = as_substrate(substrate, poisson)
+    tangential = as_bool(tangential, "tangential")
     tol = check_tol(tol)
     refusal = tip.depth_limit_error(h_over_d)
     if refusal:
@@ -228,8 +238,8 @@ def solve(
     message = tip.validity_warning(h_over_d)
     if message:
         warnings.warn(message, ModelValidityWarning, stacklevel=2)
-    eps = td_epsilon(nu) if tangential else 0.0
-    problem = ContactProblem(tip, h_over_d, eps, operator, inner)
+    problem = ContactProblem.create(tip, h_over_d, tangential=tangential, operator=operator,
+                                    inner=inner, substrate=medium)
     if spec == "auto":
         half_width, coarse = problem.fitted_domain()
         history, extrapolated, estimate = refine(problem, tol, half_width, coarse)
@@ -243,6 +253,6 @@ def solve(
             target = Grid(spec, problem.fitted_domain()[0])
         history, extrapolated, estimate = _solve_fixed(problem, target)
     return build_solution(
-        tip, h_over_d, nu, tangential, history[-1], history, extrapolated, estimate,
+        tip, h_over_d, medium, tangential, history[-1], history, extrapolated, estimate,
         time.perf_counter() - start, operator,
     )

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..bem import FFTOperator
 from ..tips import Tip
 from .problem import GridSolution, td_epsilon
+from .substrate import Substrate
 
 __all__ = ["ContactSolution", "SurfaceProfile", "build_solution"]
 
@@ -80,11 +82,16 @@ class ContactSolution:
     max_interpenetration : float
         Largest depth (units of ``h``) of the deformed surface inside the tip: the strain
         incompatibility that the model without TD shows.
+    poisson : float or None
+        The isotropic substrate's Poisson ratio; None on a crystal (see ``substrate``).
+    substrate : Substrate or None
+        The crystal face solved on (None for the isotropic half-space). Its P0 is scaled
+        by the face's Vlassak-Nix modulus, ``1/lambda = pi M``.
     """
 
     tip: Tip
     h_over_d: float
-    poisson: float
+    poisson: float | None
     tangential: bool
     P0: float
     error_estimate: float
@@ -111,6 +118,7 @@ class ContactSolution:
     seconds: float
     operator: str
     method: str = "bem"
+    substrate: Substrate | None = field(default=None, repr=False, compare=False)
 
     def counterpart(self) -> ContactSolution:
         """The same problem in the other model (without TD for a TD solution, and the
@@ -118,6 +126,9 @@ class ContactSolution:
         compares against."""
         from .refinement import solve  # the solver builds solutions: imported on use
 
+        if self.substrate is not None and self.substrate.is_anisotropic:
+            return solve(self.tip, self.h_over_d, tangential=not self.tangential,
+                         grid=self.cells, substrate=self.substrate)
         return solve(self.tip, self.h_over_d, self.poisson, tangential=not self.tangential,
                      grid=self.cells)
 
@@ -154,6 +165,8 @@ class ContactSolution:
             "seconds": self.seconds,
             "method": self.method,
             "operator": self.operator,
+            **({"substrate": self.substrate.to_dict()}
+               if self.substrate is not None and self.substrate.is_anisotropic else {}),
         }
 
 
@@ -169,16 +182,23 @@ def _axis_profile(field_values: np.ndarray, axis: int) -> np.ndarray:
     return field_values[:, mid] if axis == 0 else field_values[mid, :]
 
 
-def build_solution(tip: Tip, h_over_d: float, nu: float, tangential: bool, final: GridSolution,
+def build_solution(tip: Tip, h_over_d: float, nu: Any, tangential: bool, final: GridSolution,
                    history: list[GridSolution], extrapolated: float, estimate: float,
                    seconds: float, operator_kind: str) -> ContactSolution:
-    """The :class:`ContactSolution` of the finest grid: fields, profiles, diagnostics."""
+    """The :class:`ContactSolution` of the finest grid: fields, profiles, diagnostics.
+
+    ``nu``: the Poisson ratio or a :class:`~.substrate.Substrate`.
+    """
+    substrate = nu if isinstance(nu, Substrate) else Substrate.isotropic(nu)
+    kernels = substrate.kernels
+    nu = substrate.poisson
     grid = final.grid
     pressure = np.maximum(final.v, 0.0)
     contact = pressure > 0
     x, y = grid.mesh()
-    normal_displacement, gx, gy = FFTOperator(grid).convolutions(pressure)  # w/h and eq. 16
-    eps_physical = td_epsilon(nu)
+    # w/h and eq. 16 (a crystal's tangential tables carry the TD strength themselves)
+    normal_displacement, gx, gy = FFTOperator(grid, kernels=kernels).convolutions(pressure)
+    eps_physical = 1.0 if nu is None else td_epsilon(nu)
     # Tangential displacement exists whether or not the model couples it (eq. 16):
     # u / h = -eps G U, and u / L = (h / L)(u / h).
     u_over_h, w_over_h = -eps_physical * gx, -eps_physical * gy
@@ -221,4 +241,5 @@ def build_solution(tip: Tip, h_over_d: float, nu: float, tangential: bool, final
         residual=report.residual, cells=grid.cells, half_width=grid.half_width,
         grids=tuple(h.grid.cells for h in history), P0_by_grid=tuple(h.P0 for h in history),
         seconds=seconds, operator=operator_kind,
+        substrate=substrate if substrate.is_anisotropic else None,
     )

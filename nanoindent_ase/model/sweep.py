@@ -10,9 +10,10 @@ import numpy as np
 
 from ..bem import ConvergenceError
 from ..tips import as_tip, check_h_over_d
-from ..validation import check_poisson, check_tol
-from .problem import ContactProblem, td_epsilon
+from ..validation import check_tol
+from .problem import ContactProblem
 from .refinement import error_estimate, refine
+from .substrate import as_substrate
 
 __all__ = ["SweepResult", "solve_sweep", "predict"]
 
@@ -58,8 +59,9 @@ class SweepResult:
                    float(data["seconds"]))
 
 
-def solve_sweep(tip: Any, h_over_d: Any, poisson: float, *, tangential: bool = True,
-                tol: float = 1e-4, operator: str = "fft", inner: str = "auto") -> SweepResult:
+def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
+                tangential: bool = True, tol: float = 1e-4, operator: str = "fft",
+                inner: str = "auto", substrate: Any = None) -> SweepResult:
     """Solve eq. 15 at many depths by continuation: the cheap way to a BEM load curve.
 
     The grids and the domain are chosen once, at the deepest point (where the contact is
@@ -68,10 +70,13 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float, *, tangential: bool = T
     the two neighbouring depths, so most depths need one Newton iteration. The error is
     estimated on the four finest grids (as in :func:`solve`) at the deepest, middle and
     shallowest depths; the depths between carry the largest of those estimates.
+
+    ``substrate``: a :class:`~.substrate.Substrate` instead of ``poisson`` (a crystal face;
+    P0 then scales with its Vlassak-Nix modulus, see :func:`~.refinement.solve`).
     """
     start = time.perf_counter()
     tip = as_tip(tip)
-    nu = check_poisson(poisson)
+    medium = as_substrate(substrate, poisson)
     h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
     if h.ndim != 1 or h.size == 0 or np.any(~np.isfinite(h)) or np.any(h <= 0):
         raise ValueError("h_over_d must be a 1-D array of positive, finite depths")
@@ -79,10 +84,10 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float, *, tangential: bool = T
     refusal = tip.depth_limit_error(float(h.max()))
     if refusal:
         raise ValueError(refusal)
-    eps = td_epsilon(nu) if tangential else 0.0
     order = np.argsort(h)[::-1]
     deepest = float(check_h_over_d(h[order[0]]))
-    problem = ContactProblem(tip, deepest, eps, operator, inner)
+    problem = ContactProblem.create(tip, deepest, tangential=tangential, operator=operator,
+                                    inner=inner, substrate=medium)
     # The refinement at the deepest point (the largest contact) picks the domain and the
     # grids; its last four grids are that depth's solutions and error estimate.
     half_width, coarse = problem.fitted_domain()
