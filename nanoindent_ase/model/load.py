@@ -33,7 +33,8 @@ def load_and_stiffness(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
     ----------
     tip : Tip
     depth_nm : array_like
-        Depths (any shape), positive and finite; the metres trap applies.
+        Depths (any shape), positive and finite (the entry points apply the metres trap:
+        an optimiser may put a few points a fraction of a nanometre past the contact).
     bluntness_nm : float or None
         The tip's length parameter ``d`` (None for self-similar tips or tips that carry
         their own radius).
@@ -53,7 +54,6 @@ def load_and_stiffness(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
     depth = _numbers(depth_nm, "depth_nm")
     if depth.size == 0 or not np.all(np.isfinite(depth)) or not np.all(depth > 0):
         raise ValueError(f"depth_nm must be positive, finite depths in nm, got {depth_nm!r}")
-    check_length_nm(float(depth.max()), "depth_nm")  # the metres trap
     bluntness_nm = check_length_nm(bluntness_nm, "bluntness_nm", allow_none=True)
     modulus = _numbers(reduced_modulus_GPa, "reduced_modulus_GPa")
     _check_moduli(modulus)
@@ -118,7 +118,7 @@ def _check_moduli(modulus: np.ndarray) -> None:
     """Finite, non-negative moduli, none above MAX_MODULUS_GPA ("looks like Pa")."""
     if modulus.size == 0:
         raise ValueError("reduced_modulus_GPa is empty")
-    bad = ~np.isfinite(modulus) | (modulus < 0) | (modulus > MAX_MODULUS_GPA * (1 + 1e-9))
+    bad = ~np.isfinite(modulus) | (modulus < 0) | (modulus > MAX_MODULUS_GPA * (1 + 1e-6))
     if np.any(bad):
         # The shared check gives the message (NaN, negative or "looks like Pa").
         check_modulus_GPa(float(modulus[bad].ravel()[0]), "reduced_modulus_GPa",

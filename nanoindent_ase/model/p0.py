@@ -196,9 +196,8 @@ class P0Model:
         low, high_h = float(h.min()), float(h.max())
         if not (low > 0 and np.isfinite(high_h)):  # NaN fails both comparisons
             bad = h[~(np.isfinite(h) & (h > 0))]
-            raise ValueError(f"h_over_d must be positive and finite, got {bad[0]!r}"
-                             if bad.size else
-                             f"h_over_d must be positive and finite, got {high_h!r}")
+            first = float(bad[0]) if bad.size else high_h
+            raise ValueError(f"h_over_d must be positive and finite, got {first!r}")
         message = self.tip.depth_limit_error(high_h)
         if message:
             raise ValueError(message)
