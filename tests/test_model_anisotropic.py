@@ -136,3 +136,14 @@ def test_solution_reports_the_substrate_and_result_round_trips():
     again = AnisotropicP0.from_dict(result.to_dict())
     assert again == result
     assert result.to_dict()["model_error"] == pytest.approx(result.P0_td / result.P0_iso_td - 1)
+
+
+def test_sweep_on_an_isotropic_crystal_equals_the_isotropic_sweep():
+    from nanoindent_ase.model import solve_sweep
+
+    depths = np.array([0.2, 0.6])
+    crystal = Substrate.anisotropic(isotropic_voigt(50.0, 0.25), (0, 1, 1), 5.0)
+    ours = solve_sweep(BluntedBerkovich(), depths, substrate=crystal, tol=1e-3)
+    today = solve_sweep(BluntedBerkovich(), depths, 0.25, tol=1e-3)
+    np.testing.assert_allclose(ours.P0, today.P0, rtol=1e-6)
+    assert ours.grids == today.grids
