@@ -171,7 +171,8 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
         pw = pointwise_bluntness(h_rel, load, fit.reduced_modulus_GPa, p0,
                                  depths_nm=pointwise_depths_nm, step_nm=step_nm,
                                  plateau_tolerance=plateau_tolerance,
-                                 max_h_over_d=p0.h_over_d_range[1], tip=tip_obj)
+                                 max_h_over_d=p0.h_over_d_range[1], tip=tip_obj,
+                                 d_guess_nm=fit.d_nm)
     except ValueError as error:
         if method == "pointwise":
             raise

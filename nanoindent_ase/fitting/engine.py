@@ -87,24 +87,29 @@ def _solve(depth, load, p0, tip, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
         get = {n: (x[index[n]] if n in index else fixed[n]) for n in fixed}
         return np.exp(get["log_d"]), get["h0"], np.exp(get["log_E"])
 
+    last: dict = {}
+
+    def evaluate(x):
+        # The optimiser asks for the residual and the Jacobian at the same point: one
+        # model evaluation serves both.
+        key = np.asarray(x, dtype=float).tobytes()
+        if last.get("key") != key:
+            d, c, E = unpack(x)
+            h = depth - c
+            P, S = model_load_and_stiffness(h, d, E, p0, tip)
+            last.update(key=key, h=h, P=P, S=S)
+        return last["h"], last["P"], last["S"]
+
     def residual(x):
-        d, c, E = unpack(x)
-        return (model_load_and_stiffness(depth - c, d, E, p0, tip)[0] - load) / scale
+        return (evaluate(x)[1] - load) / scale
 
     def jacobian(x):
-        # dP/dh0 = -S and dP/dlog E* = P analytically; dP/dlog d by a forward difference.
-        d, c, E = unpack(x)
-        P, S = model_load_and_stiffness(depth - c, d, E, p0, tip)
+        # One length parameter d: P(h; d) = d^2 F(h/d), so dP/dlog d = 2 P - h S exactly;
+        # dP/dh0 = -S, dP/dlog E* = P.
+        h, P, S = evaluate(x)
         J = np.empty((depth.size, len(names)))
         for k, name in enumerate(names):
-            if name == "h0":
-                J[:, k] = -S
-            elif name == "log_E":
-                J[:, k] = P
-            else:
-                step = 1e-6
-                J[:, k] = (model_load_and_stiffness(depth - c, d * np.exp(step), E, p0,
-                                                    tip)[0] - P) / step
+            J[:, k] = -S if name == "h0" else P if name == "log_E" else 2.0 * P - h * S
         return J / scale
 
     span = max(float(np.ptp(depth)), 1.0)

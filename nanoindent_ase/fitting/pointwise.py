@@ -107,14 +107,15 @@ def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm
                         step_nm: float = 2.5, smoothing_nm: float | None = None,
                         plateau_tolerance: float | None = None,
                         max_h_over_d: float = DEFAULT_MAX_H_OVER_D,
-                        tip=None) -> PointwiseBluntness:
+                        tip=None, d_guess_nm: float | None = None) -> PointwiseBluntness:
     """Fig. 5: ``d_i`` at each depth (depths already relative to the contact point).
 
     Sparse data (<= 60 points) are matched point by point; dense measured data at depths
     ``step_nm, 2 step_nm, ...`` (the paper's 2.5 nm), the load there taken from a local
     quadratic fit over ``+- smoothing_nm`` (default ``step_nm / 2``).
     ``plateau_tolerance`` defaults to the larger of 2 % and three times the point-to-point
-    scatter of ``d_i`` in the deeper half.
+    scatter of ``d_i`` in the deeper half. ``d_guess_nm`` (e.g. the global fit's d) narrows
+    the search where every depth's d lies within a factor 20 of it.
     """
     depth = np.asarray(depth_nm, dtype=float)
     load = np.asarray(load_mN, dtype=float)
@@ -150,9 +151,21 @@ def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm
     a = (np.log(hv / max_h_over_d) + 1e-9 if np.isfinite(max_h_over_d)
          else np.log(1e-3 * hv))
     b = np.full(hv.size, np.log(1e7))
+    iterations = 48
+    if d_guess_nm is not None and np.isfinite(d_guess_nm) and d_guess_nm > 0:
+        # A bracket of a factor 20 around the global d: half the bisections.
+        a = np.maximum(a, np.log(d_guess_nm) - 3.0)
+        b = np.minimum(b, np.log(d_guess_nm) + 3.0)
+        iterations = 28
     fa, fb = f(a), f(b)
+    if d_guess_nm is not None and not np.all(fa * fb <= 0):
+        return pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0,
+                                   depths_nm=depths_nm, step_nm=step_nm,
+                                   smoothing_nm=smoothing_nm,
+                                   plateau_tolerance=plateau_tolerance,
+                                   max_h_over_d=max_h_over_d, tip=tip)
     bracketed = fa * fb <= 0
-    for _ in range(48):
+    for _ in range(iterations):
         mid = 0.5 * (a + b)
         fm = f(mid)
         left = np.sign(fm) == np.sign(fa)
