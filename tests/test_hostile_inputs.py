@@ -316,3 +316,90 @@ def test_calculator_todict_round_trips(kwargs):
     assert again.todict() == calc.todict()
     for key in kwargs:
         assert key in calc.todict()
+
+
+# -- eq. 9, eq. 8 and LoadCurve ---------------------------------------------------------
+
+@pytest.mark.parametrize("args, kwargs, fragment", [
+    ((1e11, 0.3), {}, "reduced_modulus_GPa = 1e+11 GPa is stiffer"),
+    (("100", 0.3), {}, "reduced_modulus_GPa must be a number, got '100'"),
+    ((100.0, 0.7), {}, "poisson must be in (-1, 0.5]"),
+    ((100.0, 0.3), dict(bluntness_nm=3e-8), "bluntness_nm = 3e-08 looks like metres"),
+    ((100.0, 0.3), dict(depth_nm=-10.0), "depth_nm must be positive lengths in nm, got min -10.0"),
+    ((100.0, 0.3), dict(tangential="no"), "tangential must be True or False"),
+])
+def test_stiffness_eq9_refuses_bad_values(args, kwargs, fragment):
+    from nanoindent_ase.model.curves import stiffness_eq9
+
+    values = dict(bluntness_nm=30.0, depth_nm=10.0)
+    values.update(kwargs)
+    _raises(lambda: stiffness_eq9(*args, **values), fragment)
+
+
+def test_stiffness_eq9_keeps_scalars_and_arrays():
+    from nanoindent_ase.model.curves import stiffness_eq9
+
+    # Reference: S scales as E* (eq. 9 is linear in the modulus).
+    one = stiffness_eq9(100.0, 0.2, bluntness_nm=30.0, depth_nm=10.0)
+    both = stiffness_eq9(200.0, 0.2, bluntness_nm=30.0, depth_nm=[10.0, 20.0])
+    assert np.ndim(one) == 0 and both.shape == (2,)
+    assert both[0] == pytest.approx(2 * one, rel=1e-14)
+
+
+@pytest.mark.parametrize("h_over_d, fragment", [
+    ("1", "h_over_d must be numbers, got '1'"),
+    ([-1.0], "positive, finite ratios, got [-1.0]"),
+    ([], "got []"),
+    ([NAN], "got [nan]"),
+])
+def test_relative_deviation_refuses_bad_depths(h_over_d, fragment):
+    from nanoindent_ase.model.curves import relative_deviation
+
+    _raises(lambda: relative_deviation(0.3, h_over_d), fragment)
+
+
+@pytest.fixture(scope="module")
+def small_curve():
+    from nanoindent_ase.model.curves import load_curve_from_modulus
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_curve_from_modulus(100.0, 0.3, bluntness_nm=30.0, depth_nm=10.0,
+                                       n_points=5)
+
+
+@pytest.mark.parametrize("make, fragment, error", [
+    (lambda d: d / "missing" / "c.csv", "the folder", FileNotFoundError),
+    (lambda d: d, "is a directory", IsADirectoryError),
+    (lambda d: 7, "CSV path must be a file path, got 7", ValueError),
+])
+def test_load_curve_csv_to_a_bad_path_names_it(small_curve, tmp_path, make, fragment, error):
+    _raises(lambda: small_curve.to_csv(make(tmp_path)), fragment, error)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("data, fragment", [
+    (None, "a LoadCurve dict is needed, got NoneType"),
+    ({"x": 1}, "not a LoadCurve dict: missing depth_nm"),
+])
+def test_load_curve_from_a_bad_dict_is_refused(data, fragment):
+    from nanoindent_ase import LoadCurve
+
+    _raises(lambda: LoadCurve.from_dict(data), fragment)
+
+
+def test_load_curve_from_dict_refuses_text_for_numbers(small_curve):
+    from nanoindent_ase import LoadCurve
+
+    data = small_curve.to_dict()
+    data["load_mN"] = ["a", "b"]
+    _raises(lambda: LoadCurve.from_dict(data), "LoadCurve field load_mN must be numbers")
+    assert LoadCurve.from_dict(small_curve.to_dict()).load_mN[-1] == small_curve.load_mN[-1]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="model-core (model/refinement.py solve): h/d = 1e9 runs "
+                   "GMRES to 'did not reach rtol' (ConvergenceError without the h/d); expected a "
+                   "ValueError naming h_over_d = 1e+09 and the deepest h/d the BEM can reach")
+def test_solve_far_beyond_any_depth_names_the_depth():
+    _raises(lambda: solve(BluntedBerkovich(), 1e9, 0.3, grid=16), "1e+09")

@@ -7,14 +7,18 @@ Units: depth and bluntness in nm, load in mN, moduli in GPa (1 nm^2 GPa = 1e-6 m
 
 from __future__ import annotations
 
+import os
 import warnings
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Mapping
+from dataclasses import MISSING, asdict, dataclass, field, fields
+from pathlib import Path
 
 import numpy as np
 
 from ..tips import BluntedBerkovich, Tip, as_tip
 from ..validation import (
     METHODS,
+    as_bool,
     as_float,
     check_length_nm,
     check_lengths_nm,
@@ -84,19 +88,38 @@ class LoadCurve:
     @classmethod
     def from_dict(cls, data: dict) -> LoadCurve:
         """The inverse of :meth:`to_dict` (``model`` is derived, so it is ignored)."""
+        if not isinstance(data, Mapping):
+            raise ValueError(f"a LoadCurve dict is needed, got {type(data).__name__}")
         names = {f.name for f in fields(cls)}
         values = {k: v for k, v in data.items() if k in names}
+        missing = [f.name for f in fields(cls) if f.name not in values
+                   and f.default is MISSING and f.default_factory is MISSING]
+        if missing:
+            raise ValueError(f"not a LoadCurve dict: missing {', '.join(missing)}")
         for key in ("depth_nm", "load_mN", "stiffness_mN_per_nm", "P0"):
-            array = np.asarray(values[key], dtype=float)
+            try:
+                array = np.asarray(values[key], dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"LoadCurve field {key} must be numbers, got "
+                                 f"{values[key]!r:.60}") from None
             array.setflags(write=False)
             values[key] = array
         values["warnings"] = tuple(values.get("warnings", ()))
         return cls(**values)
 
     def to_csv(self, path) -> None:
+        """Write the curve as CSV; the path is checked first (a file in an existing folder)."""
+        if not isinstance(path, (str, os.PathLike)) or not os.fspath(path):
+            raise ValueError(f"CSV path must be a file path, got {path!r}")
+        target = Path(path)
+        if target.is_dir():
+            raise IsADirectoryError(f"CSV file {target} is a directory; give a file name")
+        if not target.parent.is_dir():
+            raise FileNotFoundError(f"CSV file {target}: the folder {target.parent} does not "
+                                    "exist")
         header = "depth_nm,load_mN,stiffness_mN_per_nm,P0"
         data = np.column_stack([self.depth_nm, self.load_mN, self.stiffness_mN_per_nm, self.P0])
-        np.savetxt(path, data, delimiter=",", header=header, comments="")
+        np.savetxt(target, data, delimiter=",", header=header, comments="")
 
 
 def _depths(depth_nm, n_points) -> np.ndarray:
@@ -181,10 +204,13 @@ def stiffness_eq9(reduced_modulus_GPa, poisson, *, bluntness_nm, depth_nm, tange
     (The paper prints the prefactor as ``sqrt(2 pi) E*``; the derivative of its eq. 7 with
     ``1/lambda = pi E*`` gives ``sqrt(2) pi E*``, which is used here.)
     """
-    b, _, P0_half = _table1_b(poisson)
-    h = np.asarray(depth_nm, dtype=float)
-    d = float(bluntness_nm)
-    td = 2.0 * np.sqrt(2.0) * b * h if tangential else 0.0
+    reduced_modulus_GPa = check_modulus_GPa(reduced_modulus_GPa, "reduced_modulus_GPa")
+    b, _, P0_half = _table1_b(check_poisson(poisson))
+    d = check_length_nm(bluntness_nm, "bluntness_nm")
+    h = check_lengths_nm(depth_nm, "depth_nm")
+    if np.ndim(depth_nm) == 0:
+        h = h[0]
+    td = 2.0 * np.sqrt(2.0) * b * h if as_bool(tangential, "tangential") else 0.0
     return np.pi * reduced_modulus_GPa * NM2_GPA_TO_MN * (
         1.5 * np.sqrt(2.0 * d) * P0_half * np.sqrt(h) + td)
 
@@ -278,7 +304,13 @@ def relative_deviation(poisson: float, h_over_d, *, method="auto", tol=1e-4) -> 
     """Relative load deviation of eq. 8 at ``h_over_d`` for the paper's tip."""
     tip = BluntedBerkovich()
     nu = check_poisson(poisson)
-    h = np.atleast_1d(np.asarray(h_over_d, dtype=float))
+    values = np.asarray(h_over_d)
+    if values.dtype.kind not in "iuf":
+        raise ValueError(f"h_over_d must be numbers, got {h_over_d!r}")
+    h = np.atleast_1d(values.astype(float))
+    if h.ndim != 1 or h.size == 0 or not np.all(np.isfinite(h) & (h > 0)):
+        raise ValueError(f"h_over_d must be a non-empty 1-D array of positive, finite "
+                         f"ratios, got {h_over_d!r}")
     td = evaluate_P0(tip, h, nu, tangential=True, method=method, tol=tol)
     no_td = evaluate_P0(tip, h, nu, tangential=False, method=method, tol=tol)
     dev = (td.P0 - no_td.P0) / td.P0
