@@ -261,13 +261,7 @@ def resolve_item(item: Any) -> ScreenItem:
             atoms = AseAtomsAdaptor.get_atoms(item)
         elif kind == "atoms":
             atoms = item
-        if kind == "elastic_tensor":
-            # Work-around: the resolver registers pymatgen's ElasticTensor under
-            # pymatgen.analysis.elasticity.elastic, which pymatgen >= 2026 moved to
-            # pymatgen.core.elasticity; until that is fixed there, dispatch here.
-            constants = ElasticConstants.from_pymatgen(item)
-        else:
-            constants = resolve_material(item)
+        constants = resolve_material(item)
     except (ValueError, KeyError, FileNotFoundError, TypeError, ArithmeticError) as error:
         return ScreenItem(label, kind, error=_message(error), atoms=atoms,
                           content=_digest(item))
