@@ -125,19 +125,34 @@ def corner_integrals(coefficients: np.ndarray, ax: np.ndarray, ay: np.ndarray) -
     coef_a = np.stack([np.broadcast_to(c.real, d.shape), d.real])
     coef_b = np.stack([-signs[:, None] * c.imag, signs[:, None] * d.imag])
     weight = np.where(k == 0, 1.0, 2.0)
-    coef_a, coef_b = coef_a * weight, coef_b * weight
-    out = np.zeros((2, 3, 2) + ax.shape)
-    expand = (slice(None), slice(None), slice(None)) + (None,) * ax.ndim
-    e_prev = np.arcsinh(ratio).astype(complex)  # E_0
-    e_curr = angle + 0.5j * np.log1p(ratio * ratio)  # E_1
-    out += coef_a[..., 0][expand] * e_prev.real[:, None, None]
-    for j in range(1, K + 1):
-        out += coef_a[..., j][expand] * e_curr.real[:, None, None]
-        out += coef_b[..., j][expand] * e_curr.imag[:, None, None]
-        if j < K:
-            kt = j * angle
-            moment = 2.0 * (np.sin(kt) + 2j * np.sin(0.5 * kt) ** 2) / j
-            e_prev, e_curr = e_curr, moment - e_prev
+    coef_a = (coef_a * weight).reshape(2, 6, K + 1)
+    coef_b = (coef_b * weight).reshape(2, 6, K + 1)
+    flat_ratio = ratio.reshape(2, -1)
+    flat_angle = angle.reshape(2, -1)
+    out = np.zeros((2, 6, flat_ratio.shape[1]))
+    # The moments E_k, a block of k at a time (bounded memory), contracted with the
+    # coefficients by matrix products.
+    block = max(1, min(K + 1, int(1e6 // flat_ratio.size)))
+    moments = np.empty((block,) + flat_ratio.shape, dtype=complex)
+    e_prev = np.arcsinh(flat_ratio).astype(complex)  # E_0
+    e_curr = flat_angle + 0.5j * np.log1p(flat_ratio * flat_ratio)  # E_1
+    unit = np.exp(1j * flat_angle)
+    power = unit.copy()  # exp(i j angle) for j = 1
+    for start in range(0, K + 1, block):
+        stop = min(start + block, K + 1)
+        for j in range(start, stop):
+            if j == 0:
+                moments[0] = e_prev
+                continue
+            moments[j - start] = e_curr
+            # E_(j+1) = 2 int_0^angle exp(i j t) dt - E_(j-1)
+            e_prev, e_curr = e_curr, 2.0 * (power - 1.0) / (1j * j) - e_prev
+            power = power * unit
+        used = moments[: stop - start]
+        for piece in range(2):
+            out[piece] += coef_a[piece, :, start:stop] @ used[:, piece].real
+            out[piece] += coef_b[piece, :, start:stop] @ used[:, piece].imag
+    out = out.reshape((2, 3, 2) + ax.shape)
     scale = np.stack([ax, ay])[:, None, None]
     return (scale * out).sum(axis=0) * signs.reshape((1, 2) + (1,) * ax.ndim)
 
