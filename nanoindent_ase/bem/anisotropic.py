@@ -152,9 +152,9 @@ def corner_integrals(coefficients: np.ndarray, ax: np.ndarray, ay: np.ndarray) -
         for piece in range(2):
             out[piece] += coef_a[piece, :, start:stop] @ used[:, piece].real
             out[piece] += coef_b[piece, :, start:stop] @ used[:, piece].imag
-    out = out.reshape((2, 3, 2) + ax.shape)
+    pieces = out.reshape((2, 3, 2) + ax.shape)
     scale = np.stack([ax, ay])[:, None, None]
-    return (scale * out).sum(axis=0) * signs.reshape((1, 2) + (1,) * ax.ndim)
+    return (scale * pieces).sum(axis=0) * signs.reshape((1, 2) + (1,) * ax.ndim)
 
 
 @dataclass(frozen=True)
