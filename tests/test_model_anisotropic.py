@@ -147,3 +147,16 @@ def test_sweep_on_an_isotropic_crystal_equals_the_isotropic_sweep():
     today = solve_sweep(BluntedBerkovich(), depths, 0.25, tol=1e-3)
     np.testing.assert_allclose(ours.P0, today.P0, rtol=1e-6)
     assert ours.grids == today.grids
+
+
+def test_substrate_P0_matches_the_isotropic_P0_model():
+    from nanoindent_ase.model import P0Model
+    from nanoindent_ase.model.substrate import substrate_P0
+
+    depths = np.array([0.2, 0.5, 0.9])
+    P0, dP0 = substrate_P0("berkovich", depths, Substrate.isotropic(0.3), tol=1e-3)
+    model = P0Model.create("berkovich", 0.3)
+    np.testing.assert_allclose(P0, model(depths), rtol=2e-3)
+    np.testing.assert_allclose(dP0, model.derivative(depths), rtol=5e-2)
+    with pytest.raises(ValueError, match="positive"):
+        substrate_P0("berkovich", [-1.0], Substrate.isotropic(0.3))

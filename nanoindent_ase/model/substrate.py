@@ -38,7 +38,7 @@ from ..bem.anisotropic import AnisotropicKernels
 from ..bem.green import SurfaceGreen
 from ..validation import as_float, check_poisson, check_vector3
 
-__all__ = ["Substrate", "as_substrate", "AnisotropicP0", "anisotropic_P0"]
+__all__ = ["Substrate", "as_substrate", "AnisotropicP0", "anisotropic_P0", "substrate_P0"]
 
 
 @dataclass(frozen=True)
@@ -266,3 +266,35 @@ def anisotropic_P0(voigt_GPa: Any, tip: Any = "berkovich", h_over_d: float = 1.0
         P0_iso_td=P0[2], P0_iso_no_td=P0[3],
         error_estimate=float(max(estimate for _, _, estimate in results)),
         cells=target.cells, half_width=target.half_width)
+
+
+def substrate_P0(tip: Any, h_over_d: Any, substrate: Substrate, *, tangential: bool = True,
+                 tol: float = 1e-4, nodes: int = 9) -> tuple[np.ndarray, np.ndarray]:
+    """``(P0, dP0/d(h/d))`` at the depths ``h_over_d`` on ``substrate``, ready for
+    :func:`~nanoindent_ase.model.load_and_stiffness` (``p0=`` arrays).
+
+    One continuation sweep (:func:`~nanoindent_ase.model.solve_sweep`) over ``nodes``
+    depths spaced geometrically from the shallowest to the deepest requested, a cubic
+    spline in ``ln(h/d)`` through them (a single depth: a central difference of +-1 %).
+    On a crystal, the load is eq. 17 with ``1/lambda = pi E*`` and the reduced modulus
+    ``1/E* = 1/M + (1 - nu_i^2)/E_i``, ``M = substrate.modulus_GPa``.
+    """
+    from scipy.interpolate import CubicSpline
+
+    from .sweep import solve_sweep
+
+    h = np.asarray(h_over_d, dtype=float)
+    flat = h.ravel()
+    if flat.size == 0 or not np.all(np.isfinite(flat)) or np.any(flat <= 0):
+        raise ValueError("h_over_d must hold positive, finite depths")
+    lo, hi = float(flat.min()), float(flat.max())
+    if hi <= lo * (1 + 1e-9):
+        grid_h = np.array([lo / 1.01, lo, lo * 1.01])
+    else:
+        grid_h = np.geomspace(lo, hi, max(int(nodes), 4))
+    sweep = solve_sweep(tip, grid_h, tangential=tangential, tol=tol, substrate=substrate)
+    spline = CubicSpline(np.log(grid_h), sweep.P0)
+    log_h = np.log(flat)
+    P0 = spline(log_h).reshape(h.shape)
+    dP0 = (spline(log_h, 1) / flat).reshape(h.shape)
+    return P0, dP0
