@@ -121,9 +121,7 @@ def _truncated_workbook(path: Path) -> Path:
     lambda d: _truncated_workbook(d / "truncated.xlsx"),
     lambda d: _garbage(d / "garbage.txt"),
     lambda d: (d / "empty.csv").write_text("") and d / "empty.csv" or d / "empty.csv",
-    pytest.param(lambda d: (d / "adir.xlsx").mkdir() or d / "adir.xlsx", marks=pytest.mark.xfail(
-        strict=True, reason="fit on an empty folder ends 'no curve could be fitted:' without "
-                            "naming it (commands/fit.py + io.read_curves; remove when fixed)")),
+    lambda d: (d / "adir.xlsx").mkdir() or d / "adir.xlsx",
     lambda d: d / "missing.xlsx",
 ], ids=["garbage-xlsx", "truncated-xlsx", "garbage-txt", "empty-csv", "folder", "missing"])
 def test_bad_instrument_files(capsys, tmp_path, make):
