@@ -523,3 +523,43 @@ def test_screen_records_every_bad_item_and_goes_on(tmp_path):
     assert "looks like Pa" in reasons
     again = screen(items, **{**SCREEN, "db": tmp_path / "screen.db"})
     assert again.n_done == 0 and again.n_skipped == 1
+
+
+def test_written_files_get_the_users_permissions_not_private_ones(calibration, tmp_path):
+    # A temporary file from mkstemp is 0600; the result must follow the umask like any file.
+    old = os.umask(0o022)
+    try:
+        calibration.to_json(tmp_path / "calib.json")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "calib.json").stat().st_mode & 0o777 == 0o644
+    assert Calibration.from_json(tmp_path / "calib.json").area_coefficients == \
+        calibration.area_coefficients
+
+
+@pytest.mark.parametrize("option, value, fragment", [
+    ("--gamma", "sharp", "gamma must be 'refined', 'hbp' or a positive number"),
+    ("--area", "1,2,x", "--area must be comma-separated numbers"),
+    ("--fit-range", "0.9,0.2", "fit_range must satisfy"),
+])
+def test_op_cli_refuses_bad_options_before_creating_its_folder(tmp_path, capsys, option,
+                                                               value, fragment):
+    from nanoindent_ase.cli import main
+
+    data = _write(tmp_path, "data.csv", "depth_nm,load_mN\n1,2\n2,3\n3,4\n")
+    out = tmp_path / "out"
+    assert main(["op", str(data), "--poisson", "0.18", option, value, "--out", str(out)]) == 2
+    assert fragment in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_op_cli_refuses_a_bad_calibration_file_before_creating_its_folder(tmp_path, capsys):
+    from nanoindent_ase.cli import main
+
+    data = _write(tmp_path, "data.csv", "depth_nm,load_mN\n1,2\n2,3\n3,4\n")
+    calib = _write(tmp_path, "calib.json", "{not json")
+    out = tmp_path / "out"
+    assert main(["op", str(data), "--poisson", "0.18", "--calibration", str(calib), "--out",
+                 str(out)]) == 2
+    assert f"{calib}: not a calibration JSON file" in capsys.readouterr().err
+    assert not out.exists()

@@ -52,9 +52,10 @@ def run(args) -> None:
     for path in args.files:
         if not os.path.isfile(path):
             raise ValueError(f"FILE {path}: no such file")
+    gamma = check_gamma(args.gamma)
     out = check_output_path(args.out, "--out", suffixes=(".json",))
     calibration = calibrate(list(args.files), modulus_GPa=args.modulus_GPa, poisson=args.poisson,
-                            n_terms=args.n_terms, C0=args.c0, gamma=check_gamma(args.gamma),
+                            n_terms=args.n_terms, C0=args.c0, gamma=gamma,
                             bluntness_nm=args.bluntness_nm,
                             compliance_method=args.compliance_method,
                             allow_negative_compliance=args.allow_negative_compliance,

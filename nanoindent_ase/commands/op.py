@@ -69,13 +69,14 @@ def run(args) -> None:
     for path in args.files:
         if not os.path.isfile(path):
             raise ValueError(f"FILE {path}: no such file")
-    out = check_output_path(args.out, "--out", folder=True)
     gamma = parse_gamma(args.gamma)
     fit_range = check_fit_range(_floats(args.fit_range, "--fit-range"))
     epsilon = args.epsilon if args.epsilon.strip().lower() == "auto" else _floats(
         args.epsilon, "--epsilon")[0]
     area = _floats(args.area, "--area") if args.area else None
     calibration = Calibration.from_json(args.calibration) if args.calibration else None
+    # The folder is created only once every option is known to be good.
+    out = check_output_path(args.out, "--out", folder=True)
     result = oliver_pharr(list(args.files), poisson=args.poisson, calibration=calibration,
                           area=area, frame_compliance_nm_per_mN=args.frame_compliance,
                           gamma=gamma, bluntness_nm=args.bluntness_nm, epsilon=epsilon,

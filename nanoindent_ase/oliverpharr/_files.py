@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
@@ -39,13 +39,13 @@ def write_atomically(path: Any, write: Callable[[IO[str]], None], *, what: str =
     file, if any, untouched and no half-written one.
     """
     target = output_path(path, what)
-    handle = tempfile.NamedTemporaryFile(
-        "w", encoding="utf-8", newline=newline, dir=target.parent,
-        prefix=f".{target.name}.", suffix=".tmp", delete=False)
+    # Opened with "x" (not mkstemp, whose files are private: 0600), so the result gets the
+    # permissions of any other file the user writes (the umask's).
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     try:
-        with handle:
+        with open(tmp, "x", encoding="utf-8", newline=newline) as handle:
             write(handle)
-        os.replace(handle.name, target)
+        os.replace(tmp, target)
     except BaseException:
-        Path(handle.name).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
