@@ -86,12 +86,12 @@ def test_unexpected_errors_keep_their_traceback(monkeypatch):
         main(["modulus", "--material", "LiF"])
 
 
-def test_emit_and_the_legacy_alias(capsys):
+def test_emit(capsys):
     import numpy as np
 
     from nanoindent_ase import cli
 
-    assert cli._emit is emit
+    assert not hasattr(cli, "_emit")  # command modules use cli.output.emit
     emit({"a": np.float64(1.5), "b": np.array([1, 2]), "c": float("nan"), "d": (np.True_,)},
          True)
     assert capsys.readouterr().out.strip() == '{"a": 1.5, "b": [1, 2], "c": null, "d": [true]}'

@@ -14,10 +14,5 @@ with one line naming the value or path and exit code 2; ``--debug`` shows the tr
 from __future__ import annotations
 
 from .app import COMMANDS, build_parser, main
-from .output import emit
-
-#: Deprecated alias of :func:`nanoindent_ase.cli.output.emit`, kept while command modules
-#: still import it from here; use ``from nanoindent_ase.cli.output import emit``.
-_emit = emit
 
 __all__ = ["main", "build_parser", "COMMANDS"]
