@@ -241,6 +241,20 @@ def test_fit_modulus_refuses_a_bad_initial_guess(elastic_curve, guess, fragment)
             fragment)
 
 
+@pytest.mark.xfail(strict=True, reason="fitting (fitting/bluntness.py, fitting/engine.py): "
+                   "max_h_over_d=0 or -1 is ignored silently, min_depth_nm='3' ends in numpy's "
+                   "UFuncTypeError, p0_model='table' in AttributeError; expected ValueErrors "
+                   "naming the option")
+@pytest.mark.parametrize("kwargs, fragment", [
+    (dict(max_h_over_d=0), "max_h_over_d"),
+    (dict(max_h_over_d=-1), "max_h_over_d"),
+    (dict(min_depth_nm="3"), "min_depth_nm"),
+    (dict(p0_model="table"), "p0_model"),
+])
+def test_fit_bluntness_refuses_bad_limits_and_models(elastic_curve, kwargs, fragment):
+    _raises(lambda: fit_bluntness(_curve(*elastic_curve), "W", **kwargs), fragment)
+
+
 def test_fit_modulus_of_an_absurd_curve_is_flagged_at_its_bound(elastic_curve):
     depth, load = elastic_curve
     fit, messages = _fit(lambda: fit_modulus(_curve(depth, load * 1e6), 30.0, "W"))

@@ -403,3 +403,31 @@ def test_load_curve_from_dict_refuses_text_for_numbers(small_curve):
                    "ValueError naming h_over_d = 1e+09 and the deepest h/d the BEM can reach")
 def test_solve_far_beyond_any_depth_names_the_depth():
     _raises(lambda: solve(BluntedBerkovich(), 1e9, 0.3, grid=16), "1e+09")
+
+
+# -- Table 1 ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kwargs, fragment", [
+    (dict(h_over_d=()), "needs at least 3 distinct h/d, got ()"),
+    (dict(h_over_d=(0.5, 0.5, 0.5)), "needs at least 3 distinct h/d"),
+    (dict(h_over_d=("a", 0.2, 0.3)), "h_over_d must be a number, got 'a'"),
+    (dict(poissons=()), "poissons is empty"),
+    (dict(poissons=(0.7,)), "poisson must be in (-1, 0.5]"),
+    (dict(poissons="0.3"), "must be sequences of numbers, got '0.3'"),
+    (dict(tip="cone:70.3"), "tip cone:70.3 is self-similar"),
+    (dict(tip="nonsense"), "unknown tip 'nonsense'"),
+])
+def test_table1_refuses_bad_inputs_before_solving(kwargs, fragment):
+    from nanoindent_ase import table1
+
+    _raises(lambda: table1(**kwargs), fragment)
+
+
+def test_the_power_law_fit_refuses_data_without_an_excess():
+    from nanoindent_ase.model.table1 import fit_power_law
+
+    # Reference: an exact power law 0.05 (h/d)^0.53 is recovered; a falling excess is refused.
+    h = np.array([0.1, 0.4, 0.7, 1.0])
+    b, chi, _, _ = fit_power_law(h, 1.277 + 0.05 * h ** 0.53, 1.277)
+    assert (b, chi) == (pytest.approx(0.05, rel=1e-6), pytest.approx(0.53, rel=1e-6))
+    _raises(lambda: fit_power_law(h, 1.277 - 0.05 * h, 1.277), "is positive at 0 of 4 depths")

@@ -7,7 +7,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import curve_fit
 
-from ..tips import BluntedBerkovich, Tip
+from ..tips import BluntedBerkovich, Tip, as_tip
+from ..validation import as_float, check_poisson
 from .refinement import solve
 
 __all__ = ["Table1Row", "table1", "TABLE1_H_OVER_D", "TABLE1_POISSON", "PAPER_TABLE1"]
@@ -56,9 +57,16 @@ def fit_power_law(h_over_d, P0, P0_half):
         return 0.0, 0.0, 0.0, 0.0
     # Start from the log-log line, then fit in linear space as the paper did.
     positive = excess > 0
+    if np.count_nonzero(positive) < 2:
+        raise ValueError(f"P0 - P0(nu = 0.5) is positive at {np.count_nonzero(positive)} of "
+                         f"{excess.size} depths: no power law b (h/d)^chi to fit")
     slope, intercept = np.polyfit(np.log(h_over_d[positive]), np.log(excess[positive]), 1)
-    params, cov = curve_fit(lambda x, b, chi: b * x**chi, h_over_d, excess,
-                            p0=(np.exp(intercept), slope))
+    try:
+        params, cov = curve_fit(lambda x, b, chi: b * x**chi, h_over_d, excess,
+                                p0=(np.exp(intercept), slope))
+    except (RuntimeError, np.linalg.LinAlgError) as error:
+        raise ValueError(f"the power law b (h/d)^chi does not fit P0 - P0(nu = 0.5): "
+                         f"{error}") from None
     errors = np.sqrt(np.diag(cov))
     return float(params[0]), float(params[1]), float(errors[0]), float(errors[1])
 
@@ -78,8 +86,20 @@ def table1(
     discretisation error, largely common to TD and no-TD solutions, cancels in the excess
     ``P0 - P0(nu = 0.5)``; ``grid="auto"`` with ``tol`` refines each point instead.
     """
-    tip = tip or BluntedBerkovich()
-    h_over_d = tuple(float(h) for h in h_over_d)
+    tip = as_tip(tip, default=BluntedBerkovich())
+    if not tip.has_length_parameter:
+        raise ValueError(f"Table 1 fits how P0 changes with h/d; tip {tip.label()} is "
+                         "self-similar (P0 does not depend on depth)")
+    if isinstance(poissons, (str, bytes)) or isinstance(h_over_d, (str, bytes)):
+        raise ValueError(f"poissons and h_over_d must be sequences of numbers, got "
+                         f"{poissons!r} and {h_over_d!r}")
+    poissons = tuple(check_poisson(nu) for nu in poissons)
+    if not poissons:
+        raise ValueError("poissons is empty: give at least one Poisson ratio")
+    h_over_d = tuple(as_float(h, "h_over_d") for h in h_over_d)
+    if len(set(h_over_d)) < 3:
+        raise ValueError(f"the fit of b and chi needs at least 3 distinct h/d, got "
+                         f"{h_over_d!r}")
     P0_half = solve(tip, h_over_d[-1], 0.5, grid=grid, tol=tol).P0
     jobs = [(nu, h) for nu in poissons for h in h_over_d]
     if progress:
@@ -91,7 +111,10 @@ def table1(
         values.setdefault(nu, []).append(solve(tip, h, nu, grid=grid, tol=tol).P0)
     rows = []
     for nu in poissons:
-        b, chi, b_err, chi_err = fit_power_law(h_over_d, values[nu], P0_half)
+        try:
+            b, chi, b_err, chi_err = fit_power_law(h_over_d, values[nu], P0_half)
+        except ValueError as error:
+            raise ValueError(f"Table 1 at poisson {nu:g}: {error}") from None
         rows.append(Table1Row(float(nu), b, chi, b_err, chi_err, P0_half, h_over_d,
                               tuple(values[nu])))
     return rows
