@@ -1,6 +1,5 @@
 """The CLI's explicit command list, the rule for commands still being written, --debug."""
 
-import importlib
 import sys
 
 import pytest
@@ -18,23 +17,17 @@ def _commands(parser):
 def test_every_listed_command_is_registered_in_order():
     assert app.COMMANDS == ("solve", "table1", "curve", "modulus", "fit", "op", "calibrate",
                             "screen", "build-table", "reproduce")
-    present = [name for name in app.COMMANDS if name not in app.PENDING
-               or importlib.util.find_spec(f"nanoindent_ase.commands.{name}") is not None]
-    assert _commands(build_parser()) == present
+    assert _commands(build_parser()) == list(app.COMMANDS)
+    assert [name for name, _ in app.command_modules()] == list(app.COMMANDS)
 
 
-def test_pending_rule_skips_only_a_missing_module(tmp_path, monkeypatch):
-    package = tmp_path / "fakecommands"
-    package.mkdir()
-    (package / "__init__.py").write_text("")
-    (package / "broken.py").write_text("import a_module_that_does_not_exist_anywhere\n")
-    (package / "good.py").write_text("def register(subparsers):\n    pass\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    assert app.pending_module("absent", "fakecommands") is None
-    assert app.pending_module("good", "fakecommands").register is not None
-    with pytest.raises(ModuleNotFoundError, match="a_module_that_does_not_exist_anywhere"):
-        app.pending_module("broken", "fakecommands")
-    sys.modules.pop("fakecommands", None)
+def test_a_broken_command_module_is_an_import_error_not_a_missing_command(monkeypatch):
+    import nanoindent_ase.commands as commands
+
+    monkeypatch.setitem(sys.modules, "nanoindent_ase.commands.op", None)  # import fails
+    monkeypatch.delattr(commands, "op", raising=False)
+    with pytest.raises(ImportError):
+        build_parser()
 
 
 def test_a_register_that_adds_the_wrong_command_is_an_error(monkeypatch):

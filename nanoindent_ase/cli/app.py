@@ -2,31 +2,26 @@
 
 Every command lives in a module of :mod:`nanoindent_ase.commands` with
 ``register(subparsers)``, which adds one subcommand and sets ``func``. The modules are
-imported by name from :data:`COMMANDS` (a missing one is an error, except the modules of
-:data:`PENDING` while they are absent; a module that exists but fails to import always
-raises). Command modules import their heavy dependencies inside ``func``, so building the
-parser (and ``nanoindent --help``) loads neither scipy, ase, pymatgen nor matplotlib.
+imported explicitly (a missing or broken one is an import error, never skipped) and
+registered in the order of :data:`COMMANDS`. Command modules import their heavy
+dependencies inside ``func``, so building the parser (and ``nanoindent --help``) loads
+neither scipy, ase, pymatgen nor matplotlib.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
 import sys
 import warnings
 from types import ModuleType
 
 from .errors import EXIT_ERROR, EXIT_INTERRUPTED, is_expected, one_line
 
-__all__ = ["COMMANDS", "PENDING", "build_parser", "main", "command_modules", "run"]
+__all__ = ["COMMANDS", "build_parser", "main", "command_modules", "run"]
 
 #: The commands in the order of ``nanoindent --help``; module names use underscores.
 COMMANDS = ("solve", "table1", "curve", "modulus", "fit", "op", "calibrate", "screen",
             "build-table", "reproduce")
-#: Commands whose modules are being written: skipped while ``find_spec`` finds no module.
-PENDING = ("op", "calibrate")
-_PACKAGE = "nanoindent_ase.commands"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,39 +36,27 @@ class _Parser(argparse.ArgumentParser):
                               f"(see {self.prog} --help)\n")
 
 
-def pending_module(name: str, package: str = _PACKAGE) -> ModuleType | None:
-    """The command module ``package.name`` of a :data:`PENDING` command, or None if absent.
-
-    Only a module that does not exist is skipped: one that exists and fails to import
-    (a missing dependency, a syntax error) raises as any other.
-    """
-    full = f"{package}.{name}"
-    if importlib.util.find_spec(full) is None:
-        return None
-    return importlib.import_module(full)
-
-
 def command_modules() -> tuple[tuple[str, ModuleType], ...]:
-    """``(command, module)`` for every available command, in :data:`COMMANDS` order."""
+    """``(command, module)`` for every command, in :data:`COMMANDS` order."""
     from ..commands import (
         build_table,
+        calibrate,
         curve,
         fit,
         modulus,
+        op,
         reproduce,
         screen,
         solve,
         table1,
     )
 
-    modules: dict[str, ModuleType | None] = {
+    modules: dict[str, ModuleType] = {
         "solve": solve, "table1": table1, "curve": curve, "modulus": modulus, "fit": fit,
-        "screen": screen, "build-table": build_table, "reproduce": reproduce,
+        "op": op, "calibrate": calibrate, "screen": screen, "build-table": build_table,
+        "reproduce": reproduce,
     }
-    for name in PENDING:
-        modules[name] = pending_module(name)
-    return tuple((name, module) for name in COMMANDS
-                 if (module := modules[name]) is not None)
+    return tuple((name, modules[name]) for name in COMMANDS)
 
 
 def build_parser() -> argparse.ArgumentParser:
