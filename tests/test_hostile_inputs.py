@@ -431,3 +431,44 @@ def test_the_power_law_fit_refuses_data_without_an_excess():
     b, chi, _, _ = fit_power_law(h, 1.277 + 0.05 * h ** 0.53, 1.277)
     assert (b, chi) == (pytest.approx(0.05, rel=1e-6), pytest.approx(0.53, rel=1e-6))
     _raises(lambda: fit_power_law(h, 1.277 - 0.05 * h, 1.277), "is positive at 0 of 4 depths")
+
+
+@pytest.mark.xfail(strict=True, reason="materials (materials/resolve.py, database.py): an empty "
+                   "ase.Atoms reaches pymatgen's 'Invalid formula='''; expected a ValueError "
+                   "saying the Atoms object has no atoms")
+def test_an_empty_atoms_object_is_refused_in_our_words():
+    import ase
+
+    atoms = ase.Atoms()
+    atoms.calc = IndentationCalculator(bluntness_nm=30.0, max_depth_nm=10.0, n_points=5)
+    with pytest.raises(ValueError) as info:
+        atoms.calc.get_property("loads", atoms)
+    assert "atoms" in str(info.value).lower()
+    assert "pymatgen" not in info.traceback[-1].path.as_posix()
+
+
+def test_an_unknown_crystal_names_its_formula():
+    from ase.build import bulk
+
+    atoms = bulk("Po", "sc", a=3.3)
+    atoms.calc = IndentationCalculator(bluntness_nm=30.0, max_depth_nm=10.0, n_points=5)
+    _raises(lambda: atoms.calc.get_property("loads", atoms),
+            "formula 'Po' is not in the materials database")
+
+
+def test_an_elastic_tensor_in_pa_in_atoms_info_is_refused():
+    from ase.build import bulk
+
+    atoms = bulk("Cu")
+    atoms.info["elastic_tensor"] = (np.eye(6) * 1e11).tolist()
+    atoms.calc = IndentationCalculator(bluntness_nm=30.0, max_depth_nm=10.0, n_points=5)
+    _raises(lambda: atoms.calc.get_property("loads", atoms),
+            "atoms.info['elastic_tensor']: elastic constant C11 = 1e+11 GPa is stiffer")
+
+
+def test_an_elastic_calculator_is_not_silently_dropped_by_todict():
+    from ase.calculators.emt import EMT
+
+    calc = IndentationCalculator(elastic_calculator=EMT(), bluntness_nm=30.0)
+    _raises(lambda: IndentationCalculator(**calc.todict()),
+            "elastic_calculator cannot be rebuilt from its todict() descriptor (emt)")
