@@ -14,7 +14,8 @@ What each build does (``nanoindent build-table NAME``):
   uncertainty of a check's area (half its edge cells: areas are counted in cells); and
   for depth tables the derivative error from central differences over
   ``+-DERIVATIVE_STEP`` in ``ln(h/d)`` of BEM solves on one fixed grid against the same
-  differences of the table, relative to ``P0``.
+  differences of the table, relative to ``P0``, plus what the pair's own errors can do to
+  its difference (``check_error / DERIVATIVE_STEP``).
 """
 
 from __future__ import annotations
@@ -249,6 +250,9 @@ def build_depth_table(name: str, *, nodes: tuple[int, int] | None = None,
         derivative_error = max(derivative_error,
                                _derivative_deviation(table, h, p, pairs[2 * n][0],
                                                      pairs[2 * n + 1][0], bem))
+    # The BEM pair's own errors (up to check_error each) move its difference by up to
+    # 2 check_error over a step of 2 DERIVATIVE_STEP in ln(h/d).
+    derivative_error += check_error / DERIVATIVE_STEP
     errors = TableErrors(deviation + check_error, derivative_error,
                          area_deviation + area_uncertainty, deviation, node_error,
                          len(centres), tol, check_tol)

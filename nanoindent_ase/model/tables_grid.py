@@ -84,8 +84,9 @@ class TableErrors:
         from the check solves plus the largest error estimate of those solves.
     derivative : float
         Bound on the error of ``(h/d) dP0/d(h/d)`` relative to ``P0`` (what the stiffness
-        sees), against central differences of BEM solves on one grid (0 for self-similar
-        tips, whose P0 does not change with depth).
+        sees): the largest deviation from central differences of BEM solves on one grid,
+        plus the pair's own error bound over its step (0 for self-similar tips, whose P0
+        does not change with depth).
     contact_area : float
         Relative error bound of the interpolated contact area: the largest deviation from
         the check solves plus the largest counting uncertainty of a check's area (half
