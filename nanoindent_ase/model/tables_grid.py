@@ -218,12 +218,13 @@ class DepthTable(_TableBase):
 
     @property
     def h_over_d_range(self) -> tuple[float, float]:
-        return float(math.exp(self.log_h[0])), float(math.exp(self.log_h[-1]))
+        return (float(f"{math.exp(self.log_h[0]):.12g}"),
+                float(f"{math.exp(self.log_h[-1]):.12g}"))  # JSON round-off off the ends
 
     @property
     def poisson_range(self) -> tuple[float, float]:
         """Poisson ratios the TD table covers (the model without TD covers every nu)."""
-        return float(poisson_of_eps(self.eps[-1])), 0.5
+        return float(f"{float(poisson_of_eps(self.eps[-1])):.12g}"), 0.5
 
     def _coordinates(self, h_over_d, poisson, tangential):
         h = _depths(h_over_d)
