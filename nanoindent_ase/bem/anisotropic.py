@@ -172,7 +172,7 @@ class AnisotropicKernels:
     ----------
     modulus_GPa : float
         Vlassak-Nix indentation modulus ``M = 2/<G_33>``: the kernels are scaled by
-        ``pi M``, so ``P = h L P0 pi M`` ... i.e. eq. 17 with ``lambda = 1/(pi M)``.
+        ``pi M``, so the load is eq. 17 with ``1/lambda = pi M``.
     coefficients : ndarray (3, n_phi)
         Fourier coefficients of the normalised normal and coupling kernels.
 
