@@ -13,6 +13,12 @@ errors by the square root of the residuals' correlation length. Here:
    residual sum of squares, minimised over the other parameters, rises by
    ``chi2_1(0.95) s^2 tau_j``. Asymmetric intervals, and the correlation with ``h0`` and
    ``E*``, are therefore in it. An interval that reaches a bound is flagged.
+
+Why not lmfit: its ``conf_interval`` is also a profile, but it assumes independent
+residuals (no inflation for correlated ones), refits from scratch at many trial values
+(slow for 14 tests in a second) and adds a dependency; scipy's ``least_squares`` with this
+profile does the same job with exact Jacobians, a few inner fits per end, and the HAC
+factor.
 """
 
 from __future__ import annotations
