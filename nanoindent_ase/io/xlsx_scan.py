@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .xlsx_numbers import PADDING, Tags, fields, integers_until_quote
+
 __all__ = ["ScanFallback", "SheetCells", "scan_sheet"]
 
 _NUMERIC = re.compile(rb'<c r="([A-Z]{1,3})([0-9]+)"(?: s="[0-9]+")?>(?:<f>[^<]*</f>)?'
@@ -118,52 +120,51 @@ def _columns_of(letters) -> np.ndarray:
     return lookup[inverse.reshape(-1)]
 
 
-def _positions(buffer: np.ndarray, candidates: np.ndarray, pattern: bytes) -> np.ndarray:
-    """Offsets among `candidates` (offsets of pattern[0]) where `pattern` starts."""
-    found = candidates[candidates <= buffer.size - len(pattern)]
-    for offset in range(1, len(pattern)):
-        found = found[buffer[found + offset] == pattern[offset]]
-    return found
+def _aligned(text: bytes):
+    """Rows, columns and value texts/values of every cell, without a Python object per cell.
 
+    Only for chunks where every cell starts ``<c r="`` and holds one ``<v>`` (the tag
+    after which is its ``</v>``); returns None otherwise (or for odd references), and
+    the caller takes the general path.
 
-def _gather(buffer: np.ndarray, starts: np.ndarray, widths: np.ndarray, width: int):
-    offsets = np.arange(width, dtype=np.int32)
-    index = starts.astype(np.int32)[:, None] + offsets
-    np.minimum(index, buffer.size - 1, out=index)
-    chars = buffer[index]
-    chars[offsets >= widths[:, None]] = 0
-    return chars
-
-
-def _aligned(text: bytes, total: int):
-    """Rows, columns and value texts of every cell, without a Python object per cell.
-
-    Only for chunks where each of the `total` cells starts ``<c r="`` and has one
-    ``<v>``; returns None otherwise (or for odd references / values).
+    Returns
+    -------
+    (row, column, chars) or None
+        1-based rows, 0-based columns and the ``(n, width)`` value bytes (zero-padded).
     """
-    buffer = np.frombuffer(text, dtype=np.uint8)
-    opening = np.flatnonzero(buffer == 60)  # every "<"
-    starts = _positions(buffer, opening, b'<c r="') + 6
-    v_starts = _positions(buffer, opening, b"<v>") + 3
-    v_ends = _positions(buffer, opening, b"</v>")
-    if not (starts.size == v_starts.size == v_ends.size == total) or total == 0:
+    buffer = np.frombuffer(text + bytes(PADDING), dtype=np.uint8)
+    tags = Tags(buffer)
+    second, third = tags.second, tags.third
+    cell = np.flatnonzero((second == 99) & ((third == 32) | (third == 62)))  # "<c " "<c>"
+    value = np.flatnonzero((second == 118) & (third == 62))  # "<v>"
+    total = cell.size
+    if total == 0 or value.size != total or value[-1] + 1 >= tags.opening.size:
         return None
-    widths = v_ends - v_starts
-    if widths.min() < 0 or widths.max() > 40 or np.any(v_starts < starts):
+    if np.count_nonzero((second == 47) & (third == 118)) != total:  # "</v"
         return None
-    following = buffer[np.minimum(starts + 1, buffer.size - 1)]
+    # Values hold no "<" (XML escapes it), so the tag after each <v> is its </v>; the
+    # k-th value must lie inside the k-th cell.
+    if not (tags.all_start_with(cell, b'<c r="') and tags.all_start_with(value + 1, b"</v>")):
+        return None
+    if np.any(value < cell) or np.any(value[:-1] > cell[1:]):
+        return None
+    starts = tags.opening[cell] + 6
+    v_starts = tags.opening[value] + 3
+    widths = tags.opening[value + 1] - v_starts
+    if widths.max() > 40:
+        return None
+    following = buffer[starts + 1]
     first = buffer[starts].astype(np.int64)
-    if np.all((following >= 48) & (following <= 57)) and np.all((first >= 65) & (first <= 90)):
+    row_tags = np.flatnonzero((second == 114) & (third == 111))  # "<ro"
+    if np.all((following >= 48) & (following <= 57)) and np.all((first >= 65) & (first <= 90)) \
+            and row_tags.size and tags.all_start_with(row_tags, b'<row r="'):
         # Single-letter columns (A..Z, every instrument export): rows from the <row> tags.
         column = first - 64
-        row_starts = _positions(buffer, opening, b'<row r="') + 8
-        if row_starts.size == 0:
-            return None
-        row_numbers = _parse_integers(buffer, row_starts)
+        row_numbers = integers_until_quote(buffer, tags.opening[row_tags] + 8)
         if row_numbers is None:
             return None
-        owner = np.searchsorted(row_starts, starts) - 1
-        if owner.min() < 0:
+        owner = np.searchsorted(row_tags, cell) - 1
+        if owner[0] < 0:
             return None
         row = row_numbers[owner]
     else:
@@ -172,29 +173,12 @@ def _aligned(text: bytes, total: int):
             return None
         row, column = parsed
     width = max(int(widths.max()), 1)
-    value_text = _gather(buffer, v_starts, widths, width).view(f"S{width}").reshape(-1)
-    return row, (column - 1).astype(np.int32), value_text
-
-
-def _parse_integers(buffer: np.ndarray, starts: np.ndarray) -> np.ndarray | None:
-    """Digits from each start up to the closing quote, as integers (None if not digits)."""
-    chars = _gather(buffer, starts, np.full(starts.size, 10), 10)
-    quote = np.argmax(chars == 34, axis=1)
-    if np.any(quote == 0):
-        return None
-    value = np.zeros(starts.size, dtype=np.int64)
-    for k in range(10):
-        code = chars[:, k].astype(np.int64)
-        inside = k < quote
-        if np.any(inside & ((code < 48) | (code > 57))):
-            return None
-        value = np.where(inside, value * 10 + (code - 48), value)
-    return value
+    return row, (column - 1).astype(np.int32), fields(buffer, v_starts, widths, width)
 
 
 def _references(buffer: np.ndarray, starts: np.ndarray, total: int):
     """(row, 1-based column) of every ``r="AB12"`` reference, or None."""
-    references = _gather(buffer, starts, np.full(total, 10), 10)
+    references = fields(buffer, starts, np.full(total, 10), 10)
     letters = (references >= 65) & (references <= 90)
     count = np.argmin(letters, axis=1)
     quote = np.argmax(references == 34, axis=1)
@@ -212,28 +196,32 @@ def _references(buffer: np.ndarray, starts: np.ndarray, total: int):
     return row, column
 
 
+def _values(chars: np.ndarray, rows: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """Floats of the ``(n, width)`` value fields; ValueError ``("B12", text)`` for no number."""
+    text = chars.view(f"S{chars.shape[1]}").reshape(-1)
+    try:
+        return text.astype(float)
+    except ValueError:
+        bad = next(i for i, v in enumerate(text) if not _is_float(v))
+        reference = f"{column_index(int(columns[bad]))}{int(rows[bad])}"
+        raise ValueError(reference, text[bad].decode("utf-8", "replace")) from None
+
+
 def _scan_chunk(text: bytes, rows, columns, values, typed) -> None:
-    total = text.count(b"<c ") + text.count(b"<c>")
     typed_cells = _typed_cells(text)
-    aligned = _aligned(text, total) if b"<is>" not in text else None
+    aligned = _aligned(text) if b"<is>" not in text else None
     if aligned is not None:
-        row_numbers, column_numbers, value_text = aligned
-        keep = np.ones(total, dtype=bool)
+        row_numbers, column_numbers, chars = aligned
         if typed_cells:
             typed_keys = [int(r) * 20000 + _column_index(k) for k, r, _, _ in typed_cells]
             keep = ~np.isin(row_numbers * 20000 + column_numbers, typed_keys)
-        value_text = value_text[keep]
-        try:
-            numbers = value_text.astype(float)
-        except ValueError:
-            bad = next(i for i, v in enumerate(value_text) if not _is_float(v))
-            reference = f"{column_index(int(column_numbers[keep][bad]))}" \
-                f"{int(row_numbers[keep][bad])}"
-            raise ValueError(reference, value_text[bad].decode("utf-8", "replace")) from None
-        rows.append(row_numbers[keep].astype(np.int32))
-        columns.append(column_numbers[keep])
-        values.append(numbers)
+            row_numbers, column_numbers = row_numbers[keep], column_numbers[keep]
+            chars = chars[keep]
+        rows.append(row_numbers.astype(np.int32))
+        columns.append(column_numbers)
+        values.append(_values(chars, row_numbers, column_numbers))
     else:
+        total = text.count(b"<c ") + text.count(b"<c>")
         numeric = _NUMERIC.findall(text)
         empties = len(_EMPTY.findall(text))
         if len(numeric) + len(typed_cells) + empties != total:
