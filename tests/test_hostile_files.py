@@ -577,3 +577,22 @@ def test_op_cli_refuses_a_bad_calibration_file_before_creating_its_folder(tmp_pa
                  str(out)]) == 2
     assert f"{calib}: not a calibration JSON file" in capsys.readouterr().err
     assert not out.exists()
+
+
+INSTRUMENTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared",
+                           "data", "instruments")
+
+
+@pytest.mark.skipif(not os.path.isdir(INSTRUMENTS), reason="shared instrument data not present")
+@pytest.mark.parametrize("name, fragment", [
+    ("hysitron/experiment_c.hld", "truncated"),
+    ("agilent/FS_Calibration.xls", "not a readable .xls workbook"),
+])
+def test_a_truncated_instrument_file_is_one_row_naming_its_path_once(tmp_path, name, fragment):
+    data = open(os.path.join(INSTRUMENTS, name), "rb").read()
+    cut = _write(tmp_path, "cut_" + os.path.basename(name), data[: len(data) // 2])
+    result = oliver_pharr([cut], poisson=0.18, gamma=1.0)
+    (row,) = result.cycles
+    assert row.error.startswith(f"{cut}: ")
+    assert fragment in row.error
+    assert row.error.count(cut.name) == 1

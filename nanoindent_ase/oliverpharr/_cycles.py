@@ -74,6 +74,8 @@ def expand_sources(source) -> list[SourceItem]:
             curves, failures = read_curves(path, errors="collect")
         except (OSError, ValueError) as error:
             message = str(error)
+            if message.startswith(f"{label}: "):  # the reader named the file by its name
+                message = message[len(label) + 2:]
             items.append(SourceItem(label, "", None,
                                     message if path in message else f"{path}: {message}"))
             continue
