@@ -130,12 +130,10 @@ def main(argv=None):
     for case, method, t, e in rows:
         print(f"{case:<14} {method:<22} {t:>10.2e} {e:>10.1e}")
 
-    import matplotlib
+    from matplotlib.figure import Figure  # no pyplot state, no backend switching
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), sharey=True)
+    fig = Figure(figsize=(15, 4.8))
+    axes = fig.subplots(1, 3, sharey=True)
     for ax, case in zip(axes, ("point TD", "point no-TD", "curve TD")):
         for c, method, t, e in rows:
             if c != case:

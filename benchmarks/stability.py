@@ -120,14 +120,12 @@ def main(argv=None):
     (args.out / "stability.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure  # no pyplot state, no backend switching
 
     code = {"ok": 0, "wrong": 1, "failed": 2}
-    fig, axes = plt.subplots(1, len(SOLVERS), figsize=(4.2 * len(SOLVERS), 4), sharey=True)
+    fig = Figure(figsize=(4.2 * len(SOLVERS), 4))
+    axes = fig.subplots(1, len(SOLVERS), sharey=True)
     for ax, solver in zip(axes, SOLVERS):
         image = np.full((len(nus), len(depths)), np.nan)
         for r in rows:
