@@ -2,7 +2,11 @@
 
 Each case runs in a fresh subprocess so its peak memory (``ru_maxrss``) is its own; the
 peak of a subprocess that only imports the package is printed as the baseline and
-subtracted. Times are CPU seconds (``time.process_time``), best of ``--repeats``.
+subtracted. Times are CPU seconds (``time.process_time``), best of ``--repeats``. The
+1e6-row sheet is also given as a multiple of the tungsten workbook's read, timed in the
+same process and interleaved with it: on a loaded machine that ratio moves much less
+than the seconds (about 5 with the column-wise scan; the seconds limit is for an idle
+core).
 
 Cases (files made on the fly in a temporary folder):
 - ``bomb``: an xlsx whose shared strings decompress to 200 MB (refused; limit <= 1 s,
@@ -90,7 +94,7 @@ def make_rows(path: Path, rows: int) -> Path:
 
 _CHILD = r"""
 import json, resource, sys, time
-case, path, repeats = sys.argv[1], sys.argv[2], int(sys.argv[3])
+case, path, repeats, unit = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 import numpy
 from nanoindent_ase.io import CurveReadError, read_curves
 def run():
@@ -110,17 +114,25 @@ def run():
         return sum(len(c) for c in read_curves(path))
     except CurveReadError as exc:
         return "refused: " + str(exc)[:150]
-best = float("inf")
+best, best_unit = float("inf"), float("inf")
 for _ in range(repeats):
+    if unit != "-":  # the unit workload, interleaved with the case in this process
+        start = time.process_time(); read_curves(unit)
+        best_unit = min(best_unit, time.process_time() - start)
     start = time.process_time(); out = run(); best = min(best, time.process_time() - start)
 print(json.dumps({"cpu_s": best, "peak_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-                  / 1024, "result": out}))
+                  / 1024, "result": out, "unit_cpu_s": best_unit}))
 """
 
 
-def measure(case: str, path: Path | str, repeats: int) -> dict:
-    """CPU seconds (best of `repeats`) and peak RSS of one case in a fresh process."""
-    done = subprocess.run([sys.executable, "-c", _CHILD, case, str(path), str(repeats)],
+def measure(case: str, path: Path | str, repeats: int, unit: Path | None = None) -> dict:
+    """CPU seconds (best of `repeats`) and peak RSS of one case in a fresh process.
+
+    With `unit` (a workbook), its read is timed in the same process, interleaved with
+    the case, so that ``cpu_s / unit_cpu_s`` survives the load of a shared machine.
+    """
+    done = subprocess.run([sys.executable, "-c", _CHILD, case, str(path), str(repeats),
+                           str(unit) if unit else "-"],
                           capture_output=True, text=True, check=True, cwd=ROOT)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -141,10 +153,13 @@ def main(argv=None) -> None:
             (f"{args.rows:.0e}-row sheet ({rows.stat().st_size / 1e6:.0f} MB)", rows,
              "<= 5 s, <= 300 MB"),
         ):
-            got = measure("read", path, 1 if "bomb" not in label else args.repeats)
+            unit = TUNGSTEN if TUNGSTEN.is_file() and "bomb" not in label else None
+            got = measure("read", path, args.repeats, unit)
+            ratio = (f"; {got['cpu_s'] / got['unit_cpu_s']:.1f} x the tungsten workbook read "
+                     f"in the same process ({got['unit_cpu_s']:.2f} s)" if unit else "")
             print(f"{label}: {got['cpu_s']:.2f} s CPU, peak {got['peak_MB']:.0f} MB "
-                  f"({got['peak_MB'] - base['peak_MB']:.0f} MB above baseline) [{limit}]; "
-                  f"{got['result']}")
+                  f"({got['peak_MB'] - base['peak_MB']:.0f} MB above baseline) [{limit}]"
+                  f"{ratio}; {got['result']}")
     if TUNGSTEN.is_file():
         ours = measure("read", TUNGSTEN, args.repeats)
         try:

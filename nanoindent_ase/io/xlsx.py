@@ -11,7 +11,6 @@ XML tree.
 from __future__ import annotations
 
 import posixpath
-import re
 import xml.etree.ElementTree as ElementTree
 import zipfile
 from collections.abc import Iterator
@@ -20,6 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from .curves import CurveReadError
+from .xlsx_cells import (
+    cell_reference_to_indices,
+    column_index_to_letters,
+    column_letters_to_index,
+    local_name,
+    string_item_text,
+)
 from .xlsx_scan import ScanFallback, SheetCells, scan_sheet
 from .ziplimits import BROKEN_ARCHIVE_ERRORS, DEFAULT_LIMITS, LimitedStream, ZipLimits
 
@@ -30,65 +36,11 @@ __all__ = [
     "column_index_to_letters",
 ]
 
-_CELL_REFERENCE = re.compile(r"^([A-Za-z]{1,3})([0-9]+)$")
 _OFFICE_DOCUMENT_REL = "officeDocument"
 # Member reads can fail in several ways when an archive is cut short.
 _BROKEN_ARCHIVE_ERRORS = BROKEN_ARCHIVE_ERRORS
 # Small parts (workbook, relationships) are read whole, up to this size.
 _MAX_SMALL_PART = 16 << 20
-
-
-def column_letters_to_index(letters: str) -> int:
-    """Zero-based column index of spreadsheet column letters (``"A"`` -> 0, ``"AB"`` -> 27)."""
-    if not letters or not letters.isalpha():
-        raise ValueError(f"not a column name: {letters!r}")
-    index = 0
-    for letter in letters.upper():
-        index = index * 26 + (ord(letter) - ord("A") + 1)
-    return index - 1
-
-
-def column_index_to_letters(index: int) -> str:
-    """Inverse of :func:`column_letters_to_index` (0 -> ``"A"``, 27 -> ``"AB"``)."""
-    if index < 0:
-        raise ValueError(f"column index must be >= 0, got {index}")
-    letters = ""
-    index += 1
-    while index:
-        index, remainder = divmod(index - 1, 26)
-        letters = chr(ord("A") + remainder) + letters
-    return letters
-
-
-def cell_reference_to_indices(reference: str) -> tuple[int, int]:
-    """``"AB12"`` -> ``(11, 27)``: zero-based (row, column)."""
-    match = _CELL_REFERENCE.match(reference.strip())
-    if match is None:
-        raise ValueError(f"not a cell reference: {reference!r}")
-    return int(match.group(2)) - 1, column_letters_to_index(match.group(1))
-
-
-def _local(tag: str) -> str:
-    """Tag name without its ``{namespace}``; exports differ in namespace prefixes."""
-    return tag.rsplit("}", 1)[-1]
-
-
-def _text_of(element: ElementTree.Element) -> str:
-    """Concatenated ``<t>`` texts of a string item, skipping phonetic runs (``rPh``)."""
-    parts: list[str] = []
-
-    def visit(node: ElementTree.Element) -> None:
-        for child in node:
-            name = _local(child.tag)
-            if name == "rPh":
-                continue
-            if name == "t":
-                parts.append(child.text or "")
-            else:
-                visit(child)
-
-    visit(element)
-    return "".join(parts)
 
 
 class XlsxWorkbook:
@@ -190,10 +142,10 @@ class XlsxWorkbook:
             targets[rel.get("Id", "")] = member
         sheets: dict[str, str] = {}
         for element in self._parse_member(workbook_member).iter():
-            if _local(element.tag) != "sheet":
+            if local_name(element.tag) != "sheet":
                 continue
             rel_id = next(
-                (value for key, value in element.attrib.items() if _local(key) == "id"), None
+                (value for key, value in element.attrib.items() if local_name(key) == "id"), None
             )
             name = element.get("name", "")
             if name in sheets:
@@ -223,8 +175,8 @@ class XlsxWorkbook:
                     if event == "start":
                         root = root if root is not None else element
                         continue
-                    if _local(element.tag) == "si":
-                        strings.append(_text_of(element))
+                    if local_name(element.tag) == "si":
+                        strings.append(string_item_text(element))
                         element.clear()
                         if root is not None and len(strings) % 1024 == 0:
                             root.clear()  # drop the cleared items the root still holds
@@ -274,7 +226,7 @@ class XlsxWorkbook:
         row_number = 0
         try:
             for _event, element in ElementTree.iterparse(stream, events=("end",)):
-                if _local(element.tag) != "row":
+                if local_name(element.tag) != "row":
                     continue
                 reference = element.get("r")
                 row_number = int(reference) if reference else row_number + 1
@@ -297,7 +249,7 @@ class XlsxWorkbook:
         cells: dict[int, object] = {}
         column = -1
         for cell in row:
-            if _local(cell.tag) != "c":
+            if local_name(cell.tag) != "c":
                 continue
             reference = cell.get("r")
             if reference:
@@ -320,11 +272,11 @@ class XlsxWorkbook:
         raw = None
         inline = None
         for child in cell:
-            name = _local(child.tag)
+            name = local_name(child.tag)
             if name == "v":
                 raw = child.text
             elif name == "is":
-                inline = _text_of(child)
+                inline = string_item_text(child)
         where = f"{self.path}#{sheet_name} cell {column_index_to_letters(column)}{row_number}"
         if cell_type == "inlineStr":
             return inline if inline is not None else raw

@@ -244,6 +244,12 @@ def _scan_chunk(text: bytes, rows, columns, values, typed) -> None:
         typed.append((int(row), _column_index(key), kind_text, payload))
 
 
+def _join(parts: list[np.ndarray]) -> np.ndarray:
+    joined = np.concatenate(parts)
+    parts.clear()
+    return joined
+
+
 def scan_sheet(stream) -> SheetCells:
     """Scan a worksheet part from a stream with ``read(n)``.
 
@@ -281,7 +287,8 @@ def scan_sheet(stream) -> SheetCells:
         _scan_chunk(data[:cut], rows, columns, values, typed)
         carry = data[cut:]
     if rows:
-        return SheetCells(np.concatenate(rows), np.concatenate(columns),
-                          np.concatenate(values), typed)
+        # One list at a time, freed as it is joined: the peak holds one copy of one array.
+        joined = [_join(parts) for parts in (rows, columns, values)]
+        return SheetCells(joined[0], joined[1], joined[2], typed)
     empty = np.zeros(0, dtype=np.int32)
     return SheetCells(empty, empty.astype(np.int32), np.zeros(0), typed)
