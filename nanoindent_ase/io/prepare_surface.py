@@ -21,6 +21,7 @@ threshold. ``"marker"`` takes the file's own mark (``Surface Index``). The user 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import TypedDict
 
 import numpy as np
 from scipy.signal import savgol_filter
@@ -34,6 +35,15 @@ SURFACE_METHODS = ("auto", "threshold", "gradient", "extrapolate", "marker")
 MIN_APPROACH_POINTS = 20
 _SURFACE_MARKERS = ("Surface Index",)
 _END_OF_LOADING_MARKERS = ("End Of Loading Index", "End Of Loading")
+
+
+class _Band(TypedDict):
+    """The fields every :class:`Surface` of one curve shares (noise band and file mark)."""
+
+    baseline_mN: float
+    noise_mN: float
+    threshold_mN: float
+    file_depth_nm: float | None
 
 
 @dataclass(frozen=True)
@@ -242,8 +252,8 @@ def find_surface(curve: MeasuredCurve, method: str = "auto", *,
     file_index = marker if marker is not None else (
         int(approaches[0].stop) if approaches and approaches[0].stop < stop else None)
     file_depth = None if file_index is None else float(curve.depth_nm[file_index])
-    common = dict(baseline_mN=baseline, noise_mN=noise, threshold_mN=threshold,
-                  file_depth_nm=file_depth)
+    common: _Band = {"baseline_mN": baseline, "noise_mN": noise, "threshold_mN": threshold,
+                     "file_depth_nm": file_depth}
 
     def at_depth(h: float, name: str, notes=(), exponent=None) -> Surface:
         # Walk from the threshold row to the first row at or past `h` (never back into a
