@@ -52,7 +52,7 @@ def fields(buffer: np.ndarray, starts: np.ndarray, widths: np.ndarray, width: in
     """
     windows = np.lib.stride_tricks.sliding_window_view(buffer, width)
     chars = windows[starts]
-    chars[np.arange(width)[None, :] >= widths[:, None]] = 0
+    chars *= np.arange(width)[None, :] < widths[:, None]
     return chars
 
 
