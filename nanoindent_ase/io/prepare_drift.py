@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import asdict, dataclass
+from typing import SupportsFloat, cast
 
 import numpy as np
 
@@ -105,7 +106,8 @@ def _file_rate(curve: MeasuredCurve) -> float | None:
     if value is None and isinstance(results, dict):
         value = next((v for k, v in results.items() if "drift rate" in str(k).lower()), None)
     try:
-        return None if value is None else float(value)
+        # Any value the file gives: float() itself decides, its errors mean "no rate".
+        return None if value is None else float(cast(SupportsFloat, value))
     except (TypeError, ValueError):
         return None
 
@@ -128,6 +130,7 @@ def _plateaus(time, load, *, rate_tolerance: float, smoothing_s: float):
 def _find_holds(curve: MeasuredCurve, *, min_duration_s: float) -> dict:
     """Hold row ranges: 'drift segment' (the file's), 'hold at max load', 'post-unload hold'."""
     time, load = curve.time_s, curve.load_mN
+    assert time is not None, "correct_thermal_drift returns before holds on a curve without time"
     holds: dict[str, tuple[int, int]] = {}
     for segment in getattr(curve, "segments", ()) or ():
         if segment.kind == "drift" and getattr(segment, "source", "") == "file" \
@@ -234,8 +237,7 @@ def correct_thermal_drift(curve: MeasuredCurve, drift="on", *, segment: str = "a
         a += int(discard_fraction * (b - a))
         fit_time, fit_depth = curve.time_s[a:b], curve.depth_nm[a:b]
         described = f"{chosen} rows {a}..{b - 1}"
-    elif segment == "auto" and isinstance(curve.metadata.get("drift_section"), dict):
-        section = curve.metadata["drift_section"]
+    elif segment == "auto" and isinstance(section := curve.metadata.get("drift_section"), dict):
         fit_time = np.asarray(section["time_s"], dtype=float)
         fit_depth = np.asarray(section["depth_nm"], dtype=float)
         chosen = described = segment_name = "pre-test drift section"
