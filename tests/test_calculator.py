@@ -278,3 +278,40 @@ def test_rejected_set_leaves_parameters_unchanged(lif):
     with pytest.raises(ValueError):
         calc.set(n_points=20, method="fast")
     assert calc.parameters["n_points"] == 5 and "reduced_modulus" in calc.results
+
+
+# -- the refined model on the crystal face -----------------------------------------------
+
+def test_anisotropic_option_passes_through_and_round_trips():
+    from nanoindent_ase.indentation import load_curve
+
+    calc = _calc(elastic="LiF", anisotropic=True, tip_azimuth_deg=30.0, tol=1e-2,
+                 max_depth_nm=30.0, n_points=3)
+    d = calc.todict()
+    assert d["anisotropic"] is True and d["tip_azimuth_deg"] == 30.0
+    again = IndentationCalculator(**json.loads(json.dumps(d, allow_nan=False)))
+    assert again.todict() == d
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        curve = calc.get_load_curve()
+        direct = load_curve("LiF", bluntness_nm=31.7, depth_nm=30.0, n_points=3,
+                            anisotropic=True, tip_azimuth_deg=30.0, tol=1e-2)
+    assert curve.method == "bem-anisotropic"
+    np.testing.assert_allclose(curve.load_mN, direct.load_mN, rtol=1e-12)
+    # Without surface_normal the face is (001): the moduli are that face's.
+    face = sample_moduli("LiF", surface_normal=(0, 0, 1))
+    assert calc.get_reduced_modulus_GPa() == pytest.approx(face.reduced_modulus_GPa)
+    assert curve.reduced_modulus_GPa == pytest.approx(face.reduced_modulus_GPa)
+    assert calc.get_model_error() == direct.model_error
+    assert calc.key_value_pairs()["indentation_model_error"] == direct.model_error
+
+
+def test_anisotropic_option_refusals():
+    with pytest.raises(ValueError, match="anisotropic"):
+        IndentationCalculator(anisotropic="maybe")
+    with pytest.raises(ValueError, match="tip_azimuth_deg"):
+        IndentationCalculator(tip_azimuth_deg="north")
+    with pytest.raises(ValueError, match="isotropic"):
+        _calc(elastic="LiF-paper", anisotropic=True).get_load_curve()
+    with pytest.raises(ValueError, match="anisotropic=True"):
+        _calc(elastic="LiF").get_model_error()

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from ase.calculators.calculator import Calculator, PropertyNotImplementedError, all_changes
 
-from ..indentation import SampleModuli, load_curve, sample_moduli
+from ..indentation import AnisotropicLoadCurve, SampleModuli, load_curve, sample_moduli
 from ..materials import ElasticConstants, resolve_material
 from ..model import LoadCurve, ModulusBias, modulus_bias
 from ..tips import BluntedBerkovich, Tip
@@ -78,6 +78,14 @@ class IndentationCalculator(Calculator):
     method : {"auto", "table", "formula", "bem", "paper"}
     tol : float
         Relative tolerance of P0.
+    anisotropic : bool
+        Solve the refined model on the crystal face itself (kernels from the crystal's
+        surface Green's tensor; ``surface_normal`` defaults to (001) then), see
+        :func:`~nanoindent_ase.indentation.load_curve`. The curve then carries the model
+        error of the isotropic approximation (:meth:`get_model_error`). Needs a crystal's
+        elastic constants (an isotropic preset such as ``"LiF-paper"`` is refused).
+    tip_azimuth_deg : float
+        The tip's azimuth on the face in degrees (anisotropic only).
 
     Notes
     -----
@@ -195,7 +203,7 @@ class IndentationCalculator(Calculator):
             self._fingerprint = _info_fingerprint(self.atoms)
             p = self.parameters
             self._moduli = sample_moduli(self._constants, indenter=resolve_indenter(
-                p["indenter"]), surface_normal=p["surface_normal"])
+                p["indenter"]), surface_normal=self._surface_normal())
             m = self._moduli
             self.results.update(
                 reduced_modulus=m.reduced_modulus_GPa * GPA_TO_ASE,
@@ -242,7 +250,15 @@ class IndentationCalculator(Calculator):
             depth_nm=float(p["max_depth_nm"]) if depth_nm is None else depth_nm,
             indenter=resolve_indenter(p["indenter"]), tangential=tangential,
             method=p["method"], tip=tip, tol=p["tol"], n_points=int(p["n_points"]),
-            surface_normal=p["surface_normal"])
+            surface_normal=self._surface_normal(), anisotropic=bool(p["anisotropic"]),
+            tip_azimuth_deg=float(p["tip_azimuth_deg"]))
+
+    def _surface_normal(self) -> Any:
+        """The face: ``surface_normal``, or (001) when ``anisotropic`` and none is given."""
+        p = self.parameters
+        if p["surface_normal"] is None and p["anisotropic"]:
+            return (0.0, 0.0, 1.0)
+        return p["surface_normal"]
 
     def _modulus_bias(self) -> ModulusBias:
         p = self.parameters
@@ -326,6 +342,16 @@ class IndentationCalculator(Calculator):
         """The TD correction ``gamma`` of the stiffness: with TD over without, at
         ``max_depth_nm``, for this crystal's Poisson ratio and this tip (model layer)."""
         return float(self._get("td_correction", atoms))
+
+    def get_model_error(self, atoms: Any = None) -> float:
+        """The model error of the isotropic approximation at ``max_depth_nm`` (relative load
+        difference, crystal over isotropic minus 1); needs ``anisotropic=True``."""
+        if not self.parameters["anisotropic"]:
+            raise ValueError("get_model_error needs anisotropic=True (the model error is the "
+                             "crystal's refined model against the isotropic approximation)")
+        curve = self.get_load_curve(atoms)
+        assert isinstance(curve, AnisotropicLoadCurve)
+        return float(curve.model_error)
 
     def key_value_pairs(self, atoms: Any = None) -> dict[str, Any]:
         """Scalar results for ``ase.db``'s ``db.write(atoms, key_value_pairs=...)``."""

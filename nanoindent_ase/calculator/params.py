@@ -31,6 +31,7 @@ from ..materials import ElasticConstants, Indenter, resolve_material
 from ..tips import BluntedBerkovich, Cone, Paraboloid, Pyramid, Sphere, Tip, as_tip
 from ..validation import (
     as_bool,
+    as_float,
     check_length_nm,
     check_method,
     check_n_points,
@@ -54,6 +55,8 @@ DEFAULT_PARAMETERS: dict[str, Any] = dict(
     tip="berkovich",
     method="auto",
     tol=1e-4,
+    anisotropic=False,
+    tip_azimuth_deg=0.0,
 )
 
 #: Tip classes a full spec may name (a serialisation format, not dispatch).
@@ -181,6 +184,8 @@ _VALIDATORS: dict[str, Callable[[Any], Any]] = {
     "tip": resolve_tip,
     "method": check_method,
     "tol": check_tol,
+    "anisotropic": lambda v: as_bool(v, "anisotropic"),
+    "tip_azimuth_deg": lambda v: as_float(v, "tip_azimuth_deg"),
 }
 
 

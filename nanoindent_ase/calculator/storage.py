@@ -9,7 +9,8 @@ package's units, under the prefix :data:`PREFIX`:
 ``indentation_youngs_modulus_GPa``, ``indentation_poisson``, ``indentation_max_depth_nm``,
 ``indentation_max_load_mN``, ``indentation_max_stiffness_mN_per_nm``,
 ``indentation_modulus_bias``, ``indentation_td_correction``, ``indentation_method``,
-``indentation_error_estimate`` (those computed so far; the curve ones once a curve was).
+``indentation_error_estimate`` (those computed so far; the curve ones once a curve was),
+and ``indentation_model_error`` for an anisotropic curve.
 
 - ``store_results(atoms)`` puts them into ``atoms.info``: ``.traj`` and ``.extxyz`` write
   ``info``, so ``ase.io.read`` gives them back.
@@ -52,6 +53,8 @@ def scalar_results(calc: Any, atoms: Any = None) -> dict[str, Any]:
         out.update(max_depth_nm=float(curve.depth_nm[-1]), max_load_mN=float(curve.load_mN[-1]),
                    max_stiffness_mN_per_nm=float(curve.stiffness_mN_per_nm[-1]),
                    method=str(curve.method), error_estimate=float(curve.error_estimate))
+        if getattr(curve, "model_error", None) is not None:
+            out["model_error"] = float(curve.model_error)
     for name in ("modulus_bias", "td_correction"):
         if name in calc.results:
             out[name] = float(calc.results[name])
