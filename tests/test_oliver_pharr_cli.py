@@ -73,3 +73,15 @@ def test_gamma_chart_is_a_figure_and_rises_to_the_sharp_value():
     assert models[1].gamma(np.array([0.4]))[0] < values[1]  # less TD at higher nu
     fig = gamma_chart(models)
     assert type(fig).__name__ == "Figure" and fig.axes
+
+
+def test_op_exits_non_zero_when_every_cycle_failed(tmp_path, capsys):
+    from nanoindent_ase.cli import main
+
+    bad = tmp_path / "garbage.txt"
+    bad.write_text("garbage\n")
+    out = tmp_path / "op"
+    assert main(["op", str(bad), "--poisson", "0.3", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "no cycle of 1 file(s) could be analysed" in err and "op.csv" in err
+    assert (out / "op.csv").is_file()  # the failure rows are kept

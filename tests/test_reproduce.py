@@ -70,9 +70,10 @@ GOLDEN = {
 #: The README's tungsten numbers: means over the 13 tests with a pop-in (the full run;
 #: --quick fits 3 of the 14 tests, so only the paper's tolerance applies to it).
 GOLDEN_TUNGSTEN = {
-    "tungsten Hertz-equivalent radius at E* = 309.1 GPa (nm)": (183.6, 1.0),
-    "tungsten bluntness d with TD (nm)": (8.72, 0.1),
-    "tungsten bluntness d without TD (nm)": (9.97, 0.1),
+    # 12 reliable tests, drift off as the file says (examples/fit_tungsten.py, README)
+    "tungsten Hertz-equivalent radius at E* = 309.1 GPa (nm)": (178.9, 1.0),
+    "tungsten bluntness d with TD (nm)": (8.48, 0.1),
+    "tungsten bluntness d without TD (nm)": (9.71, 0.1),
 }
 
 FILES = ("table1.json", "fig2.png", "fig3.png", "fig4_6.png", "modulus_bias.json",

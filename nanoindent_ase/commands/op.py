@@ -106,6 +106,10 @@ def run(args) -> None:
               for c in result.cycles if not c.ok]
     lines.append("wrote " + ", ".join(written))
     emit(payload, args.json, "\n".join(lines))
+    if not summary["analysed"]:
+        # Every row is a failure: say so with a non-zero exit, as screening does.
+        raise ValueError(f"no cycle of {len(args.files)} file(s) could be analysed; "
+                         f"the reasons are the rows of {out / 'op.csv'}")
 
 
 def _figures(result, out, args, fit_range) -> list[str]:

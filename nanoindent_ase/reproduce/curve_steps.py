@@ -144,10 +144,12 @@ def step_tungsten(ctx: RunContext) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # h/d ~ 3-4, beyond the cap: noted in the report
         for curve in curves:
-            for model in fits:
-                fit = fit_bluntness(curve, reduced_modulus_GPa=309.1, poisson=0.28,
-                                    model=model)
-                if fit.pop_in_load_mN is not None:  # test 10 has no pop-in: not Hertz-like
+            pair = {model: fit_bluntness(curve, reduced_modulus_GPa=309.1, poisson=0.28,
+                                         model=model) for model in fits}
+            # The same selection as examples/fit_tungsten.py: tests whose TD fit carries no
+            # quality flag (test 10 is not elastic, test 11 not Hertz-like).
+            if pair["td"].reliable:
+                for model, fit in pair.items():
                     fits[model].append(fit)
     radius = np.array([f.hertz.radius_nm for f in fits["td"]])
     d = {m: np.array([f.d_nm for f in fs]) for m, fs in fits.items()}
@@ -159,7 +161,7 @@ def step_tungsten(ctx: RunContext) -> None:
     source = f"fits to {radius.size} measured curves (data/tungsten)"
     ctx.compare("tungsten Hertz-equivalent radius at E* = 309.1 GPa (nm)",
                 float(radius.mean()), 178.0, 0.05 * 178.0,
-                f"mean over {radius.size} tests with a pop-in; published by "
+                f"mean over the {radius.size} reliable tests; published by "
                 "micromechanics/indentationGUI for the same data", source)
     ctx.compare("tungsten bluntness d with TD (nm)", float(d["td"].mean()), None, None,
                 f"paper's cap at h/d up to {max(f.max_h_over_d for f in fits['td']):.1f},"
@@ -168,5 +170,5 @@ def step_tungsten(ctx: RunContext) -> None:
                 "without TD the fitted tip is blunter, as the paper found for LiF/KCl", source)
     spread = d["td"].std(ddof=1) if d["td"].size > 1 else 0.0
     ctx.notes.append(
-        f"Tungsten: {len(curves)} tests read, {radius.size} with a pop-in fitted; d with TD "
+        f"Tungsten: {len(curves)} tests read, {radius.size} reliable fits; d with TD "
         f"{d['td'].mean():.2f} +- {spread:.2f} nm, without TD {d['no-td'].mean():.2f} nm.")
