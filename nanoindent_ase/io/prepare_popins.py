@@ -120,9 +120,12 @@ def find_pop_ins(curve: MeasuredCurve, *, surface: Surface | None = None,
             raise ValueError(f"{name} must be non-negative, got {value!r}")
     if int(baseline_window) < 3:
         raise ValueError(f"baseline_window must be at least 3, got {baseline_window!r}")
-    if surface is None and start is None:
-        surface = find_surface(curve)
-    begin = int(surface.index if start is None else start)
+    if start is not None:
+        begin = int(start)
+    else:
+        if surface is None:
+            surface = find_surface(curve)
+        begin = int(surface.index)
     end = int(first_loading_stop(curve) if stop is None else stop)
     depth = curve.depth_nm[begin:end]
     load = curve.load_mN[begin:end]
