@@ -9,9 +9,12 @@ work in scripts, notebooks and servers alike and never open a window.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Literal
 
 __all__ = ["COLORS", "MARKERS", "PAPER_STYLE", "td_style", "new_figure", "get_field"]
+
+#: The layout engines ``Figure(layout=...)`` accepts by name.
+Layout = Literal["constrained", "compressed", "tight"]
 
 #: Colour per series (material), in order.
 COLORS = ("#1f4e9c", "#c0392b", "#2e8b57", "#8e44ad", "#d35400", "#2c3e50")
@@ -39,7 +42,7 @@ def get_field(item: Any, key: str, default: Any = None) -> Any:
     return getattr(item, key, default)
 
 
-def new_figure(figsize: tuple[float, float], *, layout: str | None = None, **subplots: Any):
+def new_figure(figsize: tuple[float, float], *, layout: Layout | None = None, **subplots: Any):
     """A new ``Figure`` of ``figsize`` inches and its axes (``Figure.subplots`` arguments).
 
     ``layout="tight"`` applies matplotlib's tight layout when the figure is drawn (once,
