@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from ..indentation import RIGID_TIP_RATIO, sample_moduli
+from ..indentation import RIGID_TIP_RATIO, AnisotropicLoadCurve, load_curve, sample_moduli
 from ..materials import (
     ElasticConstants,
     indentation_moduli,
@@ -100,17 +100,31 @@ def compute_one(voigt, name, settings: ScreenSettings):
     depths = np.asarray(settings.curve_depths_nm)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ModelValidityWarning)  # recorded as flags
-        td, no = (load_curve_from_modulus(
-            moduli.reduced_modulus_GPa, moduli.poisson, bluntness_nm=settings.bluntness_nm,
-            depth_nm=depths, tip=settings.tip, tangential=tangential, method=settings.method,
-            tol=settings.tol) for tangential in (True, False))
+        if settings.anisotropic:
+            td, no = (load_curve(
+                constants, bluntness_nm=settings.bluntness_nm, depth_nm=depths,
+                indenter=settings.indenter, tangential=tangential, method=settings.method,
+                tip=settings.tip, tol=settings.tol, surface_normal=settings.surface_normal,
+                anisotropic=True, tip_azimuth_deg=settings.tip_azimuth_deg)
+                for tangential in (True, False))
+        else:
+            td, no = (load_curve_from_modulus(
+                moduli.reduced_modulus_GPa, moduli.poisson, bluntness_nm=settings.bluntness_nm,
+                depth_nm=depths, tip=settings.tip, tangential=tangential,
+                method=settings.method, tol=settings.tol) for tangential in (True, False))
     b, P0_half, dev_formula = _eq8(settings, moduli.poisson, depths, formula_for(settings.tip))
-    return _row(name, moduli.E_GPa, moduli.poisson, moduli.indentation_modulus_GPa,
+    kv, data = _row(name, moduli.E_GPa, moduli.poisson, moduli.indentation_modulus_GPa,
                 moduli.reduced_modulus_GPa, moduli.zener_ratio, settings, depths=depths,
                 P0_td=td.P0, P0_no=no.P0, load_td=td.load_mN, load_no=no.load_mN,
                 S_td=td.stiffness_mN_per_nm, S_no=no.stiffness_mN_per_nm,
                 dev_formula_h=dev_formula, b=b, P0_half=P0_half, method=td.method,
                 error_estimate=max(td.error_estimate, no.error_estimate))
+    if isinstance(td, AnisotropicLoadCurve) and isinstance(no, AnisotropicLoadCurve):
+        # The isotropic approximation's error at hmax, with TD (the searchable one) and
+        # without (the non-circular contact alone).
+        kv["model_error"] = td.model_error
+        data["model_error_notd"] = no.model_error
+    return kv, data
 
 
 def _eq8(settings, nu, depths, formula):
@@ -156,7 +170,7 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
     """
     tip = settings.tip
     table = table_for(tip)
-    if table is None:
+    if table is None or settings.anisotropic:
         return _one_by_one(voigts, names, settings)
     V = np.asarray(voigts, dtype=float).reshape(-1, 6, 6)
     moduli = vrh(V)

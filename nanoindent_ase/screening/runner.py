@@ -240,7 +240,7 @@ def _count(items: Any) -> int | None:
 def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen.db",
            executor=None, resume=True, workers=None, method="auto", tol=1e-4, n_points=12,
            hf_nm=0.0, surface_normal=None, chunk_size=None, progress=True,
-           on_chunk=None) -> ScreenSummary:
+           on_chunk=None, anisotropic=False, tip_azimuth_deg=0.0) -> ScreenSummary:
     """Screen crystals for the TD effect; results go into the ase.db ``db``.
 
     Parameters
@@ -269,6 +269,9 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
     method, tol, n_points, hf_nm, surface_normal
         As for ``load_curve``; ``n_points`` depths up to ``max(depth_nm)`` for the
         curves in ``data``; ``hf_nm`` the final depth of the unloading for the bias.
+    anisotropic, tip_azimuth_deg
+        As for ``load_curve``: the refined model on the crystal face (the BEM, one item
+        per task); every row then carries ``model_error``.
     chunk_size : int, optional
         Items per task (default 1024 for the table method, 1 otherwise; at most 4000);
         each chunk is written in transactions of at most 256 rows.
@@ -293,13 +296,14 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
     start = time.perf_counter()
     settings = make_settings(bluntness_nm=bluntness_nm, depth_nm=depth_nm, tip=tip,
                              indenter=indenter, method=method, tol=tol, n_points=n_points,
-                             hf_nm=hf_nm, surface_normal=surface_normal)
+                             hf_nm=hf_nm, surface_normal=surface_normal,
+                             anisotropic=anisotropic, tip_azimuth_deg=tip_azimuth_deg)
     resume, progress = as_bool(resume, "resume"), as_bool(progress, "progress")
     # "auto" takes the vectorised table path whenever the tip has a table that meets tol
     # (items beyond its range fall back to the BEM one by one).
     table = table_for(settings.tip)
-    batch = settings.method == "table" or (
-        settings.method == "auto" and table is not None and table.error_estimate <= tol)
+    batch = not settings.anisotropic and (settings.method == "table" or (
+        settings.method == "auto" and table is not None and table.error_estimate <= tol))
     chunk_size = as_int((1024 if batch else 1) if chunk_size is None else chunk_size,
                         "chunk_size", minimum=1, maximum=MAX_CHUNK)
     if workers is not None:

@@ -20,6 +20,7 @@ from ..indentation import resolve_indenter
 from ..materials import Indenter
 from ..tips import BluntedBerkovich, Tip, tip_from_name
 from ..validation import (
+    as_bool,
     as_float,
     check_length_nm,
     check_lengths_nm,
@@ -60,6 +61,12 @@ class ScreenSettings:
         Relative tolerance on P0.
     surface_normal : tuple of float or None
         Surface normal for the anisotropic (Vlassak-Nix) indentation modulus.
+    anisotropic : bool
+        Solve the refined model on the crystal face itself (``load_curve(...,
+        anisotropic=True)``); the rows then carry ``model_error``, the difference to the
+        isotropic approximation. The face is ``surface_normal`` ((001) when None).
+    tip_azimuth_deg : float
+        The tip's azimuth on the face (anisotropic only).
     """
 
     bluntness_nm: float | None
@@ -71,6 +78,8 @@ class ScreenSettings:
     method: str
     tol: float
     surface_normal: tuple | None
+    anisotropic: bool = False
+    tip_azimuth_deg: float = 0.0
 
     @cached_property
     def text(self) -> str:
@@ -91,13 +100,16 @@ class ScreenSettings:
     def fingerprint(self) -> dict:
         """The settings as a plain JSON-able dict (what the key depends on)."""
         ind = self.indenter
-        return {
+        out = {
             "v": SCHEMA_VERSION, "d": self.bluntness_nm, "h": list(self.depths_nm),
             "curve": list(self.curve_depths_nm), "hf": self.hf_nm, "tip": self.tip.label(),
             "indenter": [ind.name, float(ind.E_GPa), float(ind.poisson)],
             "method": self.method, "tol": self.tol,
             "normal": None if self.surface_normal is None else list(self.surface_normal),
         }
+        if self.anisotropic:  # only then: the keys of isotropic runs stay what they were
+            out["anisotropic"] = [True, self.tip_azimuth_deg]
+        return out
 
 
 def _tip(tip: Any) -> Tip:
@@ -111,7 +123,8 @@ def _tip(tip: Any) -> Tip:
 
 
 def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="auto",
-                  tol=1e-4, n_points=12, hf_nm=0.0, surface_normal=None) -> ScreenSettings:
+                  tol=1e-4, n_points=12, hf_nm=0.0, surface_normal=None, anisotropic=False,
+                  tip_azimuth_deg=0.0) -> ScreenSettings:
     """Validate and normalise the screening settings.
 
     Parameters are those of :func:`nanoindent_ase.screening.screen`.
@@ -136,6 +149,15 @@ def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="au
     hf = as_float(hf_nm, "hf_nm")
     if not 0.0 <= hf < hmax:
         raise ValueError(f"hf_nm must be in [0, hmax) = [0, {hmax:g}) nm, got {hf_nm!r}")
+    anisotropic = as_bool(anisotropic, "anisotropic")
+    azimuth = as_float(tip_azimuth_deg, "tip_azimuth_deg")
+    if anisotropic and method not in ("auto", "bem"):
+        raise ValueError(f"method={method!r} cannot solve on a crystal: anisotropic=True "
+                         "needs method 'auto' or 'bem'")
+    if not anisotropic and azimuth != 0.0:
+        raise ValueError(f"tip_azimuth_deg={tip_azimuth_deg!r} needs anisotropic=True")
+    if anisotropic and surface_normal is None:
+        surface_normal = (0.0, 0.0, 1.0)
     normal = None
     if surface_normal is not None:
         normal = tuple(float(c) for c in check_vector3(surface_normal, "surface_normal"))
@@ -144,4 +166,5 @@ def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="au
     curve = curve[curve > 0]
     return ScreenSettings(bluntness, tuple(float(x) for x in depths),
                           tuple(float(x) for x in curve), hf, tip,
-                          resolve_indenter(indenter), method, tol, normal)
+                          resolve_indenter(indenter), method, tol, normal, anisotropic,
+                          azimuth)
