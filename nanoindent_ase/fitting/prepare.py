@@ -9,6 +9,7 @@ recorded in the :class:`PreparedCurve`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -158,10 +159,11 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
     where = measured.source or measured.name or "curve"
     _check_loads(measured.load_mN, where)
     notes = []
-    record = None
+    record: DriftCorrection | None = None
     if measured.time_s is not None:
         measured = correct_thermal_drift(measured, drift)
-        record = measured.metadata["drift"]
+        # correct_thermal_drift always records its DriftCorrection under "drift".
+        record = cast(DriftCorrection, measured.metadata["drift"])
         notes.append(f"drift: {record.note}")
     elif drift is True or drift == "on":
         notes.append("drift: not applied, the curve has no time data")
@@ -178,9 +180,10 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
     except ValueError as error:
         raise ValueError(f"{where}: no elastic points to fit before the pop-in ({error})") \
             from None
-    pop_ins = window.metadata["pop_ins"]
-    pop_in = window.metadata["pop_in"]
-    info = window.metadata["window"]
+    # elastic_window records what it found under these keys (typed as in its docstring).
+    pop_ins = cast("tuple[PopIn, ...]", window.metadata["pop_ins"])
+    pop_in = cast("PopIn | None", window.metadata["pop_in"])
+    info = cast(dict, window.metadata["window"])
     if pop_in is None:
         notes.append("no pop-in found: the window is the whole loading"
                      + ("" if max_load_mN else "; give max_load_mN if it turns plastic"))
