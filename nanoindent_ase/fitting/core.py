@@ -144,9 +144,9 @@ def fit_hertz(depth, load, reduced_modulus_GPa=None, *, h0, fit_contact=True,
 
     z = np.clip(depth - h0, 0, None) ** 1.5
     c0 = max(float(load @ z / (k * z @ z)) if z @ z > 0 else 1.0, 1e-6)
-    x0 = [c0, h0] if fit_contact else [c0]
+    start = [c0, h0] if fit_contact else [c0]
     hi = [np.inf, float(depth.max()) - 1e-3] if fit_contact else [np.inf]
-    x0 = np.minimum(x0, np.array(hi) - 1e-6)
+    x0 = np.minimum(start, np.array(hi) - 1e-6)
     result = least_squares(residual, x0, bounds=([0.0] + ([-np.inf] if fit_contact else []), hi),
                            x_scale="jac", xtol=1e-12, ftol=1e-12)
     C = float(result.x[0])
