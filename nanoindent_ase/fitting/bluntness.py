@@ -150,8 +150,8 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
     hertz = fit_hertz(depth, load, E, h0=h0, fit_contact=fit_contact)
     if d_guess_nm is None:
         # Hertz radius over R_eq/d = (P0/P0_Hertz)^2 (~18.4 for the paper's tip).
-        d_guess_nm = hertz.radius_nm * (0.30011 / p0_and_slope(p0, 1e-6)[0]) ** 2
-        d_guess_nm = float(np.clip(d_guess_nm, 1e-1, 1e6))
+        hertz_guess = hertz.radius_nm * (0.30011 / p0_and_slope(p0, 1e-6)[0]) ** 2
+        d_guess_nm = float(np.clip(hertz_guess, 1e-1, 1e6))
     if fit_modulus and not tangential:
         warns.append("without TD only E* sqrt(d) is determined: fitting both E* and d is "
                      "degenerate")
