@@ -236,3 +236,13 @@ def test_no_td_curve_of_depth_dependent_tip_is_solved_per_depth():
         ev = evaluate_P0(BluntedBerkovich(shape="exact"), [0.5, 5.0], 0.3, tangential=False,
                          method="bem", tol=1e-3)
     assert ev.P0[1] > ev.P0[0] * 1.03
+
+
+def test_eq8_and_eq11_formulas_are_one_implementation():
+    # eq. 8: b sqrt(x) / (P0(0.5) + b sqrt(x)); eq. 11: 1 - b sqrt(x); eq. 12 = eq. 11 at x = 1
+    from nanoindent_ase.model.curves import eq8_deviation, eq11_bias, modulus_bias
+
+    assert eq8_deviation(0.05, 1.25, 4.0) == pytest.approx(0.1 / 1.35)
+    np.testing.assert_allclose(eq11_bias(np.array([0.05, 0.02]), 0.25), [0.975, 0.99])
+    bias = modulus_bias(0.2, 1.0)
+    assert bias.ratio_eq12 == pytest.approx(1.0 - bias.b)

@@ -34,7 +34,7 @@ from .universal import formula_for
 __all__ = [
     "LoadCurve", "P0Evaluation", "evaluate_P0", "load_curve_from_modulus", "ModulusBias",
     "modulus_bias", "RelativeDeviation", "relative_deviation", "stiffness_eq9", "METHODS",
-    "NM2_GPA_TO_MN",
+    "NM2_GPA_TO_MN", "eq8_deviation", "eq11_bias",
 ]
 
 
@@ -254,6 +254,24 @@ class ModulusBias:
         return out
 
 
+def eq8_deviation(b, P0_half, h_over_d):
+    """Relative load deviation of eq. 8, ``b sqrt(x) / (P0(0.5) + b sqrt(x))``, vectorised.
+
+    ``b`` and ``P0_half`` are the Table-1 fit of the tip (eq. 7); ``h_over_d`` may be an
+    array (and ``b`` an array of the same shape, one per crystal).
+    """
+    root = np.sqrt(np.asarray(h_over_d, dtype=float))
+    return b * root / (P0_half + b * root)
+
+
+def eq11_bias(b, x):
+    """E_TD / E_noTD of eq. 11, ``1 - b sqrt(x)`` with ``x = (h_max - h_f)/d``, vectorised.
+
+    Eq. 12 is its value at ``x = 1``, ``1 - b``.
+    """
+    return 1.0 - b * np.sqrt(np.asarray(x, dtype=float))
+
+
 def modulus_bias(poisson: float, hmax_over_d: float, hf_over_d: float = 0.0, *,
                  method: str = "auto", tol: float = 1e-4) -> ModulusBias:
     """E_TD/E_noTD by eqs. 11 and 12 and from the curves' stiffness directly.
@@ -284,8 +302,9 @@ def modulus_bias(poisson: float, hmax_over_d: float, hf_over_d: float = 0.0, *,
         stiffness[tangential] = load_and_stiffness(tip, np.array([x]), 1.0, 1.0, evaluation)[1]
         methods[tangential] = evaluation.method
     ratio_bem = float(stiffness[False][0] / stiffness[True][0])
-    return ModulusBias(nu, float(hmax_over_d), float(hf_over_d), 1.0 - b * np.sqrt(x),
-                       float(unexpanded), 1.0 - b, ratio_bem, b, methods[True])
+    return ModulusBias(nu, float(hmax_over_d), float(hf_over_d), float(eq11_bias(b, x)),
+                       float(unexpanded), float(eq11_bias(b, 1.0)), ratio_bem, b,
+                       methods[True])
 
 
 @dataclass(frozen=True)
@@ -315,6 +334,6 @@ def relative_deviation(poisson: float, h_over_d, *, method="auto", tol=1e-4) -> 
     no_td = evaluate_P0(tip, h, nu, tangential=False, method=method, tol=tol)
     dev = (td.P0 - no_td.P0) / td.P0
     b, _, P0_half = _table1_b(nu)
-    formula = b * np.sqrt(h) / (P0_half + b * np.sqrt(h))  # eq. 8
+    formula = eq8_deviation(b, P0_half, h)
     return RelativeDeviation(nu, h, dev, formula, td.method,
                              2 * max(td.error_estimate, no_td.error_estimate))

@@ -22,6 +22,7 @@ from ..materials import (
     vrh,
 )
 from ..model import ModelValidityWarning, load_and_stiffness, load_curve_from_modulus
+from ..model.curves import eq8_deviation, eq11_bias
 from ..model.universal import formula_for, table_for
 from ..validation import MAX_MODULUS_GPA, check_modulus_GPa
 from .settings import ScreenSettings
@@ -57,7 +58,7 @@ def _row(name, E, nu, M, Er, zener, settings: ScreenSettings, *, depths, P0_td, 
         "E_GPa": E, "nu": nu, "M_GPa": M, "Er_GPa": Er, "hmax_nm": hmax,
         "P_td_mN": float(load_td[i_max]), "P_notd_mN": float(load_no[i_max]),
         "dev": float(dev[i_max]), "dev_eq8": float(dev_formula_h[i_max]),
-        "bias_E": bias, "bias_eq11": float(1.0 - b * math.sqrt(x)), "bias_eq12": 1.0 - b,
+        "bias_E": bias, "bias_eq11": float(eq11_bias(b, x)), "bias_eq12": float(eq11_bias(b, 1.0)),
         "error_estimate": error_estimate, "method": method,
         "valid": bool(depth_ok and rigid_ok),
     }
@@ -134,8 +135,8 @@ def _eq8(settings, nu, depths, formula):
         nan = np.full(len(depths), np.nan)
         return float("nan"), float("nan"), nan
     b = formula.coefficients(nu)[0]  # b(nu) of the Table-1 fit (eqs. 8, 11, 12)
-    root = np.sqrt(np.asarray(depths) / settings.bluntness_nm)
-    return b, formula.P0_half, b * root / (formula.P0_half + b * root)
+    h_over_d = np.asarray(depths) / settings.bluntness_nm
+    return b, formula.P0_half, eq8_deviation(b, formula.P0_half, h_over_d)
 
 
 def _one_by_one(voigts, names, settings):
