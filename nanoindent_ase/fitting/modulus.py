@@ -70,6 +70,7 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *, mode
         raise ValueError(f"bluntness_nm must be positive, got {bluntness_nm!r} (or give a tip "
                          "with its radius, e.g. Sphere(radius_nm=5323))")
     d = check_length_nm(length, "bluntness_nm")
+    assert d is not None, "check_length_nm without allow_none raises instead of returning None"
     moduli = resolve_moduli(material, poisson=poisson, indenter=indenter, need_modulus=False)
     fit_contact = (contact_nm is None) if fit_contact is None else bool(fit_contact)
     prep, depth, load, time, h0, exponent = prepare_for_fit(
@@ -113,13 +114,15 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *, mode
     unit = model_load(h_rel[use], d, 1.0, p0, tip=tip_obj)
     E = fit.reduced_modulus_GPa
     sample = None
-    if moduli.indenter_E_GPa is not None:
+    if moduli.indenter_E_GPa is not None and moduli.indenter_poisson is not None:
         inv = 1.0 / E - (1.0 - moduli.indenter_poisson ** 2) / moduli.indenter_E_GPa
         if inv > 0:
             sample = float((1.0 - moduli.poisson ** 2) / inv)
     pop = prep.pop_in
+    E_err = fit.reduced_modulus_err_GPa
+    assert E_err is not None, "run_fit(fit_modulus=True) profiles E*, so its error exists"
     return ModulusFit(
-        reduced_modulus_GPa=E, reduced_modulus_err_GPa=float(fit.reduced_modulus_err_GPa),
+        reduced_modulus_GPa=E, reduced_modulus_err_GPa=float(E_err),
         reduced_modulus_ci95_GPa=fit.reduced_modulus_ci95_GPa, sample_modulus_GPa=sample,
         bluntness_nm=d, poisson=moduli.poisson, model="td" if tangential else "no-td",
         tip=tip_obj.label(), contact_nm=fit.contact_nm, contact_err_nm=fit.contact_err_nm,
