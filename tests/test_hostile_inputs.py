@@ -295,8 +295,6 @@ def test_calculator_refuses_bad_settings_in_init_and_set(kwargs, fragment):
     _raises(lambda: calc.set(**kwargs), fragment)
 
 
-@pytest.mark.xfail(strict=True, reason="calculator (calculator/params.py): final_depth_nm above "
-                   "max_depth_nm is accepted; expected a ValueError naming both")
 def test_calculator_refuses_a_final_depth_beyond_the_maximum():
     _raises(lambda: IndentationCalculator(max_depth_nm=10.0, final_depth_nm=20.0),
             "final_depth_nm")
@@ -433,9 +431,6 @@ def test_the_power_law_fit_refuses_data_without_an_excess():
     _raises(lambda: fit_power_law(h, 1.277 - 0.05 * h, 1.277), "is positive at 0 of 4 depths")
 
 
-@pytest.mark.xfail(strict=True, reason="materials (materials/resolve.py, database.py): an empty "
-                   "ase.Atoms reaches pymatgen's 'Invalid formula='''; expected a ValueError "
-                   "saying the Atoms object has no atoms")
 def test_an_empty_atoms_object_is_refused_in_our_words():
     import ase
 

@@ -148,6 +148,11 @@ class IndentationCalculator(Calculator):
         """Set parameters; unknown keywords and invalid values raise before anything
         changes, and any change discards the results."""
         check_parameters(kwargs)
+        merged = {**getattr(self, "parameters", {}), **kwargs}
+        final, deepest = merged.get("final_depth_nm") or 0.0, merged.get("max_depth_nm")
+        if deepest is not None and final >= deepest:
+            raise ValueError(f"final_depth_nm = {final:g} must be below max_depth_nm = "
+                             f"{deepest:g} (the unloading ends above the deepest point)")
         return Calculator.set(self, **kwargs)
 
     def reset(self) -> None:

@@ -192,6 +192,9 @@ def _reduced_formula(atoms: Any) -> str:
 def _atoms(material: Any, *, allow_lookup: bool = True) -> ElasticConstants:
     from .strain import finite_strain_constants, has_stress_calculator
 
+    if len(material) == 0:
+        raise ValueError("the Atoms object has no atoms: no formula to look up and no "
+                         "structure to strain; give a crystal or elastic constants")
     if has_stress_calculator(material):
         return finite_strain_constants(material)
     found = _from_data(material.info, "atoms.info")
