@@ -216,11 +216,11 @@ def curve_from_columns(
                 f"(column {columns.label[role]!r}) while other columns of the row have "
                 f"values; expected a number"
             )
-    positions = np.cumsum(keep) - 1
     markers: dict[str, int] = {}
     marker_rows: list[tuple[int, str]] = []
     marker_column = columns.index.get("markers")
-    if marker_column is not None:
+    if marker_column is not None and texts.get(marker_column):
+        positions = np.cumsum(keep) - 1  # data row -> curve point (only when needed)
         for position, flag in sorted(texts.get(marker_column, {}).items()):
             if keep[position] and flag.strip():
                 markers.setdefault(flag.strip(), int(positions[position]))
