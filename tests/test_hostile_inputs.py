@@ -112,7 +112,8 @@ def table_model():
     ("1", "h_over_d must be numbers, got '1'"),
     ([], "h_over_d is empty"),
     ([1.0, NAN], "got nan"),
-    (1e6, "beyond the table"),
+    (1e6, "h_over_d = 1e+06 is beyond 10000"),
+    (2e3, "beyond the table"),
 ])
 def test_p0_model_evaluation_refuses_bad_depths(table_model, h_over_d, fragment):
     _raises(lambda: table_model(h_over_d), fragment)
@@ -396,9 +397,6 @@ def test_load_curve_from_dict_refuses_text_for_numbers(small_curve):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="model-core (model/refinement.py solve): h/d = 1e9 runs "
-                   "GMRES to 'did not reach rtol' (ConvergenceError without the h/d); expected a "
-                   "ValueError naming h_over_d = 1e+09 and the deepest h/d the BEM can reach")
 def test_solve_far_beyond_any_depth_names_the_depth():
     _raises(lambda: solve(BluntedBerkovich(), 1e9, 0.3, grid=16), "1e+09")
 

@@ -27,6 +27,12 @@ from ..validation import as_float
 __all__ = ["Tip", "check_h_over_d", "as_ratio", "half_root"]
 
 
+#: Deepest h/d (depth over the tip's length parameter) a solve accepts: far beyond every
+#: tip's own validity (the exact blunted Berkovich is within 0.03 % of the ideal pyramid at
+#: h/d = 20), and where the TD coupling c ~ sqrt(2 h/d) would defeat the solver.
+MAX_DEPTH_OVER_LENGTH = 1e4
+
+
 def check_h_over_d(h_over_d: Any) -> float:
     """Validate a dimensionless depth ``h/d``: a positive, finite number (not a string)."""
     value = as_float(h_over_d, "h_over_d", finite=False)
@@ -136,6 +142,10 @@ class Tip(ABC):
         """A message when no contact of this tip can exist at ``h_over_d`` (the solve is
         refused with it, before any work), else None. E.g. a sphere pushed deeper than
         its radius."""
+        if self.has_length_parameter and h_over_d > MAX_DEPTH_OVER_LENGTH:
+            return (f"h_over_d = {h_over_d:.3g} is beyond {MAX_DEPTH_OVER_LENGTH:g}: that deep "
+                    "the tip's length scale no longer matters and the BEM cannot resolve "
+                    "it; use the self-similar tip (ideal pyramid or cone)")
         return None
 
     def label(self) -> str:
