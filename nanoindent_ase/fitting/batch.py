@@ -15,8 +15,12 @@ import re
 import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .results import BluntnessFit, ModulusFit
 
 __all__ = ["BatchResult", "BatchRow", "expand_inputs", "fit_batch", "summarise",
            "check_output_dir"]
@@ -128,9 +132,9 @@ def _value(x):
 
 def _row(path, curve, fits: dict, error: str, figure: str) -> BatchRow:
     main = next((f for f in fits.values() if f is not None), None)
-    base = dict(file=str(path), test=curve.name if curve is not None else "", figure=figure)
+    file, test = str(path), curve.name if curve is not None else ""
     if main is None:
-        return BatchRow(status="failed", error=error, **base)
+        return BatchRow(file, test, "failed", error=error, figure=figure)
     prep = main.preparation
     first = prep.pop_ins[0] if prep.pop_ins else None
     td, no_td = fits.get("td"), fits.get("no-td")
@@ -139,7 +143,7 @@ def _row(path, curve, fits: dict, error: str, figure: str) -> BatchRow:
     is_modulus = not hasattr(main, "global_d_nm")
     drift = prep.drift
     return BatchRow(
-        status="ok" if reliable else "flagged", error=error, points=int(main.depth_nm.size),
+        file, test, "ok" if reliable else "flagged", error=error, points=int(main.depth_nm.size),
         surface_nm=prep.surface.depth_nm, surface_method=prep.surface.method,
         h0_nm=main.contact_nm, drift_applied=None if drift is None else drift.applied,
         drift_rate_nm_per_s=None if drift is None else drift.rate_nm_per_s,
@@ -161,7 +165,7 @@ def _row(path, curve, fits: dict, error: str, figure: str) -> BatchRow:
         reduced_modulus_err_GPa=_value(main.reduced_modulus_err_GPa),
         reduced_modulus_no_td_GPa=None if no_td is None else no_td.reduced_modulus_GPa,
         hertz_modulus_GPa=main.hertz.reduced_modulus_GPa, flags=";".join(flags),
-        reliable=reliable, **base)
+        reliable=reliable, figure=figure)
 
 
 def _stats(values, errors=None) -> dict | None:
@@ -220,7 +224,8 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
     from .p0 import resolve_tip
 
     tip_obj = resolve_tip(tip)
-    sphere = getattr(tip_obj, "radius_nm", None) is not None
+    radius_nm = getattr(tip_obj, "radius_nm", None)
+    sphere = radius_nm is not None
     if material is None and reduced_modulus_GPa is None and not fit_modulus:
         raise ValueError("give a material, a reduced modulus or fit the modulus")
     if sphere and not fit_modulus:
@@ -243,8 +248,8 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
     # seconds): held here for this batch only.
     p0_cache: dict = {}
     limit = None
-    if sphere and jobs:
-        deepest = max(float(np.ptp(c.depth_nm)) for _, c in jobs) / tip_obj.radius_nm
+    if radius_nm is not None and jobs:  # the sphere case
+        deepest = max(float(np.ptp(c.depth_nm)) for _, c in jobs) / radius_nm
         limit = float(min(0.95, 1.5 * deepest + 0.01))
     iterator = jobs
     if progress and len(jobs) > 5:
@@ -256,7 +261,8 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
         if nu is None and material is None:
             info = getattr(curve, "info", None)
             nu = getattr(info, "sample_poisson", None) or curve.metadata.get("poissons_ratio")
-        fits, errors = {}, []
+        fits: dict[str, BluntnessFit | ModulusFit] = {}
+        errors = []
         for model in models:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ModelValidityWarning)
