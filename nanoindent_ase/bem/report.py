@@ -27,7 +27,7 @@ class NewtonReport:
     krylov_iterations : int
         Inner Krylov iterations summed over the Newton iterations (0 for direct solves).
     residual : float
-        Max-norm of ``mu v^- + K v^+ - rhs`` at the returned ``v``, relative to max |rhs|.
+        Max-norm of ``mu v^- + K v^+ - rhs`` at the returned ``v``, relative to ``max |rhs|``.
     active_changes : tuple of int
         Cells that entered or left contact at each iteration (the convergence history).
     residual_history : tuple of float

@@ -80,7 +80,7 @@ def solve_contact(
         scipy's.
     tol : float
         Convergence when the active set repeats and the relative residual (max-norm over
-        max |rhs|) is below ``tol``. Set it above ``inner_rtol`` (a 2-norm tolerance);
+        ``max |rhs|``) is below ``tol``. Set it above ``inner_rtol`` (a 2-norm tolerance);
         where the max-norm still misses ``tol``, the inner tolerance is tightened (see
         below). The defaults give P0 to about 1e-10.
     inner_rtol : float
