@@ -32,7 +32,7 @@ from .model import (
     solve_sweep,
 )
 from .model.curves import _depths
-from .tips import BluntedBerkovich, Tip
+from .tips import BluntedBerkovich, Paraboloid, Sphere, Tip
 from .validation import (
     as_bool,
     as_float,
@@ -48,6 +48,9 @@ __all__ = ["resolve_material", "resolve_indenter", "SampleModuli", "sample_modul
 
 #: ``LoadCurve.method`` of a curve solved on the crystal's own kernels.
 ANISOTROPIC_METHOD = "bem-anisotropic"
+#: ``method`` of an anisotropic curve for which ``method="auto"`` kept the isotropic
+#: approximation because its measured error bound meets ``tol``.
+APPROXIMATION_METHOD = "isotropic-approximation"
 
 #: Above this E_s/E_i the indenter's own tangential displacements are no longer negligible.
 RIGID_TIP_RATIO = 0.25
@@ -289,27 +292,58 @@ def _anisotropic_curve(material: Any, *, bluntness_nm: float | None, depth_nm: A
     substrate = Substrate.anisotropic(constants.voigt_GPa, surface_normal, tip_azimuth_deg)
     M = float(substrate.modulus_GPa or 0.0)
     reduced = indenter_obj.reduced_modulus_from_plane_strain(M)
-    P0, dP0, error = _substrate_sweep(tip_obj, h_over_d, substrate, tangential, tol)
-    load, stiffness = load_and_stiffness(tip_obj, depth, bluntness_nm, reduced, (P0, dP0))
     nu = float(bounds.poisson)
     deepest = float(h_over_d.max())
     isotropic = P0Model.create(tip_obj, nu, tangential=tangential, method="auto", tol=tol,
                                h_over_d_max=deepest, h_over_d_min=float(h_over_d.min()))
-    P0_iso = float(np.asarray(isotropic(np.array([deepest])))[0])
-    model_error = float(P0[int(np.argmax(h_over_d))]) / P0_iso - 1.0
-    notes.append(f"model error of the isotropic approximation (VN modulus {M:.4g} GPa + "
-                 f"VRH nu {nu:.3f}{' TD' if tangential else ''}) at h/d = {deepest:.3g}: "
-                 f"{100 * model_error:+.3f} % of the load")
+    bound = _isotropic_error_bound(tip_obj, constants.zener_ratio)
+    curve_method = ANISOTROPIC_METHOD
+    if method == "auto" and bound is not None and bound <= tol:
+        # The measured bound of the isotropic approximation meets tol: keep it (cheap).
+        evaluation = isotropic.evaluate(h_over_d)
+        P0, error = np.asarray(evaluation.P0, dtype=float), float(evaluation.error_estimate)
+        load, stiffness = load_and_stiffness(tip_obj, depth, bluntness_nm, reduced, evaluation)
+        model_error, curve_method = bound, APPROXIMATION_METHOD
+        notes.append(f"isotropic approximation (VN modulus {M:.4g} GPa + VRH nu {nu:.3f}) "
+                     f"kept: its measured error bound {bound:.1e} for a Zener ratio of "
+                     f"{constants.zener_ratio:.3f} meets tol = {tol:g}")
+    else:
+        P0, dP0, error = _substrate_sweep(tip_obj, h_over_d, substrate, tangential, tol)
+        load, stiffness = load_and_stiffness(tip_obj, depth, bluntness_nm, reduced, (P0, dP0))
+        P0_iso = float(np.asarray(isotropic(np.array([deepest])))[0])
+        model_error = float(P0[int(np.argmax(h_over_d))]) / P0_iso - 1.0
+        notes.append(f"model error of the isotropic approximation (VN modulus {M:.4g} GPa + "
+                     f"VRH nu {nu:.3f}{' TD' if tangential else ''}) at h/d = {deepest:.3g}: "
+                     f"{100 * model_error:+.3f} % of the load")
     for array in (depth, load, stiffness, P0):
         array.setflags(write=False)
     return AnisotropicLoadCurve(
         depth_nm=depth, load_mN=load, stiffness_mN_per_nm=stiffness, P0=P0,
         reduced_modulus_GPa=float(reduced), poisson=nu,
         bluntness_nm=None if bluntness_nm is None else float(bluntness_nm),
-        tip=tip_obj.label(), tangential=tangential, method=ANISOTROPIC_METHOD,
+        tip=tip_obj.label(), tangential=tangential, method=curve_method,
         error_estimate=error, material=constants.name, indenter=indenter_obj.name,
         warnings=tuple(notes), model_error=model_error, modulus_GPa=M,
         surface_normal=substrate.surface_normal, tip_azimuth_deg=substrate.tip_azimuth_deg)
+
+
+def _isotropic_error_bound(tip: Tip, zener_ratio: float | None) -> float | None:
+    """Measured bound of |P0_crystal / P0_isotropic - 1| for a cubic crystal, or None.
+
+    From ``benchmarks/anisotropy_effect.py`` (8 cubic crystals, Zener ratios 0.37-3.2, on
+    (001), (011), (111), h/d <= 1): ``0.011 |ln A|`` for the paraboloid (and the sphere,
+    its small-depth limit) and ``0.0025 |ln A|`` for the blunted Berkovich. Other tips and
+    non-cubic crystals have no measured bound.
+    """
+    if zener_ratio is None or not np.isfinite(zener_ratio) or zener_ratio <= 0:
+        return None
+    if isinstance(tip, BluntedBerkovich):
+        slope = 0.0025
+    elif isinstance(tip, (Paraboloid, Sphere)):
+        slope = 0.011
+    else:
+        return None
+    return slope * abs(float(np.log(zener_ratio)))
 
 
 def _substrate_sweep(tip: Tip, h_over_d: np.ndarray, substrate: Substrate, tangential: bool,

@@ -296,7 +296,8 @@ def test_anisotropic_option_passes_through_and_round_trips():
         curve = calc.get_load_curve()
         direct = load_curve("LiF", bluntness_nm=31.7, depth_nm=30.0, n_points=3,
                             anisotropic=True, tip_azimuth_deg=30.0, tol=1e-2)
-    assert curve.method == "bem-anisotropic"
+    # tol 1e-2 is above LiF's measured bound (1.5e-3): auto keeps the approximation, in both
+    assert curve.method == direct.method == "isotropic-approximation"
     np.testing.assert_allclose(curve.load_mN, direct.load_mN, rtol=1e-12)
     # Without surface_normal the face is (001): the moduli are that face's.
     face = sample_moduli("LiF", surface_normal=(0, 0, 1))

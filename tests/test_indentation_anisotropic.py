@@ -28,7 +28,7 @@ def test_nearly_isotropic_tungsten_equals_the_isotropic_curve():
     # the refined curve equals the VN-modulus + VRH-TD one (measured: 2e-4 at tol 1e-2).
     common = dict(material="W", bluntness_nm=100.0, depth_nm=[10.0, 50.0, 100.0],
                   surface_normal=(0, 0, 1), tol=1e-2)
-    crystal = _quiet(anisotropic=True, **common)
+    crystal = _quiet(anisotropic=True, method="bem", **common)  # auto would keep the approx.
     isotropic = _quiet(**common)
     assert isinstance(crystal, AnisotropicLoadCurve)
     assert crystal.method == "bem-anisotropic"
@@ -110,3 +110,23 @@ def test_berkovich_on_001_rotated_by_90_degrees_gives_the_same_curve():
     other = _quiet(tip_azimuth_deg=30.0, **common)
     assert other.load_mN[-1] / base.load_mN[-1] - 1 > 1e-4
 
+
+
+def test_auto_keeps_the_isotropic_approximation_where_its_bound_meets_tol():
+    # W: Zener ratio 1.010, bound 0.0025 |ln A| = 2.5e-5 for the blunted Berkovich, below
+    # tol = 1e-4: method="auto" keeps the cheap approximation and says so; bem solves.
+    auto = load_curve("W", bluntness_nm=30.0, depth_nm=[5.0, 10.0, 20.0], anisotropic=True,
+                      tol=1e-4)
+    assert auto.method == "isotropic-approximation"
+    assert auto.model_error == pytest.approx(0.0025 * np.log(1.0100629), rel=1e-3)
+    assert any("kept" in note for note in auto.warnings)
+    iso = load_curve("W", bluntness_nm=30.0, depth_nm=[5.0, 10.0, 20.0],
+                     surface_normal=(0, 0, 1))
+    np.testing.assert_allclose(auto.load_mN, iso.load_mN, rtol=1e-12)
+    # LiF (A = 1.82): bound 0.0025 ln 1.82 = 1.5e-3, so auto solves on the crystal below it
+    from nanoindent_ase.indentation import _isotropic_error_bound
+
+    assert _isotropic_error_bound(BluntedBerkovich(), 1.82) == pytest.approx(1.497e-3,
+                                                                            rel=1e-3)
+    assert _isotropic_error_bound(Paraboloid(), 1.82) == pytest.approx(6.59e-3, rel=1e-3)
+    assert _isotropic_error_bound(BluntedBerkovich(), None) is None  # not cubic: no bound
