@@ -132,16 +132,11 @@ def test_read_options_are_checked(tmp_path, kwargs, fragment):
     _raises(lambda: read_curves(path, **kwargs), fragment)
 
 
-@pytest.mark.xfail(strict=True, reason="io (io/readers.py read_curves): a path that is not a "
-                   "path (5, None) ends in pathlib's TypeError; expected a ValueError naming it")
 @pytest.mark.parametrize("path", [5, None])
 def test_a_path_that_is_not_a_path_is_a_value_error(path):
     _raises(lambda: read_curves(path), repr(path))
 
 
-@pytest.mark.xfail(strict=True, reason="io (io/tables.py units_override): units={'depth': 5} "
-                   "ends in AttributeError 'int' object has no attribute 'strip'; expected a "
-                   "ValueError naming the unit")
 def test_a_unit_that_is_not_a_string_is_a_value_error(tmp_path):
     path = _write(tmp_path, "bare.csv", "depth,load\n1,2\n2,3\n3,4\n")
     _raises(lambda: read_curves(path, units={"depth": 5}), "5")

@@ -18,6 +18,8 @@ rather than aborting the whole file.
 
 from __future__ import annotations
 
+import os
+
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -88,6 +90,21 @@ def detect_format(path: str | Path) -> str:
     return kind
 
 
+def _check_units(units: Mapping[str, str] | None) -> None:
+    """Refuse a ``units=`` mapping whose keys or units are not strings (keys are column
+    roles or column names, matched by the readers)."""
+    if units is None:
+        return
+    if not isinstance(units, Mapping):
+        raise ValueError(f"units must be a mapping like {{'depth': 'nm', 'load': 'mN'}}, "
+                         f"got {units!r}")
+    for key, unit in units.items():
+        if not isinstance(key, str):
+            raise ValueError(f"units: keys must be column roles or names, got {key!r}")
+        if not isinstance(unit, str):
+            raise ValueError(f"units[{key!r}] must be a unit name such as 'nm', got {unit!r}")
+
+
 def read_curves(
     path: str | Path,
     *,
@@ -134,7 +151,10 @@ def read_curves(
     ImportError
         For ``.xls`` when the optional ``xls`` extra (python-calamine) is missing.
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"path must be a file path (str or Path), got {path!r}")
     path = Path(path)
+    _check_units(units)
     if not isinstance(format, str) or (format != "auto" and format not in registered_readers()):
         raise ValueError(
             f"format must be 'auto' or one of {registered_readers()}, got {format!r}"
