@@ -19,7 +19,6 @@ rather than aborting the whole file.
 from __future__ import annotations
 
 import os
-
 from collections.abc import Mapping
 from pathlib import Path
 
