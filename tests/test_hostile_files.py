@@ -211,23 +211,15 @@ def test_a_nan_in_a_curve_is_refused_with_its_index(elastic_curve, column):
     _raises(lambda: _curve(depth, load), f"{column} has a non-finite value at index 7")
 
 
-@pytest.mark.xfail(strict=True, reason="fitting (fitting/prepare.py): drift='sometimes' is "
-                   "accepted silently; expected \"drift must be 'auto', True or False\"")
 def test_fit_bluntness_refuses_a_bad_drift_option(elastic_curve):
     _raises(lambda: fit_bluntness(_curve(*elastic_curve), "W", drift="sometimes"), "drift")
 
 
-@pytest.mark.xfail(strict=True, reason="fitting (fitting/bluntness.py): depths in metres give "
-                   "d = 1.3e6 nm flagged 'poor fit'; expected the metres trap ('looks like "
-                   "metres') as for every other length")
 def test_fit_bluntness_refuses_depths_in_metres(elastic_curve):
     depth, load = elastic_curve
     _raises(lambda: fit_bluntness(_curve(depth * 1e-9, load), "W"), "looks like metres")
 
 
-@pytest.mark.xfail(strict=True, reason="fitting (fitting/modulus.py): modulus_guess_GPa=0 or "
-                   "3e11 (Pa) is ignored silently and NaN ends in scipy's 'Initial guess is "
-                   "outside of provided bounds'; expected check_modulus_GPa's message")
 @pytest.mark.parametrize("guess, fragment", [(0.0, "modulus_guess_GPa"),
                                              (3e11, "looks like Pa"),
                                              (NAN, "modulus_guess_GPa")])
@@ -236,10 +228,6 @@ def test_fit_modulus_refuses_a_bad_initial_guess(elastic_curve, guess, fragment)
             fragment)
 
 
-@pytest.mark.xfail(strict=True, reason="fitting (fitting/bluntness.py, fitting/engine.py): "
-                   "max_h_over_d=0 or -1 is ignored silently, min_depth_nm='3' ends in numpy's "
-                   "UFuncTypeError, p0_model='table' in AttributeError; expected ValueErrors "
-                   "naming the option")
 @pytest.mark.parametrize("kwargs, fragment", [
     (dict(max_h_over_d=0), "max_h_over_d"),
     (dict(max_h_over_d=-1), "max_h_over_d"),

@@ -26,7 +26,7 @@ from .core import check_model, fit_hertz, resolve_moduli
 from .engine import run_fit, window_points
 from .p0 import fit_p0_model, p0_and_slope, resolve_tip
 from .pointwise import PointwiseBluntness, limit_displacement, pointwise_bluntness
-from .prepare import prepare_curve
+from .prepare import check_fit_options, prepare_curve
 from .quality import FitQualityWarning, check_indentation_curve, quality_flags
 from .results import BluntnessFit, PreparationRecord
 
@@ -125,6 +125,10 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
         straight line (no indentation curve), a non-positive ``d_guess_nm``, unknown
         model/method/tip, missing moduli.
     """
+    check_fit_options(curve, drift=drift, min_depth_nm=min_depth_nm,
+                      max_depth_nm=max_depth_nm, max_load_mN=max_load_mN,
+                      start_depth_nm=start_depth_nm, max_h_over_d=max_h_over_d,
+                      p0_model=p0_model)
     tangential = check_model(model)
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose pointwise or global")

@@ -19,6 +19,7 @@ from .bluntness import prepare_for_fit, record_of
 from .core import check_model, fit_hertz, model_load, resolve_moduli
 from .engine import run_fit
 from .p0 import DEFAULT_MAX_H_OVER_D, fit_p0_model, resolve_tip
+from .prepare import check_fit_options
 from .quality import FitQualityWarning, quality_flags
 from .results import ModulusFit
 
@@ -63,6 +64,10 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *, mode
         A P0 model built before (reused across a batch).
     Other parameters as :func:`~nanoindent_ase.fitting.fit_bluntness`.
     """
+    check_fit_options(curve, drift=drift, min_depth_nm=min_depth_nm,
+                      max_depth_nm=max_depth_nm, max_load_mN=max_load_mN,
+                      start_depth_nm=start_depth_nm, max_h_over_d=max_h_over_d,
+                      p0_model=p0_model, modulus_guess_GPa=modulus_guess_GPa)
     tangential = check_model(model)
     tip_obj = resolve_tip(tip)
     length = tip_obj.characteristic_length_nm(bluntness_nm)

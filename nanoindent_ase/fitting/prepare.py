@@ -93,6 +93,40 @@ class PreparedCurve:
         }
 
 
+def check_fit_options(curve, *, drift="auto", min_depth_nm=None, max_depth_nm=None,
+                      max_load_mN=None, start_depth_nm=None, max_h_over_d=None,
+                      p0_model=None, modulus_guess_GPa=None) -> None:
+    """Refuse bad options of the fits before any work, each naming the option.
+
+    Shared by :func:`~nanoindent_ase.fitting.fit_bluntness` and
+    :func:`~nanoindent_ase.fitting.fit_modulus`; the depths of ``curve`` get the metres trap
+    that every other length has.
+    """
+    from ..model import P0Model
+    from ..validation import as_float, check_length_nm, check_modulus_GPa
+
+    if not (isinstance(drift, (bool, np.bool_)) or drift == "auto"):
+        raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
+    for name, value in (("min_depth_nm", min_depth_nm), ("max_depth_nm", max_depth_nm),
+                        ("start_depth_nm", start_depth_nm)):
+        if value is not None:
+            check_length_nm(value, name, allow_zero=True)
+    if max_load_mN is not None and not as_float(max_load_mN, "max_load_mN") > 0:
+        raise ValueError(f"max_load_mN must be positive, got {max_load_mN!r} (a load in mN)")
+    if max_h_over_d is not None and not as_float(max_h_over_d, "max_h_over_d") > 0:
+        raise ValueError(f"max_h_over_d must be a positive depth ratio, got {max_h_over_d!r}")
+    if p0_model is not None and not isinstance(p0_model, P0Model):
+        raise ValueError(f"p0_model must be a nanoindent_ase.model.P0Model (e.g. from "
+                         f"fit_p0_model), got {p0_model!r}")
+    if modulus_guess_GPa is not None:
+        check_modulus_GPa(modulus_guess_GPa, "modulus_guess_GPa")
+    depth = as_measured_curve(curve).depth_nm
+    deepest = float(np.max(np.abs(depth))) if depth.size else 0.0
+    if 0 < deepest < 1e-3:
+        raise ValueError(f"the curve's depths reach only {deepest:g}: that looks like metres; "
+                         "give depth_nm in nm")
+
+
 def as_measured_curve(curve) -> MeasuredCurve:
     """A MeasuredCurve from a MeasuredCurve, a (depth_nm, load_mN) pair or a 2 x N array."""
     if isinstance(curve, MeasuredCurve):
