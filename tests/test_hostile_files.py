@@ -16,6 +16,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from one_line_errors import raises_one_line
 
 from nanoindent_ase import (
     Calibration,
@@ -34,17 +35,7 @@ from nanoindent_ase.oliverpharr import ideal_area_function
 from nanoindent_ase.tips import Cone
 
 NAN = float("nan")
-
-
-def _raises(call, fragment, error=ValueError):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with pytest.raises(error) as info:
-            call()
-    message = str(info.value)
-    assert fragment in message, message
-    assert "\n" not in message.strip(), message
-    return message
+_raises = raises_one_line
 
 
 def _write(tmp_path, name, data):

@@ -14,6 +14,7 @@ import warnings
 
 import numpy as np
 import pytest
+from one_line_errors import raises_one_line
 
 from nanoindent_ase import (
     BluntedBerkovich,
@@ -31,18 +32,7 @@ from nanoindent_ase import (
 )
 
 NAN = float("nan")
-
-
-def _raises(call, fragment, error=ValueError):
-    """``call()`` raises ``error`` whose one-line message contains ``fragment``."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with pytest.raises(error) as info:
-            call()
-    message = str(info.value)
-    assert fragment in message, message
-    assert "\n" not in message.strip(), message
-    return message
+_raises = raises_one_line
 
 
 # -- solve ------------------------------------------------------------------------------
