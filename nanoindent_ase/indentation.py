@@ -31,7 +31,7 @@ from .model import (
     load_curve_from_modulus,
     solve_sweep,
 )
-from .model.curves import _depths
+from .model.curves import curve_depths
 from .tips import BluntedBerkovich, Paraboloid, Sphere, Tip
 from .validation import (
     as_bool,
@@ -280,13 +280,8 @@ def _anisotropic_curve(material: Any, *, bluntness_nm: float | None, depth_nm: A
     constants = crystal_constants(material)
     indenter_obj = resolve_indenter(indenter)
     tip_obj = tip or BluntedBerkovich()
-    depth = _depths(depth_nm, n_points)
-    h_over_d = tip_obj.h_over_d(depth, bluntness_nm)
-    notes = []
-    message = tip_obj.validity_warning(float(h_over_d.max()))
-    if message:
-        warnings.warn(message, ModelValidityWarning, stacklevel=4)
-        notes.append(message)
+    depth, h_over_d, notes = curve_depths(tip_obj, depth_nm, n_points, bluntness_nm,
+                                          stacklevel=5)
     bounds = constants.vrh
     _warn_stiff_sample(float(bounds.youngs), indenter_obj, stacklevel=4)
     substrate = Substrate.anisotropic(constants.voigt_GPa, surface_normal, tip_azimuth_deg)

@@ -122,6 +122,23 @@ class LoadCurve:
         np.savetxt(target, data, delimiter=",", header=header, comments="")
 
 
+def curve_depths(tip: Tip, depth_nm, n_points, bluntness_nm, *,
+                 stacklevel: int = 2) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The depths of a load curve, their ``h/d`` for ``tip``, and the validity notes.
+
+    A depth beyond the tip model's validity is warned (``ModelValidityWarning``, at the
+    caller's ``stacklevel``) and its message returned in the notes the curve keeps.
+    """
+    depth = _depths(depth_nm, n_points)
+    h_over_d = tip.h_over_d(depth, bluntness_nm)
+    notes = []
+    message = tip.validity_warning(float(h_over_d.max()))
+    if message:
+        warnings.warn(message, ModelValidityWarning, stacklevel=stacklevel)
+        notes.append(message)
+    return depth, h_over_d, notes
+
+
 def _depths(depth_nm, n_points) -> np.ndarray:
     if np.ndim(depth_nm) == 0 and not isinstance(depth_nm, (list, tuple)):
         depth = check_length_nm(depth_nm, "depth_nm")
@@ -164,13 +181,7 @@ def load_curve_from_modulus(
     tip = as_tip(tip, default=BluntedBerkovich())
     reduced_modulus_GPa = check_modulus_GPa(reduced_modulus_GPa, "reduced_modulus_GPa")
     nu = check_poisson(poisson)
-    depth = _depths(depth_nm, n_points)
-    h_over_d = tip.h_over_d(depth, bluntness_nm)
-    notes = []
-    message = tip.validity_warning(float(h_over_d.max()))
-    if message:
-        warnings.warn(message, ModelValidityWarning, stacklevel=3)
-        notes.append(message)
+    depth, h_over_d, notes = curve_depths(tip, depth_nm, n_points, bluntness_nm, stacklevel=4)
     model = P0Model.create(tip, nu, tangential=tangential, method=method, tol=tol,
                            h_over_d_max=float(h_over_d.max()),
                            h_over_d_min=float(h_over_d.min()))

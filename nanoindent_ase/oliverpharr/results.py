@@ -260,19 +260,8 @@ class OliverPharrResult:
 
     def profiles_to_csv(self, path) -> None:
         """CSM profiles in long form: one row per point of every test."""
-        columns = [
-            "depth_nm",
-            "load_mN",
-            "hc_nm",
-            "S_mN_per_nm",
-            "area_nm2",
-            "Er_GPa",
-            "E_GPa",
-            "H_GPa",
-            "E_gamma1_GPa",
-            "E_hbp_GPa",
-            "E_refined_GPa",
-        ]
+        # The profile's own arrays; the instrument's optional channels are not exported.
+        columns = [name for name in CsmProfile._ARRAYS if not name.startswith("instrument_")]
         def write(handle) -> None:
             writer = csv.writer(handle)
             writer.writerow(["file", "test", *columns])
