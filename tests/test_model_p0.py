@@ -192,3 +192,46 @@ def test_load_curve_round_trips_through_a_dict():
     back = LoadCurve.from_dict(curve.to_dict())
     np.testing.assert_array_equal(back.load_mN, curve.load_mN)
     assert back.to_dict() == curve.to_dict()
+
+
+@pytest.mark.parametrize("tip, poisson, method", [
+    (BluntedBerkovich(), 0.2, "table"),                 # the q-table
+    (BluntedBerkovich(shape="exact"), 0.3, "table"),    # a depth table (bicubic)
+    (Sphere(), 0.1, "table"),                           # a depth table in h/R
+    (Cone(70.3), 0.25, "table"),                        # a self-similar family
+    (BluntedBerkovich(), 0.2, "formula"),               # eq. 7, no spline derivative
+])
+def test_value_and_derivative_is_call_and_derivative_in_one_pass(tip, poisson, method):
+    model = P0Model.create(tip, poisson, method=method)
+    h = np.array([0.02, 0.05, 0.12, 0.2])  # inside every table (the sphere's h/R <= 0.25)
+    value, slope = model.value_and_derivative(h)
+    assert isinstance(value, np.ndarray) and isinstance(slope, np.ndarray)
+    assert value.shape == slope.shape == h.shape
+    np.testing.assert_array_equal(value, model(h))
+    np.testing.assert_array_equal(slope, model.derivative(h))
+    step = 1e-5 * h
+    numeric = (model(h + step) - model(h - step)) / (2 * step)
+    np.testing.assert_allclose(slope, numeric, rtol=1e-4, atol=1e-9)
+
+
+def test_value_and_derivative_of_each_table_is_its_call_and_derivative():
+    from nanoindent_ase.model.universal import table_for
+
+    h = np.geomspace(0.02, 0.24, 7)
+    nu = np.linspace(-0.4, 0.45, 7)
+    for tip in (BluntedBerkovich(), BluntedBerkovich(shape="exact"), Sphere(), Cone(70.3),
+                Pyramid.vickers()):
+        table = table_for(tip)
+        for tangential in (True, False):
+            value, slope = table.value_and_derivative(h, nu, tangential=tangential)
+            np.testing.assert_array_equal(value, table(h, nu, tangential=tangential))
+            np.testing.assert_array_equal(slope, table.derivative(h, nu, tangential=tangential))
+
+
+def test_value_and_derivative_refuses_a_bad_depth_naming_it():
+    model = P0Model.create(BluntedBerkovich(), 0.2, method="table")
+    for bad in (np.array([0.1, -0.2]), np.array([0.3, np.nan]), np.array([])):
+        with pytest.raises(ValueError, match="h_over_d"):
+            model.value_and_derivative(bad)
+    with pytest.raises(ValueError, match="beyond the table"):
+        model.value_and_derivative(np.array([0.5, 80.0]))  # q = eps sqrt(h/d) > 0.75

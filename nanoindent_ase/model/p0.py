@@ -214,11 +214,11 @@ class P0Model:
         nu, tangential = self.poisson, self.tangential
         if self.method in ("table", "formula"):
             source = self._source
-            slope = getattr(source, "derivative", None)
-            if callable(slope):
-                # The table's own derivative (of its spline): no extra evaluations.
-                values = np.asarray(source(h, nu, tangential=tangential), dtype=float)
-                derivative = np.asarray(slope(h, nu, tangential=tangential), dtype=float)
+            both_at_once = getattr(source, "value_and_derivative", None)
+            if callable(both_at_once):
+                # The table's value and the derivative of the same spline, from one pass
+                # of the table's checks.
+                values, derivative = both_at_once(h, nu, tangential=tangential)
                 return P0Evaluation(h, values, self.method, self.error_estimate, derivative)
             # P0 and the central differences of its derivative (relative step 1e-5) in
             # one call: one pass of the source's checks for the three sets of points.
@@ -233,15 +233,25 @@ class P0Model:
             return P0Evaluation(h, values, "spline", self.error_estimate, derivative)
         return _bem_evaluation(self.tip, h, nu, tangential, self.method, self.tol, progress)
 
+    def value_and_derivative(self, h_over_d: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(P0, dP0/d(h/d))`` at ``h_over_d`` (1-D): one check of the whole array and,
+        for a table, both from the same spline evaluation (no per-point Python).
+
+        Raises ValueError naming the first bad depth (not positive, not finite, beyond the
+        tip's or the model's range).
+        """
+        evaluation = self.evaluate(h_over_d)
+        derivative = evaluation.dP0_dh_over_d
+        assert derivative is not None  # every method gives one
+        return evaluation.P0, derivative
+
     def __call__(self, h_over_d: Any) -> np.ndarray:
         """P0 at ``h_over_d``."""
         return self.evaluate(h_over_d).P0
 
     def derivative(self, h_over_d: Any) -> np.ndarray:
         """``dP0/d(h/d)`` at ``h_over_d``."""
-        derivative = self.evaluate(h_over_d).dP0_dh_over_d
-        assert derivative is not None  # every method gives one
-        return derivative
+        return self.value_and_derivative(h_over_d)[1]
 
     def to_dict(self) -> dict:
         return {

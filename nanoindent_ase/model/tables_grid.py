@@ -233,9 +233,8 @@ class DepthTable(_TableBase):
         eps = td_eps(nu) if tangential else np.zeros(h.shape)
         return h, nu, eps
 
-    def _inside(self, h, eps) -> bool:
+    def _inside(self, log_h, eps) -> bool:
         lo, hi = self.log_h[0], self.log_h[-1]
-        log_h = np.log(h)
         return bool(np.all((log_h >= lo - _SLACK) & (log_h <= hi + _SLACK)
                            & (eps <= self.eps[-1] + _SLACK)))
 
@@ -245,19 +244,33 @@ class DepthTable(_TableBase):
             h, _, eps = self._coordinates(h_over_d, poisson, tangential)
         except ValueError:
             return False
-        return self._inside(h, eps)
+        return self._inside(np.log(h), eps)
+
+    def _located(self, h_over_d, poisson, tangential):
+        """``(h, ln h clipped to the nodes, eps clipped)``, refused outside the table."""
+        h, nu, eps = self._coordinates(h_over_d, poisson, tangential)
+        log_h = np.log(h)
+        if not self._inside(log_h, eps):
+            self._refuse(h, nu, tangential)
+        return h, np.clip(log_h, self.log_h[0], self.log_h[-1]), np.minimum(eps, self.eps[-1])
 
     def _evaluate(self, spline, scale, h_over_d, poisson, tangential, dx=0):
-        h, nu, eps = self._coordinates(h_over_d, poisson, tangential)
-        if not self._inside(h, eps):
-            self._refuse(h, nu, tangential)
-        log_h = np.clip(np.log(h), self.log_h[0], self.log_h[-1])
-        eps = np.minimum(eps, self.eps[-1])
+        h, log_h, eps = self._located(h_over_d, poisson, tangential)
         value = np.exp(spline.ev(log_h, eps) + scale * np.log1p(h)).reshape(h.shape)
         if dx:
             slope = spline.ev(log_h, eps, dx=1).reshape(h.shape)  # d/d ln(h/d)
             value = value * (slope / h + scale / (1.0 + h))
         return value
+
+    def value_and_derivative(self, h_over_d, poisson,
+                             tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """``(P0, dP0/d(h/d))`` as :meth:`__call__` and :meth:`derivative` give them, from
+        one pass of the checks and one set of spline coordinates."""
+        h, log_h, eps = self._located(h_over_d, poisson, tangential)
+        spline, scale = self._p0_spline, self.growth
+        value = np.exp(spline.ev(log_h, eps) + scale * np.log1p(h)).reshape(h.shape)
+        slope = spline.ev(log_h, eps, dx=1).reshape(h.shape)  # d/d ln(h/d)
+        return value, value * (slope / h + scale / (1.0 + h))
 
     def __call__(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
         """Interpolated ``P0`` (broadcast over ``h_over_d`` and ``poisson``).
@@ -402,6 +415,12 @@ class CouplingTable(_TableBase):
     def derivative(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
         """``dP0/d(h/d)``: zero (checked against the range like :meth:`__call__`)."""
         return np.zeros_like(self(h_over_d, poisson, tangential))
+
+    def value_and_derivative(self, h_over_d, poisson,
+                             tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """``(P0, 0)``: P0 of the bound tip and its depth derivative, one check."""
+        value = self(h_over_d, poisson, tangential)
+        return value, np.zeros_like(value)
 
     def contact_area(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
         """Contact area in units of ``L^2`` (``L = h tan(angle)``)."""

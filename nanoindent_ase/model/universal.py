@@ -158,6 +158,22 @@ class UniversalTable:
         q = self._q(h, nu)
         return self._spline()(q, 1) * td_eps(nu) / (2.0 * np.sqrt(h))
 
+    def value_and_derivative(self, h_over_d, poisson,
+                             tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """``(P0, dP0/d(h/d))`` as :meth:`__call__` and :meth:`derivative` give them, from
+        one pass of the checks, one ``eps`` and one ``sqrt(h/d)``."""
+        h, nu = self._checked(h_over_d, poisson)
+        if not tangential:
+            shape = np.broadcast(h, nu).shape
+            return np.full(shape, self.P0_half), np.zeros(shape)
+        eps = td_eps(nu)
+        root = np.sqrt(h)
+        q = eps * root  # coupling_strength(h, nu), its factors kept for the derivative
+        if np.any(q > self.q[-1] * (1 + 1e-12)):
+            self._q(h, nu)  # raises with the message naming q
+        spline = self._spline()
+        return spline(q), spline(q, 1) * eps / (2.0 * root)
+
     def contact_area(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
         """Not stored in the q-tables: raises ValueError (see :attr:`has_contact_area`)."""
         raise ValueError(f"the {self.tip_name} table stores no contact area; use method='bem'")
