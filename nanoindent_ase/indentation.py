@@ -66,7 +66,9 @@ def resolve_indenter(indenter: Any) -> Indenter:
         return Indenter.from_name(indenter)
     if isinstance(indenter, dict):
         return Indenter.from_dict(indenter)
-    raise ValueError(f"indenter must be an Indenter or a preset name, got {indenter!r}")
+    choices = ", ".join(Indenter.choices())
+    raise ValueError(f"indenter must be an Indenter, a preset name ({choices}) or "
+                     f"{{'name', 'E_GPa', 'poisson'}}, got {indenter!r}")
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..indentation import resolve_indenter
 from ..materials import ElasticConstants, Indenter, resolve_material
 from ..tips import BluntedBerkovich, Cone, Paraboloid, Pyramid, Sphere, Tip, as_tip
 from ..validation import (
@@ -106,19 +107,6 @@ def resolve_tip(value: Any) -> Tip:
     if isinstance(value, dict):
         return tip_from_spec(value)
     return as_tip(value)
-
-
-def resolve_indenter(value: Any) -> Indenter:
-    """An Indenter from an Indenter, a preset name or an ``Indenter.to_dict()`` dict."""
-    if isinstance(value, Indenter):
-        return value
-    if isinstance(value, str):
-        return Indenter.from_name(value)
-    if isinstance(value, dict):
-        return Indenter.from_dict(value)
-    choices = ", ".join(Indenter.choices())
-    raise ValueError(f"indenter must be an Indenter, a preset name ({choices}) or "
-                     f"{{'name', 'E_GPa', 'poisson'}}, got {value!r}")
 
 
 # ---------------------------------------------------------------------- checks
