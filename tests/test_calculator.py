@@ -9,6 +9,7 @@ from ase import units
 from ase.build import bulk
 from ase.calculators.calculator import PropertyNotImplementedError, all_changes
 from ase.calculators.emt import EMT
+from calculator_setup import lif_crystal, make_calc
 
 from nanoindent_ase import modulus_bias, sample_moduli
 from nanoindent_ase.calculator import (
@@ -26,14 +27,10 @@ from nanoindent_ase.tips import BluntedBerkovich
 
 @pytest.fixture
 def lif():
-    return bulk("LiF", "rocksalt", a=4.027)
+    return lif_crystal()
 
 
-def _calc(**kw):
-    kw.setdefault("bluntness_nm", 31.7)
-    kw.setdefault("max_depth_nm", 25.0)
-    kw.setdefault("n_points", 5)
-    return IndentationCalculator(**kw)
+_calc = make_calc
 
 
 # -- units -----------------------------------------------------------------------------

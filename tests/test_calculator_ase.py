@@ -6,6 +6,7 @@ import warnings
 import pytest
 from ase.build import bulk
 from ase.calculators.emt import EMT
+from calculator_setup import lif_crystal, make_calc
 
 from nanoindent_ase.calculator import (
     IndentationCalculator,
@@ -21,14 +22,10 @@ from nanoindent_ase.tips import BluntedBerkovich, Cone, Paraboloid, Pyramid, Sph
 
 @pytest.fixture
 def lif():
-    return bulk("LiF", "rocksalt", a=4.027)
+    return lif_crystal()
 
 
-def _calc(**kw):
-    kw.setdefault("bluntness_nm", 31.7)
-    kw.setdefault("max_depth_nm", 25.0)
-    kw.setdefault("n_points", 5)
-    return IndentationCalculator(**kw)
+_calc = make_calc
 
 
 class _Counting(IndentationCalculator):
