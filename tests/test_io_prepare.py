@@ -177,6 +177,85 @@ def test_drift_from_post_unload_hold():
     assert curve.depth_nm[-1] == pytest.approx(depth[-1])  # input untouched
 
 
+def agilent_like_curve(*, drift_nm_per_s=0.0, file_flag=None, file_rate=None):
+    """Load 0 -> 400 mN in 200 s, hold 10 s, unload to 40 mN, the file's "Thermal Drift"
+    segment holding 40 mN for 100 s *and running on into the final unload* (as Agilent
+    exports do); depth = 1000 (P/400)^0.6 + drift t."""
+    from nanoindent_ase.io import InstrumentInfo
+    from nanoindent_ase.io.segments import Segment
+
+    time = np.arange(0.0, 340.0, 0.2)
+    load = np.interp(time, [0, 200, 210, 230, 330, 340], [0, 400, 400, 40, 40, 0])
+    depth = 1000.0 * (load / 400.0) ** 0.6 + drift_nm_per_s * time
+    hold = int(np.searchsorted(time, 230.0))
+    segments = [Segment("loading", 0, 1000, "file", "Load Segment Type"),
+                Segment("hold", 1000, 1050, "file", "Hold Segment Type"),
+                Segment("unloading", 1050, hold, "file", "Unload From Peak Segment Type"),
+                Segment("drift", hold, time.size, "file", "Thermal Drift Hold Segment")]
+    info = InstrumentInfo(drift_correction=file_flag, drift_rate_nm_per_s=file_rate)
+    return MeasuredCurve(depth_nm=depth, load_mN=load, time_s=time, info=info,
+                         file_segments=segments, name="agilent-like")
+
+
+def test_drift_segment_is_its_plateau_not_the_final_unload():
+    # The whole labelled segment (plateau + unload from 40 mN to 0) has a depth slope of
+    # about -2.7 nm/s; the plateau's own is the true drift.
+    for true_rate in (0.0, 0.03):
+        curve = agilent_like_curve(drift_nm_per_s=true_rate)
+        record = correct_thermal_drift(curve, True).metadata["drift"]
+        assert record.source.startswith("drift segment")
+        assert record.rate_nm_per_s == pytest.approx(true_rate, abs=1e-6)
+        assert record.applied and record.plausible
+        assert record.shift_nm == pytest.approx(-true_rate * 200.0, abs=1e-4)
+
+
+def test_drift_auto_on_an_instrument_corrected_file_is_not_applied_again():
+    curve = agilent_like_curve(drift_nm_per_s=0.004, file_flag=True, file_rate=-0.002)
+    auto = correct_thermal_drift(curve, "auto")
+    record = auto.metadata["drift"]
+    assert not record.applied and record.shift_nm == 0.0
+    np.testing.assert_array_equal(auto.depth_nm, curve.depth_nm)
+    assert record.file_flag is True and record.file_rate_nm_per_s == -0.002
+    assert "already drift-corrected" in record.note and "residual" in record.note
+    assert record.rate_nm_per_s == pytest.approx(0.004, abs=1e-6)
+    assert record.shift_if_applied_nm == pytest.approx(-0.8, abs=1e-3)
+    # Asked explicitly, the residual is removed, and the note says it is a residual.
+    on = correct_thermal_drift(curve, True).metadata["drift"]
+    assert on.applied and "removes the residual" in on.note
+    # The file's flag off (tungsten-like): auto measures and reports, does not remove.
+    off_flag = agilent_like_curve(drift_nm_per_s=0.004, file_flag=False)
+    assert not correct_thermal_drift(off_flag, "auto").metadata["drift"].applied
+
+
+def test_implausible_drift_is_never_applied_silently():
+    from nanoindent_ase.io.prepare_drift import DriftWarning
+
+    # 1.2 nm/s shifts the 1000 nm peak depth by -240 nm (24 %): creep, not drift.
+    curve = agilent_like_curve(drift_nm_per_s=1.2)
+    with pytest.warns(DriftWarning, match="not a thermal drift"):
+        result = correct_thermal_drift(curve, True)
+    record = result.metadata["drift"]
+    assert not record.applied and record.plausible is False and record.shift_nm == 0.0
+    assert record.shift_if_applied_nm == pytest.approx(-240.0, rel=1e-3)
+    np.testing.assert_array_equal(result.depth_nm, curve.depth_nm)
+    # A rate within the fraction limit but faster than 1 nm/s is refused too; lifting
+    # both limits applies it.
+    with pytest.warns(DriftWarning, match="faster than the plausible 1 nm/s"):
+        correct_thermal_drift(curve, True, max_shift_fraction=0.5)
+    forced = correct_thermal_drift(curve, True, max_shift_fraction=None,
+                                   max_rate_nm_per_s=None).metadata["drift"]
+    assert forced.applied and forced.shift_nm == pytest.approx(-240.0, rel=1e-3)
+    # "auto" and False never apply it either, and do not warn (nothing was asked).
+    import warnings as _warnings
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("error", DriftWarning)
+        assert not correct_thermal_drift(curve, "auto").metadata["drift"].applied
+        assert not correct_thermal_drift(curve, False).metadata["drift"].applied
+    for bad in (0.0, -1.0, "10 %", True):
+        with pytest.raises(ValueError, match="max_shift_fraction"):
+            correct_thermal_drift(curve, True, max_shift_fraction=bad)
+
+
 def test_drift_without_hold_is_a_noop_with_a_note():
     curve = hertz_curve()
     result = correct_thermal_drift(curve)

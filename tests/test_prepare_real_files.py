@@ -114,3 +114,35 @@ def test_drift_auto_follows_the_file_flag_and_reports_the_shift():
     assert -3.0 < on.shift_nm < -0.5 and off.shift_if_applied_nm == pytest.approx(on.shift_nm)
     with pytest.raises(ValueError, match="drift"):
         correct_thermal_drift(curve, "sometimes")
+
+
+@needs_shared
+def test_agilent_drift_corrected_files_are_not_corrected_again():
+    # The exports say "Perform Drift Correction" 1 and give the rate the instrument applied
+    # (-0.003 ... 0.084 nm/s). The thermal-drift segment of each test runs on into the
+    # final unload: its plateau alone has a residual rate of |r| < 0.01 nm/s (measured:
+    # -0.0074 ... +0.0073 nm/s on FS_Calibration.xls), not the -2 ... -5 nm/s that the
+    # whole segment's slope gave (an 819 nm shift on Test 016).
+    for name in ("FS_Calibration.xls", "NiAl_GM3.xls", "Example.xls"):
+        for curve in _curves(f"agilent/{name}"):
+            auto = correct_thermal_drift(curve, "auto").metadata["drift"]
+            assert auto.file_flag is True and not auto.applied and auto.shift_nm == 0.0
+            assert "already drift-corrected" in auto.note, (name, curve.name)
+            assert auto.source.startswith("drift segment"), (name, curve.name)
+            assert abs(auto.rate_nm_per_s) < 0.01, (name, curve.name, auto.rate_nm_per_s)
+            assert abs(auto.shift_if_applied_nm) < 2.0, (name, curve.name)
+            assert auto.file_rate_nm_per_s == curve.info.drift_rate_nm_per_s
+
+
+@needs_shared
+def test_creep_on_a_peak_hold_is_not_taken_for_drift():
+    from nanoindent_ase.io.prepare_drift import DriftWarning
+
+    # FQ.xls has no low-load hold: its only plateaus are the 5 s peak holds, where the
+    # depth creeps at 1.4-1.5 nm/s (the instrument's own drift rate: 0.015-0.045 nm/s).
+    for curve in _curves("agilent/FQ.xls")[:3]:
+        assert not correct_thermal_drift(curve, "auto").metadata["drift"].applied
+        with pytest.warns(DriftWarning, match="not a thermal drift"):
+            on = correct_thermal_drift(curve, True).metadata["drift"]
+        assert not on.applied and on.plausible is False
+        assert on.rate_nm_per_s > 1.0 and on.shift_if_applied_nm < -100.0
