@@ -23,7 +23,12 @@ import pytest
 from nanoindent_ase.io import MeasuredCurve
 from nanoindent_ase.io.info import InstrumentInfo
 from nanoindent_ase.materials import Indenter
-from nanoindent_ase.oliverpharr import calibrate, ideal_area_function, oliver_pharr
+from nanoindent_ase.oliverpharr import (
+    OliverPharrOptions,
+    calibrate,
+    ideal_area_function,
+    oliver_pharr,
+)
 from nanoindent_ase.tips import Cone
 
 FS = (Path(__file__).resolve().parents[2] / "shared" / "data" / "instruments" / "agilent"
@@ -153,3 +158,52 @@ def test_fused_silica_calibration_and_analysis_as_recorded(fused_silica):
                           compliance_method="iterative", n_terms=4)
     assert iterative.frame_compliance_nm_per_mN == pytest.approx(FS_CAL_ITERATIVE[0], rel=1e-9)
     assert list(iterative.area_coefficients) == pytest.approx(FS_CAL_ITERATIVE[1], rel=1e-9)
+
+
+def test_the_options_object_gives_the_keyword_paths_numbers(cones):
+    options = OliverPharrOptions(**SYN_CAL_OPTIONS)
+    calibration = calibrate(cones, **SYN_CAL_ARGS, options=options)
+    _check_calibration(calibration, SYN_CAL)
+    _check_rows(oliver_pharr(cones, poisson=0.18, calibration=calibration, options=options),
+                SYN_OP_CAL)
+    # An override of one field on top of an object; the object round-trips through a dict.
+    blunt = OliverPharrOptions.from_dict(OliverPharrOptions(
+        gamma="hbp", bluntness_nm=30.0, fit_range=(0.3, 0.9)).to_dict())
+    _check_rows(oliver_pharr(cones[2], poisson=0.18, options=blunt, beta=1.05), SYN_OP_BLUNT,
+                rel=1e-3)
+    refined = OliverPharrOptions(tip="cone:70.3", indenter="rigid").replace(epsilon="auto")
+    _check_rows(oliver_pharr(cones[1], poisson=0.18, options=refined,
+                             area=ideal_area_function(Cone(70.3)),
+                             frame_compliance_nm_per_mN=0.05), SYN_OP_REFINED)
+
+
+def test_unknown_keywords_are_one_line_type_errors_listing_the_valid_names(cones):
+    with pytest.raises(TypeError) as raised:
+        oliver_pharr(cones[0], poisson=0.18, gama=1.0)
+    message = str(raised.value)
+    assert "\n" not in message and "oliver_pharr() got unexpected keyword argument(s) gama" \
+        in message
+    for name in ("gamma", "bluntness_nm", "fit_range", "calibration", "creep_correction"):
+        assert name in message
+    with pytest.raises(TypeError, match=r"calibrate\(\) got unexpected keyword argument\(s\) "
+                                        r"hf_nm; valid names: .*min_depth_nm"):
+        calibrate(cones, **SYN_CAL_ARGS, hf_nm=3.0)
+    with pytest.raises(TypeError, match="OliverPharrOptions.replace"):
+        OliverPharrOptions().replace(poisson=0.2)
+    with pytest.raises(TypeError, match="options must be an OliverPharrOptions"):
+        oliver_pharr(cones[0], poisson=0.18, options={"gamma": 1.0})
+
+
+@pytest.mark.parametrize("field, value, fragment", [
+    ("gamma", "sharp", "gamma must be 'refined', 'hbp' or a positive number"),
+    ("epsilon", 0.3, "epsilon must be between 0.5 and 1"),
+    ("beta", 2.0, "beta must be between 0.8 and 1.3, got 2.0"),
+    ("fit_range", (0.9, 0.2), "fit_range must satisfy 0 <= low < high <= 1"),
+    ("drift", "yes", "drift must be 'auto', True or False, got 'yes'"),
+    ("bluntness_nm", 3e-8, "bluntness_nm = 3e-08 looks like metres"),
+    ("indenter", "unobtainium", "unobtainium"),
+])
+def test_options_are_checked_on_construction(field, value, fragment):
+    with pytest.raises(ValueError, match=None) as raised:
+        OliverPharrOptions(**{field: value})
+    assert fragment in str(raised.value) and "\n" not in str(raised.value)

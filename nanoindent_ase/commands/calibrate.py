@@ -46,17 +46,15 @@ def run(args) -> None:
     import os
 
     from ..cli.output import atomic_output, check_output_path, emit
-    from ..oliverpharr import calibrate
-    from ..oliverpharr.gamma import check_gamma
+    from ..oliverpharr import OliverPharrOptions, calibrate
 
     for path in args.files:
         if not os.path.isfile(path):
             raise ValueError(f"FILE {path}: no such file")
-    gamma = check_gamma(args.gamma)
+    options = OliverPharrOptions(gamma=args.gamma, bluntness_nm=args.bluntness_nm)
     out = check_output_path(args.out, "--out", suffixes=(".json",))
     calibration = calibrate(list(args.files), modulus_GPa=args.modulus_GPa, poisson=args.poisson,
-                            n_terms=args.n_terms, C0=args.c0, gamma=gamma,
-                            bluntness_nm=args.bluntness_nm,
+                            options=options, n_terms=args.n_terms, C0=args.c0,
                             compliance_method=args.compliance_method,
                             allow_negative_compliance=args.allow_negative_compliance,
                             min_depth_nm=args.min_depth_nm)

@@ -12,6 +12,9 @@ from ..cli import options
 
 __all__ = ["register", "run"]
 
+#: ``--drift`` choices as the ``drift`` option.
+_DRIFT: dict[str, bool | str] = {"off": False, "auto": "auto", "on": True}
+
 
 def register(subparsers) -> None:
     """Add the ``op`` subcommand."""
@@ -63,25 +66,26 @@ def run(args) -> None:
     import os
 
     from ..cli.output import atomic_output, check_output_path, emit
-    from ..oliverpharr import Calibration, oliver_pharr
+    from ..oliverpharr import Calibration, OliverPharrOptions, oliver_pharr
     from ..oliverpharr.unloading import check_fit_range
 
     for path in args.files:
         if not os.path.isfile(path):
             raise ValueError(f"FILE {path}: no such file")
-    gamma = parse_gamma(args.gamma)
-    fit_range = check_fit_range(_floats(args.fit_range, "--fit-range"))
     epsilon = args.epsilon if args.epsilon.strip().lower() == "auto" else _floats(
         args.epsilon, "--epsilon")[0]
+    options = OliverPharrOptions(
+        gamma=parse_gamma(args.gamma), bluntness_nm=args.bluntness_nm, epsilon=epsilon,
+        fit_range=check_fit_range(_floats(args.fit_range, "--fit-range")),
+        drift=_DRIFT[args.drift])
     area = _floats(args.area, "--area") if args.area else None
     calibration = Calibration.from_json(args.calibration) if args.calibration else None
     # The folder is created only once every option is known to be good.
     out = check_output_path(args.out, "--out", folder=True)
-    result = oliver_pharr(list(args.files), poisson=args.poisson, calibration=calibration,
-                          area=area, frame_compliance_nm_per_mN=args.frame_compliance,
-                          gamma=gamma, bluntness_nm=args.bluntness_nm, epsilon=epsilon,
-                          fit_range=fit_range, creep_correction=args.creep_correction,
-                          drift={"off": False, "auto": "auto", "on": True}[args.drift])
+    result = oliver_pharr(list(args.files), poisson=args.poisson, options=options,
+                          calibration=calibration, area=area,
+                          frame_compliance_nm_per_mN=args.frame_compliance,
+                          creep_correction=args.creep_correction)
     written = []
     for name, write in (("op.csv", result.to_csv), ("op.json", result.to_json)):
         with atomic_output(out / name) as tmp:
@@ -91,7 +95,7 @@ def run(args) -> None:
         with atomic_output(out / "op_profiles.csv") as tmp:
             result.profiles_to_csv(tmp)
         written.append(str(out / "op_profiles.csv"))
-    written += _figures(result, out, args, fit_range)
+    written += _figures(result, out, args, options.fit_range)
     summary = result.summary()
     payload = {"summary": summary, "warnings": list(result.warnings), "written": written,
                "cycles": [c.to_dict() for c in result.cycles]}

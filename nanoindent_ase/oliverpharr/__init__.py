@@ -2,13 +2,16 @@
 frame compliance and the tip-area function, and the refined model's TD correction gamma.
 
 Units: nm, mN, GPa, s. Entry points: :func:`oliver_pharr`, :func:`calibrate`,
-:class:`Calibration`, :class:`OliverPharrResult`.
+:class:`OliverPharrOptions` (the choices both share), :class:`Calibration`,
+:class:`OliverPharrResult`.
 """
 
 from .analysis import oliver_pharr
 from .area import BERKOVICH_C0, AreaFunction, fit_area_function, ideal_area_function
-from .calibration import Calibration, calibrate
+from .calibration import Calibration
+from .calibration_fit import calibrate
 from .gamma import GammaModel, hbp_gamma
+from .options import OliverPharrOptions
 from .results import CsmProfile, CycleResult, OliverPharrResult
 from .unloading import DEFAULT_FIT_RANGE, UnloadingFit, epsilon_from_m, fit_unloading
 
@@ -20,6 +23,7 @@ __all__ = [
     "CsmProfile",
     "CycleResult",
     "GammaModel",
+    "OliverPharrOptions",
     "OliverPharrResult",
     "UnloadingFit",
     "calibrate",

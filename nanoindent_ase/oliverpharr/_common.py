@@ -9,12 +9,12 @@ import numpy as np
 from ..materials import Indenter, sample_modulus_from_reduced
 from ..tips import Cone, Paraboloid, Pyramid, Sphere, Tip
 from .area import AreaFunction, ideal_area_function
-from .gamma import GammaModel, check_gamma, hbp_gamma, sharp_tip
+from .gamma import GammaModel, hbp_gamma, sharp_tip
+from .options import OliverPharrOptions, check_beta
 
 __all__ = [
     "MN_PER_NM2_IN_GPA",
     "Settings",
-    "as_indenter",
     "choose_area",
     "choose_compliance",
     "default_beta",
@@ -34,15 +34,6 @@ def default_beta(tip: Tip) -> float:
     if isinstance(tip, Pyramid) and tip.faces == 4:
         return 1.012
     return 1.034
-
-
-def as_indenter(indenter) -> Indenter:
-    """An :class:`Indenter`, a preset name, or None (diamond)."""
-    if indenter is None:
-        return Indenter.diamond()
-    if isinstance(indenter, Indenter):
-        return indenter
-    return Indenter.from_name(str(indenter))
 
 
 def reduced_modulus(stiffness, area, beta, gamma):
@@ -76,40 +67,22 @@ class Settings:
     gamma_model: GammaModel | None
 
     @classmethod
-    def create(
-        cls, poisson, *, tip, bluntness_nm, indenter, beta, epsilon, gamma, gamma_model=None
-    ) -> Settings:
-        from ..validation import as_float, check_length_nm, check_poisson
+    def create(cls, poisson, options: OliverPharrOptions, *, beta=None,
+               gamma_model=None) -> Settings:
+        """Resolve ``options`` for a sample of Poisson ratio ``poisson``; ``beta`` is used
+        where the options leave it to the default (a calibration's)."""
+        from ..validation import check_poisson
 
         nu = check_poisson(poisson, "poisson")
-        tip = sharp_tip(tip, bluntness_nm)
-        if isinstance(epsilon, str):
-            if epsilon.strip().lower() != "auto":
-                raise ValueError(f"epsilon must be a number or 'auto' (from m), got {epsilon!r}")
-            epsilon = "auto"
-        else:
-            epsilon = as_float(epsilon, "epsilon")
-            if not 0.5 <= epsilon <= 1.0:
-                raise ValueError(
-                    f"epsilon must be between 0.5 and 1 (0.75 for a paraboloid), got {epsilon}"
-                )
-        beta = default_beta(tip) if beta is None else as_float(beta, "beta")
+        tip = sharp_tip(options.tip, options.bluntness_nm)
+        if options.beta is not None:
+            beta = options.beta
+        beta = default_beta(tip) if beta is None else check_beta(beta)
         if gamma_model is not None and not isinstance(gamma_model, GammaModel):
             raise ValueError(f"gamma_model must be a GammaModel (GammaModel.create(...)), got "
                              f"{type(gamma_model).__name__} {gamma_model!r}")
-        if not 0.8 <= beta <= 1.3:
-            raise ValueError(f"beta must be between 0.8 and 1.3, got {beta}")
-        return cls(
-            nu,
-            tip,
-            check_length_nm(bluntness_nm, "bluntness_nm", allow_none=True),
-            as_indenter(indenter),
-            beta,
-            epsilon,
-            check_gamma(gamma),
-            hbp_gamma(tip, nu),
-            gamma_model,
-        )
+        return cls(nu, tip, options.bluntness_nm, options.indenter, beta, options.epsilon,
+                   options.gamma, hbp_gamma(tip, nu), gamma_model)
 
     def with_gamma_model(self, hc_max_nm: float) -> Settings:
         """These settings with a refined-gamma model covering ``hc_max_nm`` (built if missing)."""

@@ -18,8 +18,9 @@ from ._cycles import CycleData, curve_cycles, drift_corrected, expand_sources, z
 from .area import AreaFunction, format_coefficients
 from .calibration import as_calibration
 from .csm import csm_profile, has_csm
+from .options import OliverPharrOptions, resolve_options
 from .results import CycleResult, OliverPharrResult
-from .unloading import DEFAULT_FIT_RANGE, check_fit_range, creep_term, epsilon_from_m, fit_unloading
+from .unloading import creep_term, epsilon_from_m, fit_unloading
 
 __all__ = ["oliver_pharr"]
 
@@ -201,24 +202,23 @@ def _flag_outliers(rows: list[CycleResult]) -> list[CycleResult]:
     return out
 
 
+#: The keywords of :func:`oliver_pharr` beside the option fields (for the error message).
+OWN_KEYWORDS = ("poisson", "options", "calibration", "area", "frame_compliance_nm_per_mN",
+                "creep_correction", "csm", "gamma_model")
+
+
 def oliver_pharr(
     source,
     *,
     poisson,
+    options: OliverPharrOptions | None = None,
     calibration=None,
     area=None,
     frame_compliance_nm_per_mN=None,
-    gamma="refined",
-    bluntness_nm=None,
-    tip=None,
-    indenter=None,
-    beta=None,
-    epsilon=0.75,
-    fit_range=DEFAULT_FIT_RANGE,
     creep_correction=False,
     csm=True,
     gamma_model=None,
-    drift=False,
+    **overrides,
 ) -> OliverPharrResult:
     """Oliver-Pharr modulus and hardness of every unloading cycle in ``source``.
 
@@ -228,30 +228,17 @@ def oliver_pharr(
         Instrument files (read with :func:`nanoindent_ase.io.read_curves`) or curves.
     poisson : float
         Sample Poisson ratio (E from Er, and the TD correction).
-    calibration : Calibration, optional
-        Frame compliance and area function from :func:`calibrate` (or
-        ``Calibration.from_json``).
+    options : OliverPharrOptions, optional
+        The analysis choices (gamma, bluntness_nm, tip, indenter, beta, epsilon,
+        fit_range, drift); the same object serves :func:`calibrate`. Default
+        ``OliverPharrOptions()``.
+    calibration : Calibration or path, optional
+        Frame compliance and area function from :func:`calibrate` (or its JSON file).
     area : sequence of float or AreaFunction, optional
         ``C0, C1, ...`` in nm units for ``A = sum C_i hc^(2^(1-i))``; overrides the
         calibration's. Without either, the file's coefficients, else the tip's ideal area.
     frame_compliance_nm_per_mN : float, optional
         Overrides the calibration's. Subtracted from ``1/S`` and ``C_f P`` from the depth.
-    gamma : {"refined", "hbp"} or float
-        The factor used for ``E_GPa``; E for gamma = 1, HBP and refined is in every row.
-    bluntness_nm : float, optional
-        Tip bluntness d: the refined gamma is then the exact blunted Berkovich's at the
-        measured hc/d (else the ideal pyramid's).
-    tip : Tip, optional
-        The tip (default: ideal Berkovich pyramid, or the exact blunted Berkovich with
-        ``bluntness_nm``).
-    indenter : Indenter or str, optional
-        Tip material (default diamond, 1141 GPa, 0.07).
-    beta : float, optional
-        Shape factor (default 1.034 for Berkovich, 1 for axisymmetric tips).
-    epsilon : float or "auto"
-        0.75 (paraboloid), or "auto": Pharr-Bolshakov's from the fitted m.
-    fit_range : (float, float)
-        Fractions of Pmax bounding the fitted unloading (default 0.20, 0.95).
     creep_correction : bool
         Apply Feng-Ngan's creep term ``hdot/|Pdot|`` to 1/S (it is computed and flagged
         either way).
@@ -259,11 +246,10 @@ def oliver_pharr(
         Also compute E(h), H(h) profiles where the curve has harmonic stiffness.
     gamma_model : GammaModel, optional
         A refined-gamma model built beforehand (saves its BEM time on repeated calls).
-    drift : {False, "auto", True}
-        Thermal drift: False (default) takes the depths as the file gives them (KLA and
-        Agilent exports are already drift-corrected when their flag says so); "auto" or
-        True run :func:`nanoindent_ase.io.prepare.correct_thermal_drift`, and what it did
-        is written in each row's ``depth_zero``.
+    **overrides
+        Fields of :class:`OliverPharrOptions` by name, applied over ``options``
+        (``gamma="hbp"``, ``bluntness_nm=30``, ...); ``beta`` defaults to the
+        calibration's. An unknown name is a TypeError listing the valid ones.
 
     Returns
     -------
@@ -271,25 +257,16 @@ def oliver_pharr(
         ``.cycles`` (one :class:`CycleResult` per cycle, failures as rows with ``error``),
         ``.profiles`` (CSM), ``.warnings``, ``.settings``.
     """
-    fit_range = check_fit_range(fit_range)
+    options = resolve_options(options, overrides, "oliver_pharr", OWN_KEYWORDS)
+    fit_range, drift = options.fit_range, options.drift
     calibration = as_calibration(calibration)
     creep_correction = as_bool(creep_correction, "creep_correction")
     csm = as_bool(csm, "csm")
-    if not (drift is False or drift is True or drift == "auto"):
-        raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
     if frame_compliance_nm_per_mN is not None:
         frame_compliance_nm_per_mN = as_float(frame_compliance_nm_per_mN,
                                               "frame_compliance_nm_per_mN")
-    settings = Settings.create(
-        poisson,
-        tip=tip,
-        bluntness_nm=bluntness_nm,
-        indenter=indenter,
-        beta=beta if beta is not None else (calibration.beta if calibration is not None else None),
-        epsilon=epsilon,
-        gamma=gamma,
-        gamma_model=gamma_model,
-    )
+    settings = Settings.create(poisson, options, gamma_model=gamma_model,
+                               beta=None if calibration is None else calibration.beta)
     if area is not None and not isinstance(area, AreaFunction):
         area = AreaFunction(tuple(area), source="user")
     warnings: list[str] = []

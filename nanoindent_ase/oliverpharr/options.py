@@ -1,0 +1,192 @@
+"""The analysis choices that ``oliver_pharr`` and ``calibrate`` share, in one frozen object.
+
+A calibration is only valid for analyses made with the choices it was made with (the tip,
+gamma, beta, epsilon, the fitted part of the unloading, the indenter), so both functions
+take them from one :class:`OliverPharrOptions`::
+
+    options = OliverPharrOptions(gamma=1.0, beta=1.0)
+    calibration = calibrate(reference, modulus_GPa=72.0, poisson=0.18, options=options)
+    result = oliver_pharr(sample, poisson=0.3, calibration=calibration, options=options)
+    result = oliver_pharr(sample, poisson=0.3, options=options, fit_range=(0.3, 0.9))
+
+Each function also takes the field names as keywords (``oliver_pharr(curve, poisson=0.18,
+gamma="hbp", bluntness_nm=30)``, the issue-13 contract); :func:`resolve_options` merges
+them into the object and refuses an unknown name with a one-line TypeError listing the
+valid ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from ..materials import Indenter
+from ..tips import Tip, as_tip
+from ..validation import as_float, check_length_nm
+from .gamma import check_gamma
+from .unloading import DEFAULT_FIT_RANGE, check_fit_range
+
+__all__ = ["OliverPharrOptions", "check_beta", "check_epsilon", "refuse_unknown", "resolve_options"]
+
+#: King's beta is refused outside this range (it is 1 to 1.07 for real tips).
+BETA_RANGE = (0.8, 1.3)
+
+
+def check_epsilon(epsilon: Any) -> float | str:
+    """0.5 <= epsilon <= 1 (0.75 for a paraboloid), or ``"auto"`` (from the fitted m)."""
+    if isinstance(epsilon, str):
+        if epsilon.strip().lower() != "auto":
+            raise ValueError(f"epsilon must be a number or 'auto' (from m), got {epsilon!r}")
+        return "auto"
+    value = as_float(epsilon, "epsilon")
+    if not 0.5 <= value <= 1.0:
+        raise ValueError(f"epsilon must be between 0.5 and 1 (0.75 for a paraboloid), "
+                         f"got {value}")
+    return value
+
+
+def check_beta(beta: Any) -> float | None:
+    """None (the tip's default) or King's beta within :data:`BETA_RANGE`."""
+    if beta is None:
+        return None
+    value = as_float(beta, "beta")
+    if not BETA_RANGE[0] <= value <= BETA_RANGE[1]:
+        raise ValueError(f"beta must be between {BETA_RANGE[0]} and {BETA_RANGE[1]}, "
+                         f"got {value}")
+    return value
+
+
+def _check_indenter(indenter: Any) -> Indenter:
+    from ..indentation import resolve_indenter
+
+    return resolve_indenter(indenter)
+
+
+def _check_drift(drift: Any) -> bool | str:
+    if drift is False or drift is True or drift == "auto":
+        return drift
+    raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
+
+
+@dataclass(frozen=True)
+class OliverPharrOptions:
+    """How unloadings are turned into stiffness, contact depth and modulus.
+
+    Checked on construction (a bad value is a one-line ValueError naming it).
+
+    Attributes
+    ----------
+    gamma : {"refined", "hbp"} or float
+        The factor used for ``E_GPa``: the refined model's for the actual tip at the
+        measured hc (default), Hay-Bolshakov-Pharr's cone value, or a number (1: none).
+    bluntness_nm : float or None
+        Tip bluntness d: the refined gamma is then the exact blunted Berkovich's at hc/d
+        (else the ideal pyramid's).
+    tip : Tip, tip name or None
+        The tip (default: ideal Berkovich pyramid, or the exact blunted Berkovich with
+        ``bluntness_nm``).
+    indenter : Indenter
+        Tip material (a preset name or its dict is accepted; default diamond).
+    beta : float or None
+        Shape factor (default 1.034 for Berkovich, 1.012 Vickers, 1 axisymmetric tips).
+    epsilon : float or "auto"
+        0.75 (paraboloid), or ``"auto"``: Pharr-Bolshakov's from the fitted m.
+    fit_range : (float, float)
+        Fractions of Pmax bounding the fitted unloading (default 0.20, 0.95).
+    drift : {False, "auto", True}
+        Thermal drift: False takes the depths as the file gives them; ``"auto"`` or True
+        run :func:`nanoindent_ase.io.prepare.correct_thermal_drift`.
+    """
+
+    gamma: float | str = "refined"
+    bluntness_nm: float | None = None
+    tip: Tip | None = None
+    indenter: Indenter = Indenter.diamond()
+    beta: float | None = None
+    epsilon: float | str = 0.75
+    fit_range: tuple[float, float] = DEFAULT_FIT_RANGE
+    drift: bool | str = False
+
+    def __post_init__(self) -> None:
+        checked = {
+            "gamma": check_gamma(self.gamma),
+            "bluntness_nm": check_length_nm(self.bluntness_nm, "bluntness_nm", allow_none=True),
+            "tip": None if self.tip is None else as_tip(self.tip),
+            "indenter": _check_indenter(self.indenter),
+            "beta": check_beta(self.beta),
+            "epsilon": check_epsilon(self.epsilon),
+            "fit_range": check_fit_range(self.fit_range),
+            "drift": _check_drift(self.drift),
+        }
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The option names, in their order (also the keywords the functions accept)."""
+        return tuple(f.name for f in fields(cls))
+
+    def replace(self, **overrides: Any) -> OliverPharrOptions:
+        """A copy with some fields changed (checked like the constructor's)."""
+        refuse_unknown(overrides, "OliverPharrOptions.replace")
+        return replace(self, **overrides)
+
+    def to_dict(self) -> dict:
+        """Plain values (JSON-ready): the tip by its name, the indenter as its dict."""
+        return {
+            "gamma": self.gamma,
+            "bluntness_nm": self.bluntness_nm,
+            "tip": None if self.tip is None else self.tip.label(),
+            "indenter": self.indenter.to_dict(),
+            "beta": self.beta,
+            "epsilon": self.epsilon,
+            "fit_range": list(self.fit_range),
+            "drift": self.drift,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any) -> OliverPharrOptions:
+        """Inverse of :meth:`to_dict`; missing fields take their defaults."""
+        if not isinstance(data, dict):
+            raise ValueError(f"Oliver-Pharr options must be a dict of their fields, got "
+                             f"{type(data).__name__}")
+        refuse_unknown(data, "OliverPharrOptions.from_dict")
+        return cls(**data)
+
+
+def refuse_unknown(names, where: str, also: tuple[str, ...] = ()) -> None:
+    """One-line TypeError naming the keywords in ``names`` that are not option fields
+    (nor in ``also``) and listing the valid names."""
+    unknown = sorted(set(names) - set(OliverPharrOptions.field_names()) - set(also))
+    if unknown:
+        valid = ", ".join(sorted(also + OliverPharrOptions.field_names()))
+        raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "
+                        f"valid names: {valid}")
+
+
+def resolve_options(options: OliverPharrOptions | None, overrides: dict, where: str,
+                    own: tuple[str, ...] = ()) -> OliverPharrOptions:
+    """``options`` (default ``OliverPharrOptions()``) with the keyword ``overrides`` applied.
+
+    Parameters
+    ----------
+    options : OliverPharrOptions or None
+    overrides : dict
+        Keywords the function received beyond its own; each must be an option field.
+    where : str
+        The function's name, for the error.
+    own : tuple of str
+        The function's own keywords, listed in the error with the option names.
+
+    Raises
+    ------
+    TypeError
+        An unknown keyword (one line listing the valid names), or ``options`` that is not
+        an OliverPharrOptions.
+    """
+    if options is None:
+        options = OliverPharrOptions()
+    elif not isinstance(options, OliverPharrOptions):
+        raise TypeError(f"{where}() options must be an OliverPharrOptions, got {options!r}")
+    refuse_unknown(overrides, where, own)
+    return replace(options, **overrides) if overrides else options
