@@ -133,11 +133,12 @@ def test_a_unit_that_is_not_a_string_is_a_value_error(tmp_path):
     _raises(lambda: read_curves(path, units={"depth": 5}), "5")
 
 
-@pytest.mark.xfail(strict=True, reason="io (io/readers.py read_curves): an unknown units key "
-                   "('deepness') is ignored silently; expected a ValueError naming it")
 def test_an_unknown_units_key_is_refused(tmp_path):
     path = _write(tmp_path, "bare.csv", "depth,load\n1,2\n2,3\n3,4\n")
-    _raises(lambda: read_curves(path, units={"deepness": "nm", "load": "mN"}), "deepness")
+    message = _raises(lambda: read_curves(path, units={"deepness": "nm", "load": "mN"}),
+                      "'deepness'")
+    # the valid keys: the roles and the file's own column names
+    assert "depth, load, time" in message and "['depth', 'load']" in message
 
 
 # -- fits -------------------------------------------------------------------------------

@@ -197,6 +197,36 @@ def test_unitless_header_names_the_column_and_the_expectation():
     assert curve.load_mN.max() == pytest.approx(0.4)
 
 
+@pytest.mark.parametrize(
+    ("units", "scale_depth", "scale_load"),
+    [
+        ({"depth": "um", "load": "mN"}, 1e3, 1.0),  # roles
+        ({"DEPTH": "nm", "force": "uN"}, 1.0, 1e-3),  # any case; a name the load goes by
+        ({"Displacement Into Surface": "um", "Load On Sample": "N"}, 1e3, 1e3),  # columns
+        ({"displacement into surface": "nm", "depth": "um", "load": "mN"}, 1.0, 1.0),
+        ({"Time On Sample": "s", "depth": "nm", "load": "mN"}, 1.0, 1.0),
+    ],
+)
+def test_units_keys_are_roles_or_column_names(tmp_path, units, scale_depth, scale_load):
+    path = tmp_path / "bare.csv"
+    path.write_text("Time On Sample,Displacement Into Surface,Load On Sample\n"
+                    "0,0,0\n1,1,2\n2,2,5\n", encoding="utf-8")
+    (curve,) = read_curves(path, units=units)
+    # a column name is more specific than a role: it wins where both are given
+    np.testing.assert_allclose(curve.depth_nm, np.array([0.0, 1.0, 2.0]) * scale_depth)
+    np.testing.assert_allclose(curve.load_mN, np.array([0.0, 2.0, 5.0]) * scale_load)
+
+
+def test_units_key_that_is_neither_role_nor_column(tmp_path):
+    path = tmp_path / "bare.csv"
+    path.write_text("depth,load\n0,0\n1,2\n2,5\n", encoding="utf-8")
+    with pytest.raises(ValueError, match=r"unknown key 'Depth \(nm\)x'.*depth, load, time"):
+        read_curves(path, units={"Depth (nm)x": "nm", "load": "mN"})
+    # 'markers' is a column role without a unit: a key for it is no unit key
+    with pytest.raises(ValueError, match="unknown key 'markers'"):
+        read_curves(path, units={"markers": "nm", "depth": "nm", "load": "mN"})
+
+
 def test_only_load_lacks_units(tmp_path):
     path = tmp_path / "half.csv"
     path.write_text("Depth (nm),Load\n0,0\n1,1\n2,3\n")

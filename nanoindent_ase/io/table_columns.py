@@ -25,6 +25,7 @@ __all__ = [
     "split_name_and_unit",
     "to_float",
     "unit_factor",
+    "units_by_role",
 ]
 
 # Conversion factors into package units, keyed by normalised unit text.
@@ -146,6 +147,55 @@ def to_float(value: object) -> float | None:
     return float(text)
 
 
+def _name_key(text: str) -> str:
+    return " ".join(re.sub(r"[^0-9a-zµ]+", " ", text.lower()).split())
+
+
+def units_by_role(
+    units_override: Mapping[str, str] | None,
+    columns: Sequence[tuple[str, str | None]],
+    *,
+    source: str,
+) -> dict[str, str]:
+    """The ``units=`` mapping of :func:`~nanoindent_ase.io.read_curves` keyed by role.
+
+    A key is a role (``"depth"``, ``"load"``, ``"time"``, ``"stiffness"``, ``"modulus"``,
+    ``"hardness"``, or a column name a role is recognised by, such as ``"force"``) or the
+    name of one of the table's columns (with or without its unit, any case). A column
+    name is more specific than a role and wins over it.
+
+    Parameters
+    ----------
+    columns : sequence of (header, role or None)
+        The table's column headers and the role each plays.
+
+    Raises
+    ------
+    ValueError
+        For a key that is neither, naming it, the roles and the table's columns.
+    """
+    by_role: dict[str, str] = {}
+    by_column: dict[str, str] = {}
+    for key, unit in (units_override or {}).items():
+        wanted = _name_key(str(key))
+        role = wanted if wanted in _UNIT_FACTORS else role_of(str(key))
+        matches = [(header, column_role) for header, column_role in columns
+                   if wanted in (_name_key(header), _name_key(split_name_and_unit(header)[0]))]
+        if matches:
+            column_role = matches[0][1]
+            if column_role is not None:
+                by_column[column_role] = unit
+        elif role is not None and role != "markers":
+            by_role.setdefault(role, unit)
+        else:
+            headers = [header for header, _ in columns]
+            raise ValueError(
+                f"units: unknown key {key!r} for {source}; expected a column role "
+                f"({', '.join(_UNIT_FACTORS)}) or a column name of the file {headers}"
+            )
+    return {**by_role, **by_column}
+
+
 @dataclass(frozen=True)
 class Columns:
     """Where depth/load/time/markers/channels sit in a table and how to convert them."""
@@ -191,7 +241,9 @@ def resolve_columns(
                 f"{source}: no {role} column; found columns {found}; expected one named like "
                 f"{examples}"
             )
-    overrides = {key.lower(): value for key, value in (units_override or {}).items()}
+    headers = [(str(name).strip(), role_of(split_name_and_unit(str(name))[0]))
+               for name in names if name is not None and str(name).strip()]
+    overrides = units_by_role(units_override, headers, source=source)
     factor: dict[str, float] = {}
     unit_used: dict[str, str] = {}
     for role in ("depth", "load", "time", *CHANNELS):
