@@ -130,9 +130,9 @@ def main() -> None:
         for key in ("FS unloadings", "NiAl unloadings"):
             if key in run:
                 s = run[key]
-                print(f"   {key}: E {s['E_GPa']['mean']:.1f} +- {s['E_GPa']['std']:.1f}, "
-                      f"H {s['H_GPa']['mean']:.2f} +- {s['H_GPa']['std']:.2f} GPa "
-                      f"(n = {s['E_GPa']['n']})")
+                print(f"   {key}: E {s['E_GPa_mean']:.1f} +- {s['E_GPa_std']:.1f}, "
+                      f"H {s['H_GPa_mean']:.2f} +- {s['H_GPa_std']:.2f} GPa "
+                      f"(n = {s['E_GPa_n']})")
     if peer is not None:
         ratio = np.array(runs["ours gamma=1 beta=1"]["area"]) / np.array(peer["area"])
         print("\narea ours (gamma=1, beta=1) / micromechanics at "

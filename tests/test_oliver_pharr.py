@@ -62,7 +62,7 @@ def test_power_law_fit_is_exact_on_a_power_law():
     p = 0.02 * (h - 150.0) ** 1.35
     fit = fit_unloading(h, p)
     assert fit.m == pytest.approx(1.35, rel=1e-6)
-    assert fit.hf_nm == pytest.approx(150.0, rel=1e-6)
+    assert fit.final_depth_nm == pytest.approx(150.0, rel=1e-6)
     assert fit.S_mN_per_nm == pytest.approx(1.35 * 0.02 * 150.0 ** 0.35, rel=1e-6)
     assert fit.fit_range == (0.2, 0.95)
 

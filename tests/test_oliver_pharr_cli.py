@@ -50,7 +50,7 @@ def test_calibrate_then_op_writes_tables_figures_and_json(tmp_path, capsys):
                  "--out", str(out), "--json"]) == 0
     payload = json.loads(capsys.readouterr().out)
     assert payload["summary"]["analysed"] == 16
-    assert payload["summary"]["E_GPa"]["mean"] == pytest.approx(72.0, rel=0.02)
+    assert payload["summary"]["E_GPa_mean"] == pytest.approx(72.0, rel=0.02)
     for name in ("op.csv", "op.json", "op_profiles.csv", "E_H.png"):
         assert (out / name).exists(), name
     rows = json.loads((out / "op.json").read_text())["cycles"]

@@ -34,8 +34,8 @@ from nanoindent_ase.tips import Cone
 FS = (Path(__file__).resolve().parents[2] / "shared" / "data" / "instruments" / "agilent"
       / "FS_Calibration.xls")
 
-#: Columns of the recorded rows (CycleResult fields).
-KEYS = ("Pmax_mN", "hmax_nm", "hc_nm", "S_mN_per_nm", "m", "hf_nm", "area_nm2", "Er_GPa",
+#: Columns of the recorded rows (CycleResult fields; ``final_depth_nm`` was ``hf_nm``).
+KEYS = ("Pmax_mN", "hmax_nm", "hc_nm", "S_mN_per_nm", "m", "final_depth_nm", "area_nm2", "Er_GPa",
         "E_GPa", "H_GPa", "gamma", "E_gamma1_GPa", "E_hbp_GPa", "E_refined_GPa", "E_err_GPa")
 
 #: calibrate() of the four synthetic cones (frame compliance 0.05 nm/mN put in): applied
@@ -150,7 +150,7 @@ def test_fused_silica_calibration_and_analysis_as_recorded(fused_silica):
     assert calibration.n_points == FS_CAL[5]
     result = oliver_pharr(fused_silica, poisson=0.18, calibration=calibration)
     _check_rows(result, FS_OP, rel=1e-3)
-    assert result.summary()["E_GPa"]["mean"] == pytest.approx(FS_OP_MEAN_E, rel=1e-3)
+    assert result.summary()["E_GPa_mean"] == pytest.approx(FS_OP_MEAN_E, rel=1e-3)
     profiles = (result.profiles[0].median_in(100, 1000),
                 result.profiles[5].median_in(30, 300, "H_GPa"))
     assert profiles == pytest.approx(FS_PROFILES, rel=1e-3)

@@ -69,17 +69,6 @@ def run(args) -> None:
             target = out.with_name(f"{out.stem}_{name}.png")
             save_figure(figure(calibration), target)
             written.append(str(target))
-    summary = calibration.summary()
-    summary["written"] = written
-    c = calibration
-    lines = [
-        f"frame compliance {c.frame_compliance_nm_per_mN:.4g} +- "
-        f"{c.frame_compliance_err_nm_per_mN:.2g} nm/mN applied ({c.compliance_method}; "
-        f"stiffness method {c.frame_compliance_stiffness_nm_per_mN:.4g}, iterative "
-        f"{c.frame_compliance_iterative_nm_per_mN:.4g})",
-        "area coefficients (nm): " + ", ".join(
-            f"{v:.5g} +- {e:.2g}" for v, e in zip(c.area_coefficients, c.area_coefficient_errors)),
-        f"calibrated hc range {c.depth_range_nm[0]:.4g}-{c.depth_range_nm[1]:.4g} nm, "
-        f"{c.n_points} points from {c.n_tests} tests, rms {100 * c.area_rms_relative:.2g} %",
-        *(f"warning: {w}" for w in c.warnings), "wrote " + ", ".join(written)]
-    emit(summary, args.json, "\n".join(lines))
+    payload = calibration.to_dict(points=False)
+    payload["written"] = written
+    emit(payload, args.json, calibration.report() + "\nwrote " + ", ".join(written))

@@ -99,17 +99,7 @@ def run(args) -> None:
     summary = result.summary()
     payload = {"summary": summary, "warnings": list(result.warnings), "written": written,
                "cycles": [c.to_dict() for c in result.cycles]}
-    lines = [f"{len(result.cycles)} cycles, {summary['analysed']} analysed, "
-             f"{summary['failed']} failed"]
-    for key in ("E_GPa", "H_GPa", "E_gamma1_GPa", "E_hbp_GPa", "E_refined_GPa"):
-        if key in summary:
-            s = summary[key]
-            lines.append(f"  {key:14s} {s['mean']:.4g} +- {s['std']:.2g} (n = {s['n']})")
-    lines += [f"  warning: {w}" for w in result.warnings]
-    lines += [f"  failed: {c.file}#{c.test} cycle {c.cycle}: {c.error}"
-              for c in result.cycles if not c.ok]
-    lines.append("wrote " + ", ".join(written))
-    emit(payload, args.json, "\n".join(lines))
+    emit(payload, args.json, result.report() + "\nwrote " + ", ".join(written))
     if not summary["analysed"]:
         # Every row is a failure: say so with a non-zero exit, as screening does.
         raise ValueError(f"no cycle of {len(args.files)} file(s) could be analysed; "

@@ -109,7 +109,7 @@ def _first_pass(
         S_measured_mN_per_nm=fit.S_mN_per_nm,
         m=fit.m,
         m_err=fit.m_err,
-        hf_nm=fit.hf_nm,
+        final_depth_nm=fit.final_depth_nm,
         epsilon=eps,
         fit_low=fit.fit_range[0],
         fit_high=fit.fit_range[1],
@@ -360,6 +360,6 @@ def oliver_pharr(
         creep_correction=bool(creep_correction),
         frame_compliance_nm_per_mN=frame_compliance_nm_per_mN,
         area_coefficients=None if area is None else list(area.coefficients),
-        calibration=None if calibration is None else calibration.summary(),
+        calibration=None if calibration is None else calibration.to_dict(points=False),
     )
     return OliverPharrResult(tuple(rows), tuple(warnings), tuple(profiles), info)

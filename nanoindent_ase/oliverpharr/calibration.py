@@ -58,17 +58,44 @@ class Calibration:
         return AreaFunction(self.area_coefficients, self.area_covariance, source="calibration")
 
     def summary(self) -> dict:
-        """The numbers without the saved points."""
-        out = self.to_dict()
-        out.pop("points", None)
+        """The headline numbers as a flat dict: every scalar field, the calibrated hc range
+        (``hc_min_nm``, ``hc_max_nm``), the area coefficients ``area_C0``, ... with their
+        errors ``area_C0_err``, ... (nm units), and the number of warnings."""
+        out = {k: v for k, v in self.to_dict(points=False).items()
+               if not isinstance(v, (list, dict))}
+        out["hc_min_nm"], out["hc_max_nm"] = self.depth_range_nm
+        for i, (value, error) in enumerate(zip(self.area_coefficients,
+                                               self.area_coefficient_errors)):
+            out[f"area_C{i}"], out[f"area_C{i}_err"] = value, error
+        out["n_warnings"] = len(self.warnings)
         return out
 
-    def to_dict(self) -> dict:
-        """Plain-type dictionary (JSON-ready)."""
+    def report(self) -> str:
+        """The calibration as a few lines of text (what ``nanoindent calibrate`` prints)."""
+        c = self
+        return "\n".join([
+            f"frame compliance {c.frame_compliance_nm_per_mN:.4g} +- "
+            f"{c.frame_compliance_err_nm_per_mN:.2g} nm/mN applied ({c.compliance_method}; "
+            f"stiffness method {c.frame_compliance_stiffness_nm_per_mN:.4g}, iterative "
+            f"{c.frame_compliance_iterative_nm_per_mN:.4g})",
+            "area coefficients (nm): " + ", ".join(
+                f"{v:.5g} +- {e:.2g}"
+                for v, e in zip(c.area_coefficients, c.area_coefficient_errors)),
+            f"calibrated hc range {c.depth_range_nm[0]:.4g}-{c.depth_range_nm[1]:.4g} nm, "
+            f"{c.n_points} points from {c.n_tests} tests, rms {100 * c.area_rms_relative:.2g} %",
+            *(f"warning: {w}" for w in c.warnings)])
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def to_dict(self, points: bool = True) -> dict:
+        """Plain-type dictionary (JSON-ready); ``points=False`` leaves out the saved points."""
         out = asdict(self)
         for key in ("area_coefficients", "area_coefficient_errors", "depth_range_nm", "warnings"):
             out[key] = list(out[key])
         out["area_covariance"] = [list(r) for r in self.area_covariance]
+        if not points:
+            out.pop("points")
         return out
 
     @classmethod

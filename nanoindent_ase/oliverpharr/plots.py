@@ -32,7 +32,7 @@ def unloading_figure(curve, *, fit_range=DEFAULT_FIT_RANGE) -> Figure:
         h, p = data.unload_depth_nm, data.unload_load_mN
         inside = (p >= fit.fit_range[0] * fit.Pmax_mN) & (p <= fit.fit_range[1] * fit.Pmax_mN)
         top.plot(h[inside], p[inside], ".", ms=3, label=f"cycle {data.index} fitted points")
-        grid = np.linspace(max(fit.hf_nm, h.min()), fit.hmax_nm, 200)
+        grid = np.linspace(max(fit.final_depth_nm, h.min()), fit.hmax_nm, 200)
         top.plot(grid, fit.load(grid), "k-", lw=0.8)
         bottom.plot(h[inside], (p[inside] - fit.load(h[inside])) / fit.Pmax_mN * 100, ".", ms=3)
     top.set_ylabel("load (mN)")

@@ -14,6 +14,8 @@ from ._files import write_atomically
 __all__ = ["CsmProfile", "CycleResult", "OliverPharrResult"]
 
 _NAN = float("nan")
+#: The quantities :meth:`OliverPharrResult.summary` averages over the cycles.
+SUMMARY_QUANTITIES = ("E_GPa", "H_GPa", "E_gamma1_GPa", "E_hbp_GPa", "E_refined_GPa", "hc_nm")
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,7 @@ class CycleResult:
     S_measured_mN_per_nm: float = _NAN
     m: float = _NAN
     m_err: float = _NAN
-    hf_nm: float = _NAN
+    final_depth_nm: float = _NAN
     epsilon: float = _NAN
     fit_low: float = _NAN
     fit_high: float = _NAN
@@ -87,9 +89,13 @@ class CycleResult:
 
     @classmethod
     def from_dict(cls, data) -> CycleResult:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict` (a row written before the rename, with ``hf_nm``, is
+        read too)."""
         names = {f.name for f in fields(cls)}
-        values = {k: v for k, v in dict(data).items() if k in names}
+        data = dict(data)
+        if "hf_nm" in data:
+            data.setdefault("final_depth_nm", data.pop("hf_nm"))
+        values = {k: v for k, v in data.items() if k in names}
         values["flags"] = tuple(values.get("flags", ()))
         for key, value in list(values.items()):
             if value is None and key not in ("error",):
@@ -197,25 +203,44 @@ class OliverPharrResult:
         return tuple(c for c in self.cycles if c.ok)
 
     def summary(self) -> dict:
-        """Mean, test-to-test standard deviation and standard error of E and H over good rows."""
+        """Counts, and the mean, test-to-test standard deviation, standard error and number
+        of E and H over the good rows, as a flat dict: ``E_GPa_mean``, ``E_GPa_std``,
+        ``E_GPa_sem``, ``E_GPa_n``, the same for ``H_GPa``, ``E_gamma1_GPa``,
+        ``E_hbp_GPa``, ``E_refined_GPa`` and ``hc_nm`` (left out where no row has one)."""
         rows = self.ok_cycles
         out: dict = {
             "cycles": len(self.cycles),
             "analysed": len(rows),
             "failed": len(self.cycles) - len(rows),
         }
-        for key in ("E_GPa", "H_GPa", "E_gamma1_GPa", "E_hbp_GPa", "E_refined_GPa", "hc_nm"):
+        for key in SUMMARY_QUANTITIES:
             values = np.array([getattr(r, key) for r in rows], dtype=float)
             values = values[np.isfinite(values)]
             if values.size:
                 std = float(values.std(ddof=1)) if values.size > 1 else 0.0
-                out[key] = {
-                    "mean": float(values.mean()),
-                    "std": std,
-                    "sem": std / np.sqrt(values.size),
-                    "n": int(values.size),
-                }
+                out[f"{key}_mean"] = float(values.mean())
+                out[f"{key}_std"] = std
+                out[f"{key}_sem"] = std / math.sqrt(values.size)
+                out[f"{key}_n"] = int(values.size)
         return out
+
+    def report(self) -> str:
+        """The summary, the warnings and the failed cycles as lines of text (what
+        ``nanoindent op`` prints)."""
+        summary = self.summary()
+        lines = [f"{summary['cycles']} cycles, {summary['analysed']} analysed, "
+                 f"{summary['failed']} failed"]
+        for key in SUMMARY_QUANTITIES[:-1]:
+            if f"{key}_mean" in summary:
+                lines.append(f"  {key:14s} {summary[key + '_mean']:.4g} +- "
+                             f"{summary[key + '_std']:.2g} (n = {summary[key + '_n']})")
+        lines += [f"  warning: {w}" for w in self.warnings]
+        lines += [f"  failed: {c.file}#{c.test} cycle {c.cycle}: {c.error}"
+                  for c in self.cycles if not c.ok]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
 
     def to_dict(self) -> dict:
         """Plain-type dictionary (JSON-ready)."""

@@ -68,12 +68,13 @@ class UnloadingFit:
     ----------
     hmax_nm, Pmax_mN : float
         Depth and load at the start of the unloading (end of the hold).
-    B, hf_nm, m : float
-        Fitted parameters (``B`` in mN / nm^m).
+    B, final_depth_nm, m : float
+        Fitted parameters of ``P = B (h - h_f)^m``: ``B`` in mN / nm^m, the final
+        (residual) depth ``h_f`` in nm, the exponent.
     S_mN_per_nm, S_err_mN_per_nm : float
         ``dP/dh`` at ``hmax`` and its standard error from the fit's covariance (the
         residuals of a smooth unloading are correlated, so this is a lower bound).
-    m_err, hf_err_nm : float
+    m_err, final_depth_err_nm : float
         Standard errors of ``m`` and ``h_f``.
     fit_range : tuple of float
         Fractions of ``Pmax`` that bounded the fitted points.
@@ -88,12 +89,12 @@ class UnloadingFit:
     hmax_nm: float
     Pmax_mN: float
     B: float
-    hf_nm: float
+    final_depth_nm: float
     m: float
     S_mN_per_nm: float
     S_err_mN_per_nm: float
     m_err: float
-    hf_err_nm: float
+    final_depth_err_nm: float
     fit_range: tuple[float, float]
     n_points: int
     rms_relative: float
@@ -101,7 +102,7 @@ class UnloadingFit:
 
     def load(self, depth_nm) -> np.ndarray:
         """The fitted power law at ``depth_nm`` (zero below ``h_f``)."""
-        x = np.clip(np.asarray(depth_nm, dtype=float) - self.hf_nm, 0.0, None)
+        x = np.clip(np.asarray(depth_nm, dtype=float) - self.final_depth_nm, 0.0, None)
         return self.B * x**self.m
 
     def to_dict(self) -> dict:
@@ -112,8 +113,12 @@ class UnloadingFit:
 
     @classmethod
     def from_dict(cls, data) -> UnloadingFit:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict` (a dict written before the rename, with ``hf_nm``
+        and ``hf_err_nm``, is read too)."""
         values = dict(data)
+        for old, new in (("hf_nm", "final_depth_nm"), ("hf_err_nm", "final_depth_err_nm")):
+            if old in values:
+                values.setdefault(new, values.pop(old))
         values["fit_range"] = tuple(values["fit_range"])
         return cls(**values)
 
@@ -192,12 +197,12 @@ def fit_unloading(depth_nm, load_mN, *, fit_range=DEFAULT_FIT_RANGE) -> Unloadin
         hmax_nm=hmax,
         Pmax_mN=pmax,
         B=p1 / (hmax - hf) ** m,
-        hf_nm=hf,
+        final_depth_nm=hf,
         m=m,
         S_mN_per_nm=float(stiffness),
         S_err_mN_per_nm=s_err,
         m_err=float(np.sqrt(max(cov[2, 2], 0.0))),
-        hf_err_nm=float(np.sqrt(max(cov[1, 1], 0.0))),
+        final_depth_err_nm=float(np.sqrt(max(cov[1, 1], 0.0))),
         fit_range=(low, high),
         n_points=n,
         rms_relative=float(np.sqrt(np.mean(fit.fun**2))),
