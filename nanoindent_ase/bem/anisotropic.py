@@ -42,7 +42,7 @@ import numpy as np
 from ..validation import as_int
 from .green import SurfaceGreen
 from .kernels import CellKernels
-from .operators import padded_spectra, periodic_inverse_spectrum
+from .spectra import padded_spectra, periodic_inverse_spectrum
 
 __all__ = ["AnisotropicKernels", "angular_series", "corner_integrals"]
 

@@ -30,34 +30,58 @@ def _restricted(field_map, index, shape) -> spla.LinearOperator:
     return spla.LinearOperator((index.size, index.size), matvec=matvec, dtype=float)
 
 
-def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, max_restarts=20,
-                      x0_field=None):
-    """Right-preconditioned restarted GMRES for ``(K p)_A = b`` that also returns ``K p``.
+def _restriction(operator, index):
+    """A map from :meth:`parts` of a field to ``K u`` on the cells ``index`` only (the
+    coupling gathered once, not a whole-grid combination per Krylov iteration)."""
+    coupling = getattr(operator, "coupling", None)
+    if coupling is None or not getattr(operator, "parts_reusable", False):
+        return lambda parts: parts[0].ravel()[index]
+    tx, ty = (c.ravel()[index] for c in coupling)
 
-    ``apply_full(z)`` is ``K`` applied to ``z`` (on the cells ``index``, zero elsewhere)
-    over the whole grid. The inner solve needs only its restriction to the active cells,
-    but the Newton step needs the whole field ``K p`` (the gap off contact): keeping the
-    field of every search direction gives it as a combination of fields already computed,
-    where scipy's solvers would need one more application of ``K``. Right
-    preconditioning makes ``rtol`` a bound on the true residual, ``|b - (K p)_A| <=
-    rtol |b|``.
+    def restrict(parts):
+        normal, gx, gy = (part.ravel()[index] for part in parts)
+        return normal - tx * gx - ty * gy
 
-    ``x0_field``, if given, is ``K x0`` over the grid (the Newton iteration has it from its
-    residual), which saves the first application.
+    return restrict
 
-    Returns ``(p, K p as a grid field, iterations)``; raises ConvergenceError if the
-    restarts run out.
+
+def _accumulate(total, coefficient, parts):
+    """``total += coefficient * parts``, part by part, in place."""
+    for target, part in zip(total, parts):
+        target += coefficient * part
+
+
+def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=40,
+                      max_restarts=20, x0_parts=None):
+    """Right-preconditioned restarted GMRES for ``(K p)_A = b`` that also returns ``K p``
+    over the grid, in parts.
+
+    ``apply_parts(z)`` is the parts (see :meth:`.FFTOperator.parts`) of ``K z`` for ``z``
+    on the active cells (zero elsewhere) over the whole grid, ``restrict(parts)`` is
+    ``K z`` on the active cells. The inner solve needs only that restriction, but the
+    Newton step needs the whole field ``K p`` (the gap off contact): keeping the parts of
+    every search direction gives it as a combination of fields already computed, where
+    scipy's solvers would need one more application of ``K``. Kept in parts (the normal
+    and tangential convolutions), the field also serves an operator with another coupling
+    on the same grid: the next depth of a load curve. Right preconditioning makes
+    ``rtol`` a bound on the true residual, ``|b - (K p)_A| <= rtol |b|``.
+
+    ``x0_parts``, if given, is the parts of ``K x0`` (the Newton iteration has them from
+    its residual), which saves the first application.
+
+    Returns ``(p, parts of K p, iterations)``; raises ConvergenceError if the restarts
+    run out.
     """
     x = np.array(x0, dtype=float)
-    field = apply_full(x) if x0_field is None else np.array(x0_field, dtype=float)
+    parts = apply_parts(x) if x0_parts is None else tuple(np.array(q) for q in x0_parts)
     b_norm = float(np.linalg.norm(b)) or 1.0
     target = rtol * b_norm
     iterations = 0
-    residual = b - field.ravel()[index]
+    residual = b - restrict(parts)
     beta = float(np.linalg.norm(residual))
     for _ in range(max_restarts):
         if beta <= target:
-            return x, field, iterations
+            return x, parts, iterations
         basis = [residual / beta]
         directions, fields = [], []
         hessenberg = np.zeros((restart + 1, restart))
@@ -66,14 +90,14 @@ def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, 
         g[0] = beta
         for j in range(restart):
             z = precondition(basis[j])
-            w_field = apply_full(z)
-            w = w_field.ravel()[index]
+            w_parts = apply_parts(z)
+            w = restrict(w_parts)
             directions.append(z)
-            fields.append(w_field)
+            fields.append(w_parts)
             iterations += 1
             for i, v in enumerate(basis):  # modified Gram-Schmidt
                 hessenberg[i, j] = w @ v
-                w = w - hessenberg[i, j] * v
+                w -= hessenberg[i, j] * v
             hessenberg[j + 1, j] = float(np.linalg.norm(w))
             for i in range(j):  # earlier Givens rotations on the new column
                 a, c = hessenberg[i, j], hessenberg[i + 1, j]
@@ -91,23 +115,26 @@ def _gmres_with_field(apply_full, precondition, index, b, x0, rtol, restart=40, 
             basis.append(w / c)
         k = len(directions)
         y = scipy.linalg.solve_triangular(hessenberg[:k, :k], g[:k], check_finite=False)
-        for coefficient, z, w_field in zip(y, directions, fields):
+        for coefficient, z, w_parts in zip(y, directions, fields):
             x += coefficient * z
-            field += coefficient * w_field
-        residual = b - field.ravel()[index]
+            _accumulate(parts, coefficient, w_parts)
+        residual = b - restrict(parts)
         beta = float(np.linalg.norm(residual))
     if beta <= target:
-        return x, field, iterations
+        return x, parts, iterations
     raise ConvergenceError(
-        f"inner gmres solve did not reach rtol={rtol:g} on {index.size} contact cells "
+        f"inner gmres solve did not reach rtol={rtol:g} on {b.size} contact cells "
         f"(relative residual {beta / b_norm:.3g} after {iterations} iterations)"
     )
 
 
-def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_field=None):
-    """Solve ``K_AA p = rhs_A``; returns ``(p, K p over the grid or None, krylov_iterations)``.
+def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_parts=None):
+    """Solve ``K_AA p = rhs_A``; returns ``(p, parts of K p over the grid or None,
+    krylov_iterations)`` (parts: see :meth:`.FFTOperator.parts`; None from the direct
+    and scipy solvers).
 
-    ``guess`` must vanish off the active set; ``guess_field`` is ``K guess`` if known.
+    ``guess`` must vanish off the active set; ``guess_parts`` is the parts of ``K guess``
+    if known.
     """
     index = np.flatnonzero(active.ravel())
     m = index.size
@@ -132,9 +159,9 @@ def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_field=None
     if method == "gmres":
         extended = np.zeros(rhs.size)
 
-        def apply_full(values):
+        def apply_parts(values):
             extended[index] = values
-            return operator.apply(extended.reshape(rhs.shape))
+            return operator.parts(extended.reshape(rhs.shape))
 
         if hasattr(operator, "approximate_inverse"):
             def precondition(values):
@@ -143,8 +170,8 @@ def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_field=None
         else:
             def precondition(values):
                 return values
-        return _gmres_with_field(apply_full, precondition, index, b, x0, rtol,
-                                 x0_field=guess_field)
+        return _gmres_with_field(apply_parts, _restriction(operator, index), precondition, b,
+                                 x0, rtol, x0_parts=guess_parts)
 
     linear = _restricted(operator.apply, index, rhs.shape)
     preconditioner = None

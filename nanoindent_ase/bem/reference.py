@@ -19,7 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .operators import Grid, transfer
+from .grid import Grid, transfer
 from .report import ConvergenceError, NewtonReport
 from .solvers import residual_and_field, solve_contact
 

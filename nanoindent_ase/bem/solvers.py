@@ -28,7 +28,8 @@ import numpy as np
 from .krylov import restricted_solve
 from .report import ConvergenceError, NewtonReport
 
-__all__ = ["ConvergenceError", "NewtonReport", "solve_contact", "residual_and_field"]
+__all__ = ["ConvergenceError", "NewtonReport", "solve_contact", "solve_contact_parts",
+           "residual_and_field"]
 
 
 #: Inner tolerance while the active set is still changing (see solve_contact).
@@ -41,10 +42,48 @@ _SPARSE_CORRECTION = 16
 _SETTLED_FRACTION = 0.01
 
 
+class _OneAdapter:
+    """An operator with only ``apply`` (and maybe ``apply_columns``) seen through the
+    parts interface of :class:`~.operators.FFTOperator`: one part, ``K u`` itself."""
+
+    parts_reusable = False
+
+    def __init__(self, operator):
+        self._operator = operator
+        self.symmetric = operator.symmetric
+        self.grid = operator.grid
+        if hasattr(operator, "apply_columns"):
+            self.parts_columns = lambda index, values: (operator.apply_columns(index, values),)
+        if hasattr(operator, "approximate_inverse"):
+            self.approximate_inverse = operator.approximate_inverse
+        if hasattr(operator, "matrix"):
+            self.matrix = operator.matrix
+
+    def apply(self, u):
+        return self._operator.apply(u)
+
+    def parts(self, u):
+        return (self._operator.apply(u),)
+
+    @staticmethod
+    def combine(parts):
+        return parts[0].copy()
+
+
+def _with_parts(operator):
+    return operator if hasattr(operator, "parts") else _OneAdapter(operator)
+
+
 def residual_and_field(operator, v, rhs, mu):
     """``mu v^- + K v^+ - rhs`` and the field ``K v^+`` (the next inner solve starts there)."""
     field = operator.apply(np.maximum(v, 0.0))
     return mu * np.minimum(v, 0.0) + field - rhs, field
+
+
+def _residual_and_parts(operator, v, rhs, mu):
+    """:func:`residual_and_field` with the field in parts."""
+    parts = operator.parts(np.maximum(v, 0.0))
+    return mu * np.minimum(v, 0.0) + operator.combine(parts) - rhs, parts
 
 
 def solve_contact(
@@ -62,6 +101,9 @@ def solve_contact(
     warm_start: bool = False,
 ) -> tuple[np.ndarray, NewtonReport]:
     """Semismooth (generalized) Newton method for ``mu v^- + K v^+ = rhs``.
+
+    Returns ``(v, report)``; :func:`solve_contact_parts` takes and returns the field
+    ``K max(v, 0)`` in parts too (what a load curve carries from depth to depth).
 
     Parameters
     ----------
@@ -104,6 +146,45 @@ def solve_contact(
         The solution; ``max(v, 0)`` is the pressure.
     report : NewtonReport
     """
+    v, report, _ = solve_contact_parts(
+        operator, rhs, mu=mu, initial=initial, inner=inner, tol=tol, inner_rtol=inner_rtol,
+        max_iterations=max_iterations, damping=damping, raise_on_failure=raise_on_failure,
+        warm_start=warm_start)
+    return v, report
+
+
+def solve_contact_parts(
+    operator,
+    rhs: np.ndarray,
+    *,
+    mu: float = 1.0,
+    initial: np.ndarray | None = None,
+    initial_parts: tuple | None = None,
+    inner: str = "auto",
+    tol: float = 1e-6,
+    inner_rtol: float = 1e-8,
+    max_iterations: int = 60,
+    damping: bool = True,
+    raise_on_failure: bool = True,
+    warm_start: bool = False,
+) -> tuple[np.ndarray, NewtonReport, tuple]:
+    """:func:`solve_contact` that also returns the parts of ``K max(v, 0)``.
+
+    Parameters are those of :func:`solve_contact`, and
+
+    initial_parts : tuple of ndarray, optional
+        The parts (:meth:`~.operators.FFTOperator.parts`) of ``K max(initial, 0)``, if
+        known: the first inner solve starts from them instead of applying ``K``.
+
+    Returns
+    -------
+    v : ndarray
+    report : NewtonReport
+    parts : tuple of ndarray
+        The parts of ``K max(v, 0)`` (its normal and tangential convolutions for the FFT
+        operator: valid for another coupling on the same grid).
+    """
+    operator = _with_parts(operator)
     if mu <= 0:
         raise ValueError(f"mu must be positive, got {mu}")
     start = time.perf_counter()
@@ -118,7 +199,10 @@ def solve_contact(
     converged = False
     message = ""
     settled = warm_start and initial is not None  # the active set (nearly) repeated
-    field = None  # K max(v, 0) when known: the next inner solve starts from max(v, 0)
+    if initial_parts is not None and initial is None:
+        raise ValueError("initial_parts needs the initial v they belong to")
+    # The parts of K max(v, 0) when known: the next inner solve starts from max(v, 0).
+    parts = None if initial_parts is None else tuple(initial_parts)
     visited: set = set()  # active sets seen, packed: a repeat is a cycle
     for _ in range(max_iterations):
         # Inexact Newton: while the active set still moves, a loose inner solve decides it
@@ -126,13 +210,14 @@ def solve_contact(
         # (nearly) settled, so that the last iteration is usually also the tight one.
         tight = settled
         rtol = inner_rtol if tight else max(inner_rtol, _LOOSE_RTOL)
-        p, displacement, krylov = restricted_solve(operator, active, rhs, np.maximum(v, 0.0),
-                                                    inner, rtol, guess_field=field)
+        p, displacement_parts, krylov = restricted_solve(
+            operator, active, rhs, np.maximum(v, 0.0), inner, rtol, guess_parts=parts)
         krylov_total += krylov
         pressure = np.zeros_like(rhs)
         pressure.ravel()[np.flatnonzero(active.ravel())] = p
-        if displacement is None:
-            displacement = operator.apply(pressure)
+        if displacement_parts is None:
+            displacement_parts = operator.parts(pressure)
+        displacement = operator.combine(displacement_parts)
         v_new = np.where(active, pressure, (rhs - displacement) / mu)
         # The residual needs K max(v_new, 0): K p corrected on the cells where the two
         # differ (negative pressures, gaps that closed), few once the active set settles.
@@ -140,12 +225,14 @@ def solve_contact(
         correction = positive_part - pressure
         changed_cells = np.flatnonzero(correction.ravel())
         if changed_cells.size == 0:
-            field = displacement
-        elif changed_cells.size <= _SPARSE_CORRECTION and hasattr(operator, "apply_columns"):
-            field = displacement + operator.apply_columns(changed_cells,
-                                                          correction.ravel()[changed_cells])
+            parts, field = displacement_parts, displacement
+        elif changed_cells.size <= _SPARSE_CORRECTION and hasattr(operator, "parts_columns"):
+            columns = operator.parts_columns(changed_cells, correction.ravel()[changed_cells])
+            parts = tuple(d + c for d, c in zip(displacement_parts, columns))
+            field = operator.combine(parts)
         else:
-            field = operator.apply(positive_part)
+            parts = operator.parts(positive_part)
+            field = operator.combine(parts)
         full = mu * np.minimum(v_new, 0.0) + field - rhs
         new_residual = np.max(np.abs(full)) / scale
         # The semismooth Newton method is not a descent method for the residual: a full
@@ -159,19 +246,19 @@ def solve_contact(
                 and np.packbits(proposed).tobytes() in visited:
             # Shorter steps leave the cycle; take the first that lowers the residual's
             # max-norm, else the best of them.
-            best: tuple[np.ndarray, float, np.ndarray] | None = None
+            best: tuple[np.ndarray, float, tuple] | None = None
             step = 1.0
             while step > 1e-3:
                 step *= 0.5
                 trial = v + step * (v_new - v)
-                trial_full, trial_field = residual_and_field(operator, trial, rhs, mu)
+                trial_full, trial_parts = _residual_and_parts(operator, trial, rhs, mu)
                 trial_residual = np.max(np.abs(trial_full)) / scale
                 if best is None or trial_residual < best[1]:
-                    best = (trial, trial_residual, trial_field)
+                    best = (trial, trial_residual, trial_parts)
                 if trial_residual < residual:
                     break
             assert best is not None  # the loop runs at least once
-            v_new, new_residual, field = best
+            v_new, new_residual, parts = best
         new_active = v_new > 0
         changed = int(np.count_nonzero(new_active != active))
         changes.append(changed)
@@ -204,4 +291,5 @@ def solve_contact(
     )
     if not converged and raise_on_failure:
         raise ConvergenceError(message, report)
-    return v, report
+    assert parts is not None  # every iteration sets them
+    return v, report, parts

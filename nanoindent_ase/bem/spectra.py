@@ -1,0 +1,70 @@
+"""FFT spectra of the unit-cell tables: zero padded for the linear convolution of ``K``,
+and wrapped onto a periodic grid for its approximate inverse (the preconditioner)."""
+
+from __future__ import annotations
+
+import os
+from functools import lru_cache
+
+import numpy as np
+import scipy.fft
+
+from .kernels import cell_kernels
+
+__all__ = ["padded_spectra", "periodic_inverse_spectrum", "isotropic_spectra",
+           "isotropic_periodic_inverse"]
+
+_CPU_WORKERS = max(1, min(2, os.cpu_count() or 1))
+#: From this size on, the one-off (cached) kernel spectra use a second scipy FFT thread.
+#: The per-application transforms are single-threaded (see :mod:`.transforms`): faster
+#: than two scipy threads at every size measured (1.9 against 7.2 ms for a 192^2 TD
+#: application), since scipy's fresh temporaries pay their page faults each time.
+_THREADED_FFT_SIZE = 384
+
+
+def _workers(size: int) -> int:
+    return _CPU_WORKERS if size >= _THREADED_FFT_SIZE else 1
+
+
+def padded_spectra(tables) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
+    """Real FFTs of unit-cell tables (a :class:`~.kernels.CellKernels`), zero padded for
+    linear (non-periodic) convolution: ``(shape, normal, tangential_x, tangential_y)``."""
+    n = tables.n
+    size = scipy.fft.next_fast_len(2 * n - 1, real=True)
+    shape = (size, size)
+    spectra = tuple(
+        scipy.fft.rfft2(table, s=shape, workers=_workers(size))
+        for table in (tables.normal, tables.tangential_x, tables.tangential_y)
+    )
+    for s in spectra:
+        s.setflags(write=False)
+    return (shape, *spectra)
+
+
+def periodic_inverse_spectrum(normal: np.ndarray, n: int) -> np.ndarray:
+    """Reciprocal spectrum of a normal table wrapped onto a periodic ``2n`` grid.
+
+    The wrapped single-layer table has a positive real spectrum, so its reciprocal is a
+    symmetric positive definite approximate inverse of ``K``: the preconditioner of the
+    Krylov solves (it turns O(sqrt(n)) iterations into a nearly grid-independent count).
+    """
+    size = 2 * n
+    wrapped = np.zeros((size, size))
+    idx = np.arange(-(n - 1), n) % size
+    wrapped[np.ix_(idx, idx)] = normal
+    spectrum = scipy.fft.rfft2(wrapped, workers=_workers(size)).real
+    inverse = 1.0 / spectrum
+    inverse.setflags(write=False)
+    return inverse
+
+
+@lru_cache(maxsize=16)
+def isotropic_spectra(n: int) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.ndarray]:
+    """Spectra of the isotropic unit-cell tables (cached: pure in ``n``)."""
+    return padded_spectra(cell_kernels(n))
+
+
+@lru_cache(maxsize=16)
+def isotropic_periodic_inverse(n: int) -> np.ndarray:
+    """The preconditioner of the isotropic normal table (cached: pure in ``n``)."""
+    return periodic_inverse_spectrum(cell_kernels(n).normal, n)

@@ -1,0 +1,166 @@
+"""Zero-padded, pruned 2-D real FFTs into reused buffers: the transforms of every operator
+application, by numpy's pocketfft (the default) or by planned FFTW transforms (pyFFTW).
+
+The backend is chosen per operator by its ``fft_backend`` argument, never globally:
+
+- ``"numpy"`` (default): ``numpy.fft`` into reused buffers; no dependency beyond numpy.
+- ``"pyfftw"``: FFTW plans made with ``FFTW_ESTIMATE`` (no planning time), executed on
+  aligned buffers; needs ``pip install nanoindent-ase[fftw]``.
+- ``"pyfftw-measure"``: plans made with ``FFTW_MEASURE`` (about 0.1-0.4 s per grid size,
+  once per thread), faster where one process solves many problems on the same grids.
+
+All give the same numbers to round-off (1e-15 relative); ``benchmarks/core_speed.py``
+measures them against each other.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FFT_BACKENDS", "check_fft_backend", "thread_transforms"]
+
+#: The FFT backends an operator accepts (see the module docstring).
+FFT_BACKENDS = ("numpy", "pyfftw", "pyfftw-measure")
+_FFTW_FLAGS = {"pyfftw": "FFTW_ESTIMATE", "pyfftw-measure": "FFTW_MEASURE"}
+
+
+def check_fft_backend(value: Any, name: str = "fft_backend") -> str:
+    """The backend name, or a one-line ValueError naming the value (and the extra to
+    install when pyFFTW is missing)."""
+    if not isinstance(value, str) or value not in FFT_BACKENDS:
+        raise ValueError(f"{name} must be one of {FFT_BACKENDS}, got {value!r}")
+    if value != "numpy":
+        try:
+            import pyfftw  # noqa: F401
+        except ImportError:
+            raise ValueError(
+                f"{name}={value!r} needs pyFFTW: pip install 'nanoindent-ase[fftw]'"
+            ) from None
+    return value
+
+
+class _NumpyTransforms:
+    """``count x count`` fields on a zero-padded ``size x size`` period by numpy.fft.
+
+    Two savings over ``rfft2(u, s=(size, size))`` and ``irfft2``, with the same numbers:
+
+    - pruning: the forward first pass skips the all-zero padding rows, the inverse second
+      pass runs only on the rows that are kept (half the work of each such pass);
+    - no fresh temporaries: a new half-megabyte array per transform lands at the top of
+      the heap, which glibc returns to the system on free, so every transform paid its
+      page faults again. Reused buffers took a 128^2 TD ``apply`` from 2.0 to 0.8 ms.
+
+    Results are views into the buffers, valid until the next call: callers consume them
+    at once.
+    """
+
+    #: numpy's inverse transforms divide by the period's size themselves.
+    normalisation = 1.0
+
+    def __init__(self, count: int, size: int):
+        half = size // 2 + 1
+        self.count, self.size = count, size
+        # Zero padding lives in the buffers (numpy would pad into a fresh array).
+        self.padded_input = np.zeros((count, size))
+        self.padded_rows = np.zeros((size, half), dtype=complex)
+        self.spectrum = np.empty((size, half), dtype=complex)
+        self.product = np.empty((size, half), dtype=complex)
+        self.columns = np.empty((size, half), dtype=complex)
+        self.real_output = np.empty((count, size))
+
+    def forward(self, u: np.ndarray, factor: float) -> np.ndarray:
+        """The padded spectrum of ``factor * u`` (a view of an internal buffer)."""
+        np.multiply(u, factor * self.normalisation, out=self.padded_input[:, : self.count])
+        np.fft.rfft(self.padded_input, axis=1, out=self.padded_rows[: self.count])
+        return np.fft.fft(self.padded_rows, axis=0, out=self.spectrum)
+
+    def inverse_cropped(self, spectrum: np.ndarray, kernel: np.ndarray, start: int) -> np.ndarray:
+        """``irfft2(spectrum * kernel)[start:start+count, start:start+count]`` (a view)."""
+        np.multiply(spectrum, kernel, out=self.product)
+        np.fft.ifft(self.product, axis=0, out=self.columns)
+        rows = self.columns[start : start + self.count]
+        np.fft.irfft(rows, n=self.size, axis=1, out=self.real_output)
+        return self.real_output[:, start : start + self.count]
+
+
+class _FFTWTransforms:
+    """The same pruned transforms as :class:`_NumpyTransforms`, by FFTW plans on aligned
+    buffers (one plan per pass; the inverse second pass is planned per crop offset).
+
+    FFTW's transforms are unnormalised: the forward pass folds ``1/size^2`` into its
+    input scaling, so the kernels are shared with the numpy backend.
+    """
+
+    def __init__(self, count: int, size: int, flags: str):
+        import pyfftw
+
+        half = size // 2 + 1
+        self.count, self.size, self.flags = count, size, flags
+        self.normalisation = 1.0 / (size * size)
+        empty = pyfftw.empty_aligned
+        self.padded_input = empty((count, size), dtype="float64")
+        self.padded_input[:] = 0.0
+        self.padded_rows = empty((size, half), dtype="complex128")
+        self.padded_rows[:] = 0.0
+        self.spectrum = empty((size, half), dtype="complex128")
+        self.product = empty((size, half), dtype="complex128")
+        self.columns = empty((size, half), dtype="complex128")
+        self.real_output = empty((count, size), dtype="float64")
+        plan = pyfftw.FFTW
+        self._rows = plan(self.padded_input, self.padded_rows[:count], axes=(1,),
+                          flags=(flags,)).execute
+        self._columns = plan(self.padded_rows, self.spectrum, axes=(0,), flags=(flags,)).execute
+        self._inverse_columns = plan(self.product, self.columns, axes=(0,),
+                                     direction="FFTW_BACKWARD",
+                                     flags=(flags, "FFTW_DESTROY_INPUT")).execute
+        self._inverse_rows: dict[int, Any] = {}
+
+    def forward(self, u: np.ndarray, factor: float) -> np.ndarray:
+        np.multiply(u, factor * self.normalisation, out=self.padded_input[:, : self.count])
+        self._rows()
+        self._columns()
+        return self.spectrum
+
+    def inverse_cropped(self, spectrum: np.ndarray, kernel: np.ndarray, start: int) -> np.ndarray:
+        import pyfftw
+
+        np.multiply(spectrum, kernel, out=self.product)
+        self._inverse_columns()
+        execute = self._inverse_rows.get(start)
+        if execute is None:  # c2r destroys its input: it is the product's last use
+            execute = self._inverse_rows[start] = pyfftw.FFTW(
+                self.columns[start : start + self.count], self.real_output, axes=(1,),
+                direction="FFTW_BACKWARD", flags=(self.flags, "FFTW_DESTROY_INPUT")).execute
+        execute()
+        return self.real_output[:, start : start + self.count]
+
+
+_SCRATCH = threading.local()
+#: Transform buffer sets kept per thread (a refinement sequence uses about a dozen).
+_SCRATCH_SIZES = 16
+
+
+def thread_transforms(count: int, size: int, backend: str = "numpy"):
+    """This thread's buffers (and plans) for ``count``-cell fields on a ``size`` period.
+
+    A cache of scratch memory, not state: results never depend on it. Reusing buffers
+    across operators matters because a fresh set costs its page faults again (about 2 ms
+    at 192^2), and an FFTW plan its planning, as often as a load curve or a screening run
+    builds an operator. The cost: a thread keeps the buffers of its last 16 sizes and
+    backends for its life (about 50 MB after a refinement up to 384^2; 6 MB up to 192^2).
+    """
+    cache = getattr(_SCRATCH, "transforms", None)
+    if cache is None:
+        cache = _SCRATCH.transforms = {}
+    key = (count, size, backend)
+    transforms = cache.pop(key, None)
+    if transforms is None:
+        transforms = (_NumpyTransforms(count, size) if backend == "numpy"
+                      else _FFTWTransforms(count, size, _FFTW_FLAGS[backend]))
+    cache[key] = transforms  # most recently used last
+    while len(cache) > _SCRATCH_SIZES:
+        cache.pop(next(iter(cache)))
+    return transforms
