@@ -1,11 +1,12 @@
 """fit_bluntness: Table 2 and Fig. 5 of the paper on model-made curves, round trip, inputs."""
 
+import json
 import warnings
 
 import numpy as np
 import pytest
 
-from nanoindent_ase.fitting import fit_bluntness, fit_hertz, limit_displacement
+from nanoindent_ase.fitting import CurveOptions, fit_bluntness, fit_hertz, limit_displacement
 from nanoindent_ase.indentation import load_curve, sample_moduli
 from nanoindent_ase.io import MeasuredCurve
 
@@ -21,10 +22,10 @@ def _paper_curve(material, d):
 @pytest.mark.parametrize("method", ["global", "pointwise"])
 def test_table2_no_td_fit_of_td_curve(material, d_td, d_paper, method):
     c = _paper_curve(material, d_td)
-    no_td = fit_bluntness((c.depth_nm, c.load_mN), material, indenter="paper", model="no-td",
+    no_td = fit_bluntness((c.depth_nm, c.load_mN), material, indenter="paper", tangential=False,
                           method=method, contact_nm=0.0)
     assert no_td.d_nm == pytest.approx(d_paper, rel=0.015)
-    td = fit_bluntness((c.depth_nm, c.load_mN), material, indenter="paper", model="td",
+    td = fit_bluntness((c.depth_nm, c.load_mN), material, indenter="paper", tangential=True,
                        method=method, contact_nm=0.0)
     assert td.d_nm == pytest.approx(d_td, rel=1e-3)
     # Fig. 5: without TD d_i grows with depth, with TD it stays flat.
@@ -49,7 +50,7 @@ def _synthetic(d=20.0, h0=3.0, noise=0.002, seed=1, n=300, hmax=18.0):
 
 def test_round_trip_within_stated_uncertainty():
     depth, load, _ = _synthetic()
-    fit = fit_bluntness((depth, load), "LiF-paper", indenter="paper", model="td")
+    fit = fit_bluntness((depth, load), "LiF-paper", indenter="paper", tangential=True)
     assert abs(fit.d_nm - 20.0) < 3 * fit.d_err_nm
     assert abs(fit.contact_nm - 3.0) < 3 * fit.contact_err_nm
     assert 0 < fit.d_err_nm < 0.5
@@ -113,7 +114,7 @@ def test_validity_warning_beyond_cap():
     ((np.linspace(0, 10, 20), -np.linspace(0, 1, 20)), {}, "positive load"),
     ((np.linspace(0, 10, 20), np.linspace(-1, 1, 20)), {}, "negative loads"),
     ((np.linspace(0, 10, 20), np.linspace(0, 1, 20)), {"min_depth_nm": 50}, "empty"),
-    ((np.linspace(0, 10, 20), np.linspace(0, 1, 20)), {"model": "tdx"}, "model"),
+    ((np.linspace(0, 10, 20), np.linspace(0, 1, 20)), {"tangential": "td"}, "tangential"),
     ((np.linspace(0, 10, 20), np.linspace(0, 1, 20)), {"method": "lsq"}, "method"),
     ((np.linspace(0, 10, 20), np.linspace(0, 1, 21)), {}, "shape"),
     ("not a curve", {}, "pair of arrays"),
@@ -134,14 +135,66 @@ def test_missing_moduli_and_pop_in_first():
         fit_bluntness((depth, load), "W")
 
 
-def test_to_dict_and_summary():
+def test_to_dict_summary_and_report():
     c = _paper_curve("LiF-paper", 31.7)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fit = fit_bluntness((c.depth_nm, c.load_mN), "LiF-paper", indenter="paper")
     out = fit.to_dict()
-    for key in ("d_nm", "d_err_nm", "model", "tip", "limit_displacement_nm", "residuals_mN",
-                "pointwise", "hertz", "contact_nm"):
+    for key in ("d_nm", "d_err_nm", "tangential", "tip", "limit_displacement_nm",
+                "residuals_mN", "pointwise", "hertz", "contact_nm"):
         assert key in out
-    assert out["model"] == "td" and out["tip"] == "berkovich"
-    assert "d =" in fit.summary()
+    assert out["tangential"] is True and out["tip"] == "berkovich" and "model" not in out
+    back = type(fit).from_dict(json.loads(json.dumps(out)))
+    assert back.d_nm == fit.d_nm and back.tangential is True
+    assert np.array_equal(back.residuals_mN, fit.residuals_mN)
+    assert back.pointwise.d_plateau_nm == fit.pointwise.d_plateau_nm
+    # A record written before `tangential` (with model="no-td") still reads.
+    legacy = {k: v for k, v in out.items() if k != "tangential"}
+    assert type(fit).from_dict({**legacy, "model": "no-td"}).tangential is False
+    summary = fit.summary()
+    json.dumps(summary, allow_nan=False)
+    assert all(not isinstance(v, dict) for v in summary.values())
+    assert summary["d_nm"] == fit.d_nm and summary["tangential"] is True
+    assert summary["method"] == "global" and summary["points"] == fit.depth_nm.size
+    assert summary["d_ci95_low_nm"] < fit.d_nm < summary["d_ci95_high_nm"]
+    assert summary["drift_applied"] is None  # plain arrays: no time, no drift record
+    text = fit.report()
+    assert text.startswith("arrays: td model, berkovich tip, global fit")
+    assert f"d = {fit.d_nm:.3f}" in text and str(fit) == text
+
+
+def test_keyword_overrides_and_options_object():
+    depth, load, _ = _synthetic()
+    options = CurveOptions(max_depth_nm=12.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        by_keyword = fit_bluntness((depth, load), "LiF-paper", indenter="paper",
+                                   max_depth_nm=12.0, min_depth_nm=1.0)
+        by_object = fit_bluntness((depth, load), "LiF-paper", indenter="paper",
+                                  options=options, min_depth_nm=1.0)
+    assert by_object.d_nm == by_keyword.d_nm
+    assert by_object.depth_nm.min() >= 1.0 - 0.1 and by_object.depth_nm.max() <= 12.5
+    assert options.min_depth_nm is None  # the override made a copy
+
+
+def test_unknown_keyword_is_a_one_line_type_error_naming_the_valid_ones():
+    depth, load, _ = _synthetic()
+    with pytest.raises(TypeError) as info:
+        fit_bluntness((depth, load), "LiF-paper", max_lod_mN=0.5)
+    message = str(info.value)
+    assert "\n" not in message and "max_lod_mN" in message
+    assert "max_load_mN" in message and "tangential" in message and "d_guess_nm" in message
+    with pytest.raises(TypeError, match="options must be a CurveOptions"):
+        fit_bluntness((depth, load), "LiF-paper", options={"drift": False})
+
+
+def test_deprecated_model_keyword_warns_and_still_works():
+    depth, load, _ = _synthetic()
+    with pytest.warns(DeprecationWarning, match="tangential=False"):
+        fit = fit_bluntness((depth, load), "LiF-paper", indenter="paper", model="no-td")
+    assert fit.tangential is False
+    with pytest.raises(ValueError, match="contradicts"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            fit_bluntness((depth, load), "LiF-paper", tangential=False, model="td")

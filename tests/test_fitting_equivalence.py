@@ -2,9 +2,10 @@
 synthetic curves and three tungsten tests, with several option combinations, against
 numbers recorded from the implementation at e3aa36e (before the option objects).
 
-Recorded with ``PYTHONPATH=<git archive of e3aa36e> python record.py`` (the cases below,
-old spellings ``model="td"|"no-td"``); every number is a literal here, none comes from the
-code under test.
+Recorded with the cases below run on a ``git archive`` of e3aa36e in the old spelling
+(``model="td"|"no-td"`` for ``tangential``); every number is a literal here, none comes
+from the code under test. Each case runs three ways: the keywords (issue 12's names among
+them), one ``CurveOptions`` passed as ``options=``, and the deprecated ``model=``.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import warnings
 import numpy as np
 import pytest
 
-from nanoindent_ase.fitting import fit_bluntness, fit_modulus
+from nanoindent_ase.fitting import CurveOptions, fit_bluntness, fit_modulus
 from nanoindent_ase.indentation import load_curve
 
 #: Reduced modulus (GPa) of LiF-paper against the paper's indenter, and the tungsten inputs.
@@ -43,7 +44,7 @@ def synthetic_modulus():
     return h + 1.5, c.load_mN + 0.001 * c.load_mN.max() * rng.standard_normal(h.size)
 
 
-# (name, curve, "b" fit_bluntness | "m" fit_modulus, keywords in today's spelling)
+# (name, curve, "b" fit_bluntness | "m" fit_modulus, keywords)
 CASES = [
     ("syn-default", "syn-b", "b", dict(material="LiF-paper", indenter="paper")),
     ("syn-no-td-pointwise", "syn-b", "b", dict(material="LiF-paper", indenter="paper",
@@ -276,10 +277,16 @@ def _numbers(fit) -> dict:
             "flags": tuple(fit.flags)}
 
 
-def _call(kind, curve, keywords):
+def _call(kind, curve, keywords, path):
+    """The fit of one case by `path`: "keywords", "options" (a CurveOptions holding the
+    preparation and window keywords) or "model" (the deprecated spelling)."""
     keywords = dict(keywords)
-    if "tangential" in keywords:
-        keywords["model"] = "td" if keywords.pop("tangential") else "no-td"
+    if path == "options":
+        names = CurveOptions.field_names()
+        options = CurveOptions(**{k: keywords.pop(k) for k in names if k in keywords})
+        keywords["options"] = options
+    elif path == "model":
+        keywords["model"] = "td" if keywords.pop("tangential", True) else "no-td"
     material = keywords.pop("material", None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -302,6 +309,16 @@ def test_every_case_has_a_reference():
     assert [c[0] for c in CASES] == list(REFERENCES)
 
 
+@pytest.mark.parametrize("path", ["keywords", "options"])
 @pytest.mark.parametrize("name, curve, kind, keywords", CASES, ids=[c[0] for c in CASES])
-def test_keywords_reproduce_the_recorded_fits(curves, name, curve, kind, keywords):
-    _check(_call(kind, curves[curve], keywords), REFERENCES[name])
+def test_new_paths_reproduce_the_recorded_fits(curves, name, curve, kind, keywords, path):
+    fit = _call(kind, curves[curve], keywords, path)
+    assert fit.tangential is keywords.get("tangential", True)
+    _check(fit, REFERENCES[name])
+
+
+@pytest.mark.parametrize("name", ["syn-no-td-pointwise", "syn-modulus-no-td-h0",
+                                  "Test 3-issue12-keywords"])
+def test_the_deprecated_model_keyword_reproduces_them_too(curves, name):
+    _, curve, kind, keywords = next(c for c in CASES if c[0] == name)
+    _check(_call(kind, curves[curve], keywords, "model"), REFERENCES[name])

@@ -1,9 +1,11 @@
 """fit_modulus: E* at a known bluntness, round trip and the no-TD overestimate."""
 
+import json
+
 import numpy as np
 import pytest
 
-from nanoindent_ase.fitting import fit_modulus
+from nanoindent_ase.fitting import CurveOptions, fit_modulus
 from nanoindent_ase.indentation import load_curve, sample_moduli
 
 
@@ -28,12 +30,36 @@ def test_round_trip_modulus_and_contact():
 def test_no_td_overestimates_modulus():
     depth, load = _curve(noise=0.0)
     td = fit_modulus((depth, load), 31.5, poisson=0.29, contact_nm=1.5)
-    no_td = fit_modulus((depth, load), 31.5, poisson=0.29, contact_nm=1.5, model="no-td")
+    no_td = fit_modulus((depth, load), 31.5, poisson=0.29, contact_nm=1.5, tangential=False)
     assert no_td.reduced_modulus_GPa > 1.01 * td.reduced_modulus_GPa
-    assert td.model == "td" and no_td.model == "no-td"
+    assert td.tangential is True and no_td.tangential is False
 
 
 def test_bad_bluntness():
     depth, load = _curve()
     with pytest.raises(ValueError, match="bluntness"):
         fit_modulus((depth, load), -1.0, "KCl-paper")
+
+
+def test_summary_report_and_round_trip():
+    depth, load = _curve()
+    fit = fit_modulus((depth, load), 31.5, "KCl-paper", indenter="paper",
+                      options=CurveOptions(max_depth_nm=20.0))
+    summary = fit.summary()
+    json.dumps(summary, allow_nan=False)
+    assert summary["reduced_modulus_GPa"] == fit.reduced_modulus_GPa
+    assert summary["bluntness_nm"] == 31.5 and summary["tangential"] is True
+    assert summary["reduced_modulus_ci95_low_GPa"] < fit.reduced_modulus_GPa
+    assert "d_nm" not in summary
+    assert fit.report().startswith("arrays: td model, berkovich tip, E* fit")
+    assert f"E* = {fit.reduced_modulus_GPa:.4g}" in fit.report()
+    back = type(fit).from_dict(json.loads(json.dumps(fit.to_dict())))
+    assert back.reduced_modulus_GPa == fit.reduced_modulus_GPa
+    assert np.array_equal(back.pointwise_modulus_GPa, fit.pointwise_modulus_GPa)
+    assert float(np.max(fit.depth_nm)) <= 20.0 + 1.0
+
+
+def test_unknown_keyword_names_the_valid_ones():
+    depth, load = _curve()
+    with pytest.raises(TypeError, match="modulus_guess_GPa.*surface_depth_nm|surface_depth_nm"):
+        fit_modulus((depth, load), 31.5, "KCl-paper", surface_dept_nm=3.0)

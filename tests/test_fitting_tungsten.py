@@ -1,22 +1,19 @@
 """The real tungsten tip-radius data: Hertz radius vs the published 178 nm, d with/without TD."""
 
+import json
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from nanoindent_ase.fitting import fit_bluntness
 
-DATA = Path(__file__).resolve().parents[1] / "data" / "tungsten" / "Tungsten_TipRadius.xlsx"
 ER = 309.1  # the publisher's reduced modulus (GPa)
 
 
 @pytest.fixture(scope="module")
-def curves():
-    from nanoindent_ase.io import read_curves
-
-    return read_curves(DATA)
+def curves(tungsten_curves):
+    return tungsten_curves
 
 
 @pytest.fixture(scope="module")
@@ -24,9 +21,9 @@ def fits(curves):
     out = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for model in ("td", "no-td"):
-            out[model] = [fit_bluntness(c, reduced_modulus_GPa=ER, poisson=0.28, model=model)
-                          for c in curves]
+        for model, tangential in (("td", True), ("no-td", False)):
+            out[model] = [fit_bluntness(c, reduced_modulus_GPa=ER, poisson=0.28,
+                                        tangential=tangential) for c in curves]
     return out
 
 
@@ -65,3 +62,16 @@ def test_exact_geometry_one_curve(curves):
     assert not any("h < d" in w for w in exact.warnings)
     # The pyramid faces carry load beyond the cap: a blunter cap is not needed.
     assert exact.d_nm < cap.d_nm
+
+
+def test_summary_of_a_measured_curve_states_surface_drift_and_pop_in(fits):
+    fit = next(f for f in fits["td"] if f.curve == "Test 3")
+    summary = fit.summary()
+    json.dumps(summary, allow_nan=False)
+    # The workbook's drift flag is off: measured (0.06-0.07 nm/s), not removed.
+    assert summary["drift_applied"] is False and summary["drift_shift_nm"] == 0.0
+    assert 0.0 < summary["drift_rate_nm_per_s"] < 0.2
+    assert summary["pop_in_load_mN"] == pytest.approx(1.1, abs=0.05) and summary["pop_ins"] >= 1
+    assert summary["window_end_nm"] < summary["pop_in_depth_nm"]
+    assert summary["d_nm"] == fit.d_nm and summary["hertz_radius_nm"] == fit.hertz.radius_nm
+    assert "drift: " in fit.report() and "pop-in(s), first at" in fit.report()

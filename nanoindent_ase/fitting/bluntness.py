@@ -22,8 +22,9 @@ import numpy as np
 
 from ..model.contact import ModelValidityWarning
 from ..validation import as_float
-from .core import check_model, fit_hertz, resolve_moduli
+from .core import fit_hertz, resolve_moduli
 from .engine import run_fit, window_points
+from .options import CurveOptions, check_tangential, resolve_curve_options
 from .p0 import fit_p0_model, p0_and_slope, resolve_tip
 from .pointwise import PointwiseBluntness, limit_displacement, pointwise_bluntness
 from .prepare import check_fit_options, prepare_curve
@@ -38,17 +39,10 @@ METHODS = ("pointwise", "global")
 MATCH_TOLERANCE = 0.005
 
 
-def prepare_for_fit(curve, *, drift, surface_method, surface_depth_nm, surface_index,
-                    contact_nm, end_fraction_before_pop_in, max_load_mN, start_depth_nm,
-                    min_depth_nm, max_depth_nm, pop_in_noise_factor, pop_in_min_jump_nm):
+def prepare_for_fit(curve, options: CurveOptions, contact_nm: float | None):
     """Preparation and window shared by the fits: ``(prep, depth, load, time, h0, n)``."""
-    prep = prepare_curve(curve, drift=drift, surface_method=surface_method,
-                         surface_depth_nm=surface_depth_nm, surface_index=surface_index,
-                         contact_nm=contact_nm, start_depth_nm=start_depth_nm,
-                         end_fraction_before_pop_in=end_fraction_before_pop_in,
-                         max_load_mN=max_load_mN, noise_factor=pop_in_noise_factor,
-                         min_jump_nm=pop_in_min_jump_nm)
-    depth, load, time, h0 = window_points(prep, min_depth_nm, max_depth_nm)
+    prep = prepare_curve(curve, contact_nm=contact_nm, **options.preparation_keywords())
+    depth, load, time, h0 = window_points(prep, options.min_depth_nm, options.max_depth_nm)
     exponent = check_indentation_curve(depth, load, prep.surface.noise_mN,
                                        prep.source or prep.name or "curve")
     return prep, depth, load, time, h0, exponent
@@ -59,19 +53,20 @@ def record_of(prep) -> PreparationRecord:
                              prep.plastic_fraction)
 
 
-def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "global",
+#: fit_bluntness's own keywords (beyond the CurveOptions fields), for its TypeError.
+_OWN = ("material", "tangential", "method", "reduced_modulus_GPa", "poisson", "indenter", "tip",
+        "contact_nm", "fit_contact", "fit_modulus", "pointwise_depths_nm", "step_nm",
+        "plateau_tolerance", "d_guess_nm", "p0_model", "options")
+
+
+def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str = "global",
                   reduced_modulus_GPa: float | None = None, poisson: float | None = None,
                   indenter=None, tip=None, contact_nm: float | None = None,
                   fit_contact: bool | None = None, fit_modulus: bool = False,
-                  min_depth_nm: float | None = None, max_depth_nm: float | None = None,
-                  max_load_mN: float | None = None, start_depth_nm: float | None = None,
-                  drift="auto", surface_method: str = "auto",
-                  surface_depth_nm: float | None = None, surface_index: int | None = None,
-                  end_fraction_before_pop_in: float = 0.95, pop_in_noise_factor: float = 10.0,
-                  pop_in_min_jump_nm: float = 1.0, pointwise_depths_nm=None,
-                  step_nm: float = 2.5, plateau_tolerance: float | None = None,
-                  max_h_over_d: float | None = None, d_guess_nm: float | None = None,
-                  p0_model=None) -> BluntnessFit:
+                  pointwise_depths_nm=None, step_nm: float = 2.5,
+                  plateau_tolerance: float | None = None, d_guess_nm: float | None = None,
+                  p0_model=None, options: CurveOptions | None = None,
+                  **curve_options) -> BluntnessFit:
     """Fit the tip bluntness ``d`` to an elastic loading curve.
 
     Parameters
@@ -81,8 +76,8 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
     material : optional
         Anything :func:`nanoindent_ase.indentation.resolve_material` accepts; gives E* (with
         ``indenter``, default diamond 1141/0.07) and nu.
-    model : {"td", "no-td"}
-        Refined model with tangential displacements, or without.
+    tangential : bool
+        Refined model with tangential displacements (default), or without.
     method : {"global", "pointwise"}
         Which estimate ``d_nm`` reports (both are computed).
     reduced_modulus_GPa, poisson : float, optional
@@ -96,40 +91,37 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
     fit_modulus : bool
         Also fit E*. Near-degenerate with d where TD is small (only ``E* sqrt(d)`` is
         determined): detected, flagged ``"degenerate"`` and warned about.
-    min_depth_nm, max_depth_nm : float, optional
-        Window in depth relative to the surface.
-    max_load_mN, start_depth_nm : float, optional
-        End the window at this load; start it this far past the surface.
-    drift : {"auto", True, False}
-        Thermal drift: ``"auto"`` follows the file's flag (none: measured, not removed).
-    surface_method, surface_depth_nm, surface_index
-        How the surface is found, or the user's own (see
-        :func:`nanoindent_ase.io.find_surface`).
-    end_fraction_before_pop_in : float
-        The window ends at this fraction of the first pop-in's load.
-    pop_in_noise_factor, pop_in_min_jump_nm : float
-        Pop-in threshold: local noise levels a burst step exceeds, and its smallest size.
     pointwise_depths_nm : array, optional
         Depths ``h_i`` (relative to h0) of the pointwise fit.
-    max_h_over_d : float, optional
-        Range of a BEM spline (tips without a table; default 8).
-    p0_model : nanoindent_ase.model.P0Model, optional
-        A P0 model built before (reused across a batch: a BEM spline takes seconds).
+    step_nm, plateau_tolerance : float, optional
+        Depth step of the pointwise fit of dense data, and its plateau criterion.
     d_guess_nm : float, optional
         Start of d (positive, finite); default from the Hertz radius.
+    p0_model : nanoindent_ase.model.P0Model, optional
+        A P0 model built before (reused across a batch: a BEM spline takes seconds).
+    options : CurveOptions, optional
+        Preparation and window (drift, surface, pop-ins, depth and load limits,
+        ``max_h_over_d``); default ``CurveOptions()``.
+    **curve_options
+        Any field of :class:`CurveOptions` by name, over ``options``: ``drift="auto" |
+        True | False``, ``surface_method``, ``surface_depth_nm``, ``surface_index``,
+        ``min_depth_nm``, ``max_depth_nm``, ``max_load_mN``, ``start_depth_nm``,
+        ``end_fraction_before_pop_in``, ``pop_in_noise_factor``, ``pop_in_min_jump_nm``,
+        ``max_h_over_d``. (``model="td"|"no-td"`` is still read, deprecated: use
+        ``tangential``.)
 
     Raises
     ------
+    TypeError
+        A keyword that is neither the fit's nor a CurveOptions field.
     ValueError
         Bad input: negative loads, an empty window, no points before the pop-in, noise or a
         straight line (no indentation curve), a non-positive ``d_guess_nm``, unknown
-        model/method/tip, missing moduli.
+        method/tip, missing moduli.
     """
-    check_fit_options(curve, drift=drift, min_depth_nm=min_depth_nm,
-                      max_depth_nm=max_depth_nm, max_load_mN=max_load_mN,
-                      start_depth_nm=start_depth_nm, max_h_over_d=max_h_over_d,
-                      p0_model=p0_model)
-    tangential = check_model(model)
+    tangential = check_tangential(tangential, curve_options.pop("model", None), "fit_bluntness")
+    opts = resolve_curve_options(options, curve_options, "fit_bluntness", _OWN)
+    check_fit_options(curve, p0_model=p0_model)
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose pointwise or global")
     if d_guess_nm is not None:
@@ -140,14 +132,9 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
     moduli = resolve_moduli(material, reduced_modulus_GPa=reduced_modulus_GPa, poisson=poisson,
                             indenter=indenter)
     fit_contact = (contact_nm is None) if fit_contact is None else bool(fit_contact)
-    prep, depth, load, time, h0, exponent = prepare_for_fit(
-        curve, drift=drift, surface_method=surface_method, surface_depth_nm=surface_depth_nm,
-        surface_index=surface_index, contact_nm=contact_nm, start_depth_nm=start_depth_nm,
-        end_fraction_before_pop_in=end_fraction_before_pop_in, max_load_mN=max_load_mN,
-        min_depth_nm=min_depth_nm, max_depth_nm=max_depth_nm,
-        pop_in_noise_factor=pop_in_noise_factor, pop_in_min_jump_nm=pop_in_min_jump_nm)
+    prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm)
     p0 = p0_model or fit_p0_model(tip_obj, moduli.poisson, tangential=tangential,
-                                  h_over_d_max=max_h_over_d)
+                                  h_over_d_max=opts.max_h_over_d)
     E = moduli.reduced_modulus_GPa
     notes = list(prep.notes)
     warns = []
@@ -216,7 +203,7 @@ def fit_bluntness(curve, material=None, *, model: str = "td", method: str = "glo
     pop = prep.pop_in
     return BluntnessFit(
         d_nm=float(d), d_err_nm=float(d_out_err), d_ci95_nm=fit.d_ci95_nm, method=method,
-        model="td" if tangential else "no-td", tip=tip_obj.label(), global_d_nm=fit.d_nm,
+        tangential=tangential, tip=tip_obj.label(), global_d_nm=fit.d_nm,
         global_d_err_nm=d_err, pointwise_d_nm=pw.d_plateau_nm, contact_nm=fit.contact_nm,
         contact_err_nm=fit.contact_err_nm, reduced_modulus_GPa=fit.reduced_modulus_GPa,
         reduced_modulus_err_GPa=fit.reduced_modulus_err_GPa,

@@ -16,8 +16,9 @@ import numpy as np
 from ..model.contact import ModelValidityWarning
 from ..validation import check_length_nm
 from .bluntness import prepare_for_fit, record_of
-from .core import check_model, fit_hertz, model_load, resolve_moduli
+from .core import fit_hertz, model_load, resolve_moduli
 from .engine import run_fit
+from .options import CurveOptions, check_tangential, resolve_curve_options
 from .p0 import DEFAULT_MAX_H_OVER_D, fit_p0_model, resolve_tip
 from .prepare import check_fit_options
 from .quality import FitQualityWarning, quality_flags
@@ -37,16 +38,16 @@ def _spline_range(tip, depth, h0, d, max_h_over_d):
     return DEFAULT_MAX_H_OVER_D
 
 
-def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *, model: str = "td",
-                poisson: float | None = None, indenter=None, tip=None,
+#: fit_modulus's own keywords (beyond the CurveOptions fields), for its TypeError.
+_OWN = ("bluntness_nm", "material", "tangential", "poisson", "indenter", "tip", "contact_nm",
+        "fit_contact", "modulus_guess_GPa", "p0_model", "options")
+
+
+def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
+                tangential: bool = True, poisson: float | None = None, indenter=None, tip=None,
                 contact_nm: float | None = None, fit_contact: bool | None = None,
-                min_depth_nm: float | None = None, max_depth_nm: float | None = None,
-                max_load_mN: float | None = None, start_depth_nm: float | None = None,
-                drift="auto", surface_method: str = "auto",
-                surface_depth_nm: float | None = None, surface_index: int | None = None,
-                end_fraction_before_pop_in: float = 0.95, pop_in_noise_factor: float = 10.0,
-                pop_in_min_jump_nm: float = 1.0, max_h_over_d: float | None = None,
-                modulus_guess_GPa: float | None = None, p0_model=None) -> ModulusFit:
+                modulus_guess_GPa: float | None = None, p0_model=None,
+                options: CurveOptions | None = None, **curve_options) -> ModulusFit:
     """Fit ``E*`` (and the contact point) at a known bluntness or tip radius.
 
     Parameters
@@ -58,17 +59,22 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *, mode
     material, poisson, indenter
         The Poisson ratio of the TD term (and a starting E*); the indenter (default
         diamond) converts E* to the sample's E.
-    max_h_over_d : float, optional
-        Range of the P0 model; default the window's depth (with a margin) for a sphere.
+    tangential : bool
+        Refined model with tangential displacements (default), or without.
+    modulus_guess_GPa : float, optional
+        Start of E* (default the material's, else a linear fit of the window).
     p0_model : nanoindent_ase.model.P0Model, optional
         A P0 model built before (reused across a batch).
+    options : CurveOptions, optional
+        Preparation and window; its ``max_h_over_d`` (range of the P0 model) defaults to
+        the window's depth with a margin for a sphere.
+    **curve_options
+        Any field of :class:`CurveOptions` by name, over ``options``.
     Other parameters as :func:`~nanoindent_ase.fitting.fit_bluntness`.
     """
-    check_fit_options(curve, drift=drift, min_depth_nm=min_depth_nm,
-                      max_depth_nm=max_depth_nm, max_load_mN=max_load_mN,
-                      start_depth_nm=start_depth_nm, max_h_over_d=max_h_over_d,
-                      p0_model=p0_model, modulus_guess_GPa=modulus_guess_GPa)
-    tangential = check_model(model)
+    tangential = check_tangential(tangential, curve_options.pop("model", None), "fit_modulus")
+    opts = resolve_curve_options(options, curve_options, "fit_modulus", _OWN)
+    check_fit_options(curve, p0_model=p0_model, modulus_guess_GPa=modulus_guess_GPa)
     tip_obj = resolve_tip(tip)
     length = tip_obj.characteristic_length_nm(bluntness_nm)
     if length is None:
@@ -78,13 +84,8 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *, mode
     assert d is not None, "check_length_nm without allow_none raises instead of returning None"
     moduli = resolve_moduli(material, poisson=poisson, indenter=indenter, need_modulus=False)
     fit_contact = (contact_nm is None) if fit_contact is None else bool(fit_contact)
-    prep, depth, load, time, h0, exponent = prepare_for_fit(
-        curve, drift=drift, surface_method=surface_method, surface_depth_nm=surface_depth_nm,
-        surface_index=surface_index, contact_nm=contact_nm, start_depth_nm=start_depth_nm,
-        end_fraction_before_pop_in=end_fraction_before_pop_in, max_load_mN=max_load_mN,
-        min_depth_nm=min_depth_nm, max_depth_nm=max_depth_nm,
-        pop_in_noise_factor=pop_in_noise_factor, pop_in_min_jump_nm=pop_in_min_jump_nm)
-    limit = _spline_range(tip_obj, depth, h0, d, max_h_over_d)
+    prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm)
+    limit = _spline_range(tip_obj, depth, h0, d, opts.max_h_over_d)
     p0 = p0_model or fit_p0_model(tip_obj, moduli.poisson, tangential=tangential,
                                   h_over_d_max=limit)
     h_rel0 = np.clip(depth - h0, 0, None)
@@ -129,7 +130,7 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *, mode
     return ModulusFit(
         reduced_modulus_GPa=E, reduced_modulus_err_GPa=float(E_err),
         reduced_modulus_ci95_GPa=fit.reduced_modulus_ci95_GPa, sample_modulus_GPa=sample,
-        bluntness_nm=d, poisson=moduli.poisson, model="td" if tangential else "no-td",
+        bluntness_nm=d, poisson=moduli.poisson, tangential=tangential,
         tip=tip_obj.label(), contact_nm=fit.contact_nm, contact_err_nm=fit.contact_err_nm,
         pointwise_depth_nm=h_rel[use], pointwise_modulus_GPa=load[use] / unit, depth_nm=h_rel,
         load_mN=load, residuals_mN=fit.residuals_mN, rms_residual_mN=rms, rms_relative=rms_rel,

@@ -11,8 +11,15 @@ import numpy as np
 
 __all__ = ["plot_fits", "plot_test"]
 
-_STYLE = {"td": dict(marker="o", color="k", label="with TD"),
-          "no-td": dict(marker="o", mfc="none", color="tab:red", label="without TD")}
+_STYLE = {True: dict(marker="o", color="k", label="with TD"),
+          False: dict(marker="o", mfc="none", color="tab:red", label="without TD")}
+
+
+def _tangential_key(key):
+    """A key of ``fits_by_model`` as ``tangential``: a bool, or the label "td"/"no-td"."""
+    from .core import check_model
+
+    return bool(key) if isinstance(key, (bool, np.bool_)) else check_model(key)
 
 
 def _model_curve(fit, h):
@@ -22,7 +29,7 @@ def _model_curve(fit, h):
 
     tip = as_tip(fit.tip)
     d = getattr(fit, "global_d_nm", None) or fit.bluntness_nm
-    p0 = fit_p0_model(tip, fit.poisson, tangential=fit.model == "td",
+    p0 = fit_p0_model(tip, fit.poisson, tangential=fit.tangential,
                       h_over_d_max=max(float(np.max(h)) / d * 1.05, 1e-3)
                       if getattr(tip, "radius_nm", None) else None)
     return model_load(h, d, fit.reduced_modulus_GPa, p0, tip=tip)
@@ -31,15 +38,16 @@ def _model_curve(fit, h):
 def plot_fits(fits_by_model: dict, path=None):
     """Left: measured loads and the global fits; right: pointwise ``d_i`` (Fig. 5).
 
-    ``fits_by_model`` maps ``"td"``/``"no-td"`` to lists of BluntnessFit. Returns a Figure
-    (also written to ``path`` when given).
+    ``fits_by_model`` maps ``tangential`` (True/False; the labels ``"td"``/``"no-td"``
+    are read too) to lists of BluntnessFit. Returns a Figure (also written to ``path``
+    when given).
     """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(10, 4))
     ax1, ax2 = fig.subplots(1, 2)
     for model, fits in fits_by_model.items():
-        style = _STYLE.get(model, {})
+        style = _STYLE[_tangential_key(model)]
         for k, fit in enumerate(fits):
             if model == next(iter(fits_by_model)):
                 ax1.plot(fit.depth_nm, fit.load_mN, ".", ms=1, color="0.6",

@@ -1,0 +1,226 @@
+"""The curve-preparation and window options the fits share, in one frozen object.
+
+``fit_bluntness``, ``fit_modulus``, ``fit_batch`` and ``nanoindent fit`` prepare a measured
+curve the same way (drift, surface, pop-ins, the elastic window, the range of a P0
+spline). :class:`CurveOptions` holds those options once, checked on construction, so a
+batch passes one object to every fit::
+
+    options = CurveOptions(drift=False, max_load_mN=0.5)
+    fit_bluntness(curve, "W", options=options)
+    fit_bluntness(curve, "W", options=options, surface_depth_nm=12.0)   # one override
+
+Each fit also takes the field names as keywords (``fit_bluntness(curve, "W",
+max_load_mN=0.5, drift=False)``); :func:`resolve_curve_options` merges them into the object
+and refuses an unknown name with a one-line TypeError listing the valid ones.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from ..io.prepare import SURFACE_METHODS
+from ..validation import as_bool, as_float, as_int, check_length_nm
+from .core import check_model
+
+__all__ = ["CurveOptions", "resolve_curve_options", "check_tangential"]
+
+@dataclass(frozen=True)
+class CurveOptions:
+    """How a measured curve is prepared for a fit and which window is fitted.
+
+    Attributes
+    ----------
+    drift : {"auto", True, False}
+        Thermal drift: ``"auto"`` follows the file's flag (none: measured, not removed).
+    surface_method : str
+        Method of :func:`nanoindent_ase.io.find_surface` (``"auto"``, ``"threshold"``,
+        ``"gradient"``, ``"extrapolate"``, ``"marker"``).
+    surface_depth_nm, surface_index : optional
+        The user's surface (depth in the file's zero, or row): overrides the method.
+    min_depth_nm, max_depth_nm : float, optional
+        Window in depth past the contact point.
+    max_load_mN : float, optional
+        End the window at this load.
+    start_depth_nm : float, optional
+        Start the window this far past the surface.
+    end_fraction_before_pop_in : float
+        The window ends at this fraction, in (0, 1], of the first pop-in's load.
+    pop_in_noise_factor : float
+        Local noise levels a burst step exceeds to count as a pop-in.
+    pop_in_min_jump_nm : float
+        Smallest pop-in step (nm).
+    max_h_over_d : float, optional
+        Range of a BEM spline of P0 (tips without a table; default 8, for a sphere the
+        window's depth with a margin).
+
+    Raises
+    ------
+    ValueError
+        On construction, for a value out of its range, naming the field and the value.
+    """
+
+    drift: bool | str = "auto"
+    surface_method: str = "auto"
+    surface_depth_nm: float | None = None
+    surface_index: int | None = None
+    min_depth_nm: float | None = None
+    max_depth_nm: float | None = None
+    max_load_mN: float | None = None
+    start_depth_nm: float | None = None
+    end_fraction_before_pop_in: float = 0.95
+    pop_in_noise_factor: float = 10.0
+    pop_in_min_jump_nm: float = 1.0
+    max_h_over_d: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, value in _checked(self).items():
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The option names, in their order (also the keywords the fits accept)."""
+        return tuple(f.name for f in fields(cls))
+
+    def replace(self, **overrides: Any) -> CurveOptions:
+        """A copy with some fields changed (checked like the constructor's)."""
+        _refuse_unknown(overrides, "CurveOptions.replace")
+        return replace(self, **overrides)
+
+    def preparation_keywords(self) -> dict:
+        """Keywords of :func:`~nanoindent_ase.fitting.prepare_curve` from these options."""
+        return dict(drift=self.drift, surface_method=self.surface_method,
+                    surface_depth_nm=self.surface_depth_nm, surface_index=self.surface_index,
+                    start_depth_nm=self.start_depth_nm, max_load_mN=self.max_load_mN,
+                    end_fraction_before_pop_in=self.end_fraction_before_pop_in,
+                    noise_factor=self.pop_in_noise_factor, min_jump_nm=self.pop_in_min_jump_nm)
+
+    def to_dict(self) -> dict:
+        """Plain values (JSON-ready), every field."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> CurveOptions:
+        """Inverse of :meth:`to_dict`; missing fields take their defaults."""
+        _refuse_unknown(data, "CurveOptions.from_dict")
+        return cls(**data)
+
+
+def _optional(value, check):
+    return None if value is None else check(value)
+
+
+def _positive(name: str, what: str):
+    def check(value):
+        number = as_float(value, name)
+        if not number > 0:
+            raise ValueError(f"{name} must be positive, got {value!r} ({what})")
+        return number
+    return check
+
+
+def _checked(options: CurveOptions) -> dict:
+    """Every field converted to its plain type, or a ValueError naming it."""
+    drift = options.drift
+    if isinstance(drift, (bool, np.bool_)):
+        drift = bool(drift)
+    elif drift != "auto":
+        raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
+    if options.surface_method not in SURFACE_METHODS:
+        raise ValueError(f"unknown surface_method {options.surface_method!r}; choose one of "
+                         f"{', '.join(SURFACE_METHODS)}")
+    surface_depth = options.surface_depth_nm
+    if surface_depth is not None:
+        surface_depth = as_float(surface_depth, "surface_depth_nm", finite=False)
+        if not np.isfinite(surface_depth):
+            raise ValueError(f"surface_depth_nm = {options.surface_depth_nm!r} is not a finite "
+                             "depth in nm")
+    if surface_depth is not None and options.surface_index is not None:
+        raise ValueError("give surface_depth_nm or surface_index, not both")
+    fraction = as_float(options.end_fraction_before_pop_in, "end_fraction_before_pop_in")
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError("end_fraction_before_pop_in must be in (0, 1], got "
+                         f"{options.end_fraction_before_pop_in!r}")
+
+    def depth(name):
+        return check_length_nm(getattr(options, name), name, allow_zero=True, allow_none=True)
+
+    return {
+        "drift": drift,
+        "surface_depth_nm": surface_depth,
+        "surface_index": _optional(options.surface_index,
+                                   lambda v: as_int(v, "surface_index", minimum=0)),
+        "min_depth_nm": depth("min_depth_nm"),
+        "max_depth_nm": depth("max_depth_nm"),
+        "start_depth_nm": depth("start_depth_nm"),
+        "max_load_mN": _optional(options.max_load_mN,
+                                 _positive("max_load_mN", "a load in mN")),
+        "end_fraction_before_pop_in": fraction,
+        "pop_in_noise_factor": _positive("pop_in_noise_factor", "noise levels")(
+            options.pop_in_noise_factor),
+        "pop_in_min_jump_nm": check_length_nm(options.pop_in_min_jump_nm, "pop_in_min_jump_nm",
+                                              allow_zero=True),
+        "max_h_over_d": _optional(options.max_h_over_d,
+                                  _positive("max_h_over_d", "a depth ratio h/d")),
+    }
+
+
+def _refuse_unknown(names, where: str, also: tuple[str, ...] = ()) -> None:
+    unknown = sorted(set(names) - set(CurveOptions.field_names()))
+    if unknown:
+        valid = ", ".join(sorted(also + CurveOptions.field_names()))
+        raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "
+                        f"valid names: {valid}")
+
+
+def resolve_curve_options(options: CurveOptions | None, overrides: dict, where: str,
+                          own: tuple[str, ...] = ()) -> CurveOptions:
+    """``options`` (default ``CurveOptions()``) with the keyword ``overrides`` applied.
+
+    Parameters
+    ----------
+    options : CurveOptions or None
+    overrides : dict
+        Keywords a fit received beyond its own; each must be a field of CurveOptions.
+    where : str
+        The function's name, for the error.
+    own : tuple of str
+        The function's own keywords, listed in the error with the option names.
+
+    Raises
+    ------
+    TypeError
+        An unknown keyword (one line listing the valid names), or ``options`` that is not
+        a CurveOptions.
+    """
+    if options is None:
+        options = CurveOptions()
+    elif not isinstance(options, CurveOptions):
+        raise TypeError(f"{where}() options must be a CurveOptions, got {options!r}")
+    _refuse_unknown(overrides, where, own)
+    return replace(options, **overrides) if overrides else options
+
+
+def check_tangential(tangential: Any, model: Any = None, where: str = "fit") -> bool:
+    """``tangential`` as a bool, or the deprecated ``model="td"|"no-td"`` when given.
+
+    ``model`` is the fits' spelling before issue 14; it still works, with a
+    DeprecationWarning, so that callers can move to ``tangential=`` at their pace.
+
+    Raises
+    ------
+    ValueError
+        ``tangential`` not a bool, an unknown model label, or the two disagreeing.
+    """
+    tangential = as_bool(tangential, "tangential")
+    if model is None:
+        return tangential
+    from_model = check_model(model)
+    warnings.warn(f"{where}(model={model!r}) is deprecated: give tangential={from_model}",
+                  DeprecationWarning, stacklevel=3)
+    if not tangential and from_model:
+        raise ValueError(f"model={model!r} contradicts tangential=False; give tangential only")
+    return from_model
