@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nanoindent_ase.fitting import fit_bluntness
+from nanoindent_ase.fitting import CurveOptions, fit_bluntness
 from nanoindent_ase.io import read_curves
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "tungsten" / "Tungsten_TipRadius.xlsx"
@@ -35,15 +35,18 @@ def main():
     args = parser.parse_args()
     tips = ["berkovich"] + (["berkovich-exact"] if args.exact else [])
     curves = read_curves(DATA)
+    models = {"td": True, "no-td": False}
     results = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # h/d > 1 for the paraboloid cap: reported below
         for drift in (False, True):
+            options = CurveOptions(drift=drift)  # one preparation for every test
             for tip in tips:
-                for model in ("td", "no-td"):
+                for model, tangential in models.items():
                     results[drift, tip, model] = [
-                        fit_bluntness(c, reduced_modulus_GPa=309.1, poisson=0.28, model=model,
-                                      tip=tip, drift=drift) for c in curves]
+                        fit_bluntness(c, reduced_modulus_GPa=309.1, poisson=0.28,
+                                      tangential=tangential, tip=tip, options=options)
+                        for c in curves]
     first = results[False, "berkovich", "td"]
     print(f"{'test':<8}{'surface':>8}{'pop-in':>8}{'R (nm)':>8}{'d TD':>14}{'d no-TD':>14}"
           "  flags")
@@ -61,7 +64,7 @@ def main():
               f"{shift:+.2f} nm): Hertz R = "
               f"{_summary([fits[i].hertz.radius_nm for i in keep])} nm (published 178 nm)")
         for tip in tips:
-            for model in ("td", "no-td"):
+            for model in models:
                 fits = results[drift, tip, model]
                 ok = [fits[i] for i in keep]
                 err = np.sqrt(np.mean([f.d_err_nm ** 2 for f in ok]))
@@ -72,8 +75,8 @@ def main():
         from nanoindent_ase.fitting.plots import plot_fits
 
         keep = [f.reliable for f in first]
-        plot_fits({m: [f for f, k in zip(results[False, "berkovich", m], keep) if k]
-                   for m in ("td", "no-td")}, args.plot)
+        plot_fits({tangential: [f for f, k in zip(results[False, "berkovich", m], keep) if k]
+                   for m, tangential in models.items()}, args.plot)
         print(f"figure: {args.plot}")
 
 

@@ -23,6 +23,31 @@ def test_fit_json_both_models(capsys):
     assert out["summary"]["d_td_nm"]["n"] == 1 and out["drift"] == "auto"
 
 
+def test_fit_drift_flags_reach_the_fit(capsys):
+    base = ["fit", DATA, "--material", "W", "--test", "Test 3", "--model", "td", "--json"]
+    assert main(base + ["--no-drift"]) == 0
+    off = json.loads(capsys.readouterr().out)
+    assert off["options"]["drift"] is False and off["drift"] == "off"
+    assert main(base + ["--drift", "on"]) == 0
+    on = json.loads(capsys.readouterr().out)
+    assert on["options"]["drift"] is True
+    (row_off,), (row_on,) = off["rows"], on["rows"]
+    assert row_off["drift_applied"] is False and row_on["drift_applied"] is True
+    assert row_on["drift_shift_nm"] < 0.0 and row_on["d_td_nm"] != row_off["d_td_nm"]
+    assert row_off["d_no_td_nm"] is None  # --model td: one model
+
+
+def test_fit_window_options_reach_the_fit(capsys):
+    assert main(["fit", DATA, "--material", "W", "--test", "Test 3", "--model", "td",
+                 "--max-load-mN", "0.5", "--surface-depth-nm", "12", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["options"]["max_load_mN"] == 0.5 and out["options"]["surface_depth_nm"] == 12.0
+    (row,) = out["rows"]
+    assert row["surface_method"] == "user" and row["surface_nm"] == pytest.approx(12.0, abs=0.5)
+    assert main(["fit", DATA, "--material", "W", "--max-load-mN", "-1"]) == 2
+    assert "max_load_mN must be positive, got -1.0" in capsys.readouterr().err
+
+
 def _csv(tmp_path, name="curve.csv", exponent=1.5):
     csv = tmp_path / name
     h = np.linspace(0, 20, 200)
@@ -80,3 +105,37 @@ def test_fit_errors(capsys, tmp_path):
     blocker.write_text("")
     assert main(["fit", DATA, "--material", "W", "--out", str(blocker)]) == 2
     assert "folder" in capsys.readouterr().err
+
+
+def test_fit_batch_takes_the_options_object_and_tangential(tmp_path):
+    from nanoindent_ase.fitting import CurveOptions
+    from nanoindent_ase.fitting.batch import BatchResult, fit_batch
+
+    csv = _csv(tmp_path)
+    options = CurveOptions(max_depth_nm=15.0)
+    result = fit_batch(csv, reduced_modulus_GPa=100.0, poisson=0.3, tangential=True,
+                       options=options, progress=False, keep_fits=True)
+    (row,), (fits,) = result.rows, result.fits
+    assert list(fits) == [True] and fits[True].tangential is True
+    assert row.d_no_td_nm is None and row.d_td_nm == fits[True].d_nm
+    assert float(np.max(fits[True].depth_nm)) <= 15.0 + 0.2
+    # The same through keyword overrides, and through the deprecated models=.
+    again = fit_batch(csv, reduced_modulus_GPa=100.0, poisson=0.3, tangential=(True,),
+                      max_depth_nm=15.0, progress=False)
+    assert again.rows[0].d_td_nm == row.d_td_nm
+    with pytest.warns(DeprecationWarning, match="tangential"):
+        old = fit_batch(csv, reduced_modulus_GPa=100.0, poisson=0.3, models=("td",),
+                        options=options, progress=False)
+    assert old.rows[0].d_td_nm == row.d_td_nm
+    assert BatchResult.from_dict(json.loads(json.dumps(result.to_dict()))).rows == result.rows
+
+
+def test_fit_batch_refuses_an_unknown_keyword_before_any_work(tmp_path):
+    from nanoindent_ase.fitting.batch import fit_batch
+
+    with pytest.raises(TypeError, match="max_lod_mN.*valid names.*max_load_mN"):
+        fit_batch(tmp_path / "nothing here", reduced_modulus_GPa=100.0, poisson=0.3,
+                  max_lod_mN=1.0)
+    with pytest.raises(ValueError, match="tangential must be True or False"):
+        fit_batch(tmp_path / "nothing here", reduced_modulus_GPa=100.0, poisson=0.3,
+                  tangential=("td",))

@@ -7,6 +7,9 @@ import re
 
 __all__ = ["register", "run"]
 
+#: ``--drift`` as the fits spell it.
+_DRIFT: dict[str, bool | str] = {"auto": "auto", "on": True, "off": False}
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -103,6 +106,7 @@ def run(args) -> None:
     import time
 
     from ..cli.output import check_output_path, emit
+    from ..fitting import CurveOptions
     from ..fitting.batch import check_output_dir, fit_batch
 
     if args.material is None and args.reduced_modulus is None and not args.fit_modulus:
@@ -116,24 +120,22 @@ def run(args) -> None:
         check_output_dir(args.out)
     models = ("td", "no-td") if args.model == "both" else (args.model,)
     drift = "off" if args.no_drift else args.drift
-    options = dict(drift=drift, max_load_mN=args.max_load, start_depth_nm=args.start_depth,
-                   surface_method=args.surface_method, surface_depth_nm=args.surface_depth,
-                   surface_index=args.surface_index, pop_in_noise_factor=args.pop_in_threshold,
-                   pop_in_min_jump_nm=args.pop_in_min)
+    options = CurveOptions(drift=_DRIFT[drift], max_load_mN=args.max_load,
+                           start_depth_nm=args.start_depth, surface_method=args.surface_method,
+                           surface_depth_nm=args.surface_depth, surface_index=args.surface_index,
+                           pop_in_noise_factor=args.pop_in_threshold,
+                           pop_in_min_jump_nm=args.pop_in_min)
     from ..tips import as_tip
 
     tip = as_tip(args.tip, "--tip")
-    if getattr(tip, "radius_nm", None) is None:
-        options["method"] = args.method
-    else:
-        options.pop("method", None)
     start = time.perf_counter()
     result = fit_batch(args.inputs, material=args.material,
                        reduced_modulus_GPa=args.reduced_modulus, poisson=args.poisson,
-                       tip=tip, models=models, fit_modulus=args.fit_modulus, out=args.out,
-                       figures=not args.no_figures, progress=not args.json, tests=args.test,
-                       keep_fits=bool(args.plot),
-                       **({"indenter": args.indenter} if args.indenter else {}), **options)
+                       indenter=args.indenter, tip=tip,
+                       tangential=tuple(m == "td" for m in models), method=args.method,
+                       fit_modulus=args.fit_modulus, out=args.out, figures=not args.no_figures,
+                       progress=not args.json, tests=args.test, keep_fits=bool(args.plot),
+                       options=options)
     elapsed = time.perf_counter() - start
     if args.test and not result.rows:
         raise ValueError(f"no curve named {', '.join(args.test)} in {', '.join(args.inputs)}")
@@ -143,13 +145,13 @@ def run(args) -> None:
         errors = "; ".join(f"{r.test or r.file}: {r.error}" for r in result.rows[:5])
         raise ValueError(f"no curve could be fitted: {errors}")
     out = {"inputs": args.inputs, "tip": args.tip, "method": args.method, "models": models,
-           "drift": drift, **result.to_dict(), "seconds": elapsed,
+           "drift": drift, "options": options.to_dict(), **result.to_dict(), "seconds": elapsed,
            "warnings": _collapse(f for r in result.rows if r.error for f in [r.error])}
     if args.plot:
         from ..fitting.plots import plot_fits
 
-        by_model = {m: [f[m] for f in result.fits if f.get(m) is not None
-                        and hasattr(f[m], "pointwise")] for m in models}
+        by_model = {t: [f[t] for f in result.fits if f.get(t) is not None
+                        and hasattr(f[t], "pointwise")] for t in (m == "td" for m in models)}
         plot_fits(by_model, args.plot)
         out["plot"] = str(args.plot)
     emit(out, args.json, _text(result, args, elapsed))

@@ -1,9 +1,10 @@
 """Fit every test of every file of a folder or glob: one row per test, failures included.
 
-``fit_batch(["data/", "runs/*.hld"], reduced_modulus_GPa=309.1, poisson=0.28, out="results")``
-writes ``fits.csv`` and ``fits.json`` (rows and the batch summary) and, with figures, one
-PNG per test (data, fits, residuals, surface, h0, window and pop-ins). A file that cannot
-be read or a test that cannot be fitted is a row with its error; the rest goes on.
+``fit_batch(["data/", "runs/*.hld"], reduced_modulus_GPa=309.1, poisson=0.28,
+out="results", options=CurveOptions(drift=False))`` writes ``fits.csv`` and ``fits.json``
+(rows and the batch summary) and, with figures, one PNG per test (data, fits, residuals,
+surface, h0, window and pop-ins). A file that cannot be read or a test that cannot be
+fitted is a row with its error; the rest goes on.
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from .options import CurveOptions, check_tangential, resolve_curve_options
+from .results import model_label
 
 if TYPE_CHECKING:
     from .results import BluntnessFit, ModulusFit
@@ -81,12 +85,19 @@ class BatchResult:
     rows: tuple
     summary: dict
     files: tuple = field(default=())
-    #: With ``keep_fits``: per test, a dict model -> fit result (None where it failed).
+    #: With ``keep_fits``: per test, a dict tangential (True/False) -> fit result (None
+    #: where it failed). Not serialised.
     fits: tuple = field(default=(), repr=False)
 
     def to_dict(self) -> dict:
         return {"rows": [r.to_dict() for r in self.rows], "summary": self.summary,
                 "files": list(self.files)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> BatchResult:
+        """Inverse of :meth:`to_dict` (without the fits)."""
+        return cls(tuple(BatchRow.from_dict(r) for r in data["rows"]), dict(data["summary"]),
+                   tuple(data.get("files", ())))
 
 
 def expand_inputs(inputs) -> list[Path]:
@@ -137,7 +148,7 @@ def _row(path, curve, fits: dict, error: str, figure: str) -> BatchRow:
         return BatchRow(file, test, "failed", error=error, figure=figure)
     prep = main.preparation
     first = prep.pop_ins[0] if prep.pop_ins else None
-    td, no_td = fits.get("td"), fits.get("no-td")
+    td, no_td = fits.get(True), fits.get(False)
     flags = sorted({f for fit in fits.values() if fit is not None for f in fit.flags})
     reliable = all(fit.reliable for fit in fits.values() if fit is not None)
     is_modulus = not hasattr(main, "global_d_nm")
@@ -206,16 +217,39 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "test"
 
 
-def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, tip=None,
-              models=("td", "no-td"), fit_modulus: bool = False, out=None,
-              figures: bool = True, progress: bool = True, tests=None,
-              keep_fits: bool = False, **options) -> BatchResult:
+#: fit_batch's own keywords (beyond the CurveOptions fields), for its TypeError.
+_OWN = ("material", "reduced_modulus_GPa", "poisson", "indenter", "tip", "tangential",
+        "method", "fit_modulus", "out", "figures", "progress", "tests", "keep_fits", "options")
+
+
+def _tangential_values(tangential, models) -> tuple[bool, ...]:
+    """The models to fit, as a tuple of ``tangential`` values (``models=`` deprecated)."""
+    if models is not None:
+        warnings.warn("fit_batch(models=...) is deprecated: give tangential=(True, False)",
+                      DeprecationWarning, stacklevel=3)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            return tuple(check_tangential(True, m) for m in models)
+    values = (tangential,) if isinstance(tangential, (bool, np.bool_)) else tuple(tangential)
+    if not values:
+        raise ValueError("tangential must be True, False or a non-empty tuple of them")
+    return tuple(dict.fromkeys(check_tangential(t) for t in values))
+
+
+def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, indenter=None,
+              tip=None, tangential=(True, False), method: str = "global",
+              fit_modulus: bool = False, out=None, figures: bool = True, progress: bool = True,
+              tests=None, keep_fits: bool = False, options: CurveOptions | None = None,
+              **curve_options) -> BatchResult:
     """Fit every test of every file in `inputs` (paths, folders, globs).
 
     With a tip that carries its radius (``"sphere:5323"``) and ``fit_modulus`` the modulus
     is fitted at that radius (:func:`fit_modulus`); otherwise the bluntness
-    (:func:`fit_bluntness`, ``fit_modulus`` joint). ``poisson`` defaults to the file's
-    sample Poisson ratio. ``options`` go to the fit (window, drift, surface, pop-in).
+    (:func:`fit_bluntness` by ``method``, ``fit_modulus`` joint). ``poisson`` defaults to
+    the file's sample Poisson ratio. ``tangential`` is True, False or both ``(True,
+    False)`` (the default: the rows' ``d_td_nm`` and ``d_no_td_nm``). ``options`` (a
+    :class:`CurveOptions`) and keyword overrides of its fields prepare every test the same
+    way (window, drift, surface, pop-in).
     """
     from ..io import read_curves
     from ..model import ModelValidityWarning
@@ -223,6 +257,8 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
     from .modulus import fit_modulus as fit_modulus_at
     from .p0 import resolve_tip
 
+    models = _tangential_values(tangential, curve_options.pop("models", None))
+    opts = resolve_curve_options(options, curve_options, "fit_batch", _OWN)
     tip_obj = resolve_tip(tip)
     radius_nm = getattr(tip_obj, "radius_nm", None)
     sphere = radius_nm is not None
@@ -244,11 +280,13 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
                                  error=f"{type(error).__name__}: {error}"))
             continue
         jobs += [(path, c) for c in curves if wanted is None or c.name.lower() in wanted]
-    # One P0 model per (model, nu) for a tip without a table (a BEM spline takes
+    # One P0 model per (tangential, nu) for a tip without a table (a BEM spline takes
     # seconds): held here for this batch only.
     p0_cache: dict = {}
     limit = None
-    if radius_nm is not None and jobs:  # the sphere case
+    if radius_nm is not None and opts.max_h_over_d is not None:
+        limit = opts.max_h_over_d
+    elif radius_nm is not None and jobs:  # the sphere case
         deepest = max(float(np.ptp(c.depth_nm)) for _, c in jobs) / radius_nm
         limit = float(min(0.95, 1.5 * deepest + 0.01))
     iterator = jobs
@@ -261,37 +299,41 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
         if nu is None and material is None:
             info = getattr(curve, "info", None)
             nu = getattr(info, "sample_poisson", None) or curve.metadata.get("poissons_ratio")
-        fits: dict[str, BluntnessFit | ModulusFit] = {}
+        fits: dict[bool, BluntnessFit | ModulusFit] = {}
         errors = []
-        for model in models:
+        for with_td in models:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ModelValidityWarning)
                 warnings.simplefilter("ignore", UserWarning)
                 try:
                     if sphere:
-                        key = (model, nu)
+                        key = (with_td, nu)
                         if key not in p0_cache:
                             from ..validation import check_poisson
                             from .p0 import fit_p0_model
 
                             p0_cache[key] = fit_p0_model(
-                                tip_obj, check_poisson(nu), tangential=model == "td",
+                                tip_obj, check_poisson(nu), tangential=with_td,
                                 h_over_d_max=limit)
-                        fits[model] = fit_modulus_at(curve, None, material, model=model,
-                                                     poisson=nu, tip=tip_obj,
-                                                     p0_model=p0_cache[key], **options)
+                        fits[with_td] = fit_modulus_at(
+                            curve, None, material, tangential=with_td, poisson=nu,
+                            indenter=indenter, tip=tip_obj, p0_model=p0_cache[key],
+                            options=opts)
                     else:
-                        fits[model] = fit_bluntness(
-                            curve, material, model=model, reduced_modulus_GPa=reduced_modulus_GPa,
-                            poisson=nu, tip=tip_obj, fit_modulus=fit_modulus, **options)
+                        fits[with_td] = fit_bluntness(
+                            curve, material, tangential=with_td, method=method,
+                            reduced_modulus_GPa=reduced_modulus_GPa, poisson=nu,
+                            indenter=indenter, tip=tip_obj, fit_modulus=fit_modulus,
+                            options=opts)
                 except (ValueError, ArithmeticError) as error:
-                    errors.append(f"{model}: {error}")
+                    errors.append(f"{model_label(with_td)}: {error}")
         figure = ""
         if out_dir is not None and figures and any(f is not None for f in fits.values()):
             from .plots import plot_test
 
             name = _safe(f"{path.stem}_{curve.name}") + ".png"
-            fig = plot_test(curve, {k: v for k, v in fits.items() if v is not None},
+            labelled = {model_label(k): v for k, v in fits.items() if v is not None}
+            fig = plot_test(curve, labelled,
                             title=f"{path.name} {curve.name}")
             fig.savefig(out_dir / "figures" / name, dpi=90)
             figure = str(Path("figures") / name)
