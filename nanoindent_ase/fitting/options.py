@@ -26,7 +26,8 @@ from ..io.prepare import SURFACE_METHODS
 from ..validation import as_bool, as_float, as_int, check_length_nm
 from .core import check_model
 
-__all__ = ["CurveOptions", "resolve_curve_options", "check_tangential"]
+__all__ = ["CurveOptions", "resolve_curve_options", "check_tangential", "resolve_options",
+           "refuse_unknown"]
 
 @dataclass(frozen=True)
 class CurveOptions:
@@ -87,7 +88,7 @@ class CurveOptions:
 
     def replace(self, **overrides: Any) -> CurveOptions:
         """A copy with some fields changed (checked like the constructor's)."""
-        _refuse_unknown(overrides, "CurveOptions.replace")
+        refuse_unknown(CurveOptions, overrides, "CurveOptions.replace")
         return replace(self, **overrides)
 
     def preparation_keywords(self) -> dict:
@@ -105,7 +106,7 @@ class CurveOptions:
     @classmethod
     def from_dict(cls, data: dict) -> CurveOptions:
         """Inverse of :meth:`to_dict`; missing fields take their defaults."""
-        _refuse_unknown(data, "CurveOptions.from_dict")
+        refuse_unknown(CurveOptions, data, "CurveOptions.from_dict")
         return cls(**data)
 
 
@@ -168,23 +169,31 @@ def _checked(options: CurveOptions) -> dict:
     }
 
 
-def _refuse_unknown(names, where: str, also: tuple[str, ...] = ()) -> None:
-    unknown = sorted(set(names) - set(CurveOptions.field_names()))
+def refuse_unknown(cls, names, where: str, also: tuple[str, ...] = ()) -> None:
+    """One-line TypeError naming the keywords in ``names`` that are not fields of the
+    dataclass ``cls`` (nor in ``also``), listing the valid names.
+
+    Generic over the option class (nothing here is about curves): a candidate for
+    :mod:`nanoindent_ase.validation`, which every option object could then share.
+    """
+    valid_fields = tuple(f.name for f in fields(cls))
+    unknown = sorted(set(names) - set(valid_fields) - set(also))
     if unknown:
-        valid = ", ".join(sorted(also + CurveOptions.field_names()))
+        valid = ", ".join(sorted(also + valid_fields))
         raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "
                         f"valid names: {valid}")
 
 
-def resolve_curve_options(options: CurveOptions | None, overrides: dict, where: str,
-                          own: tuple[str, ...] = ()) -> CurveOptions:
-    """``options`` (default ``CurveOptions()``) with the keyword ``overrides`` applied.
+def resolve_options(cls, options, overrides: dict, where: str, own: tuple[str, ...] = ()):
+    """``options`` (default ``cls()``) with the keyword ``overrides`` applied.
 
     Parameters
     ----------
-    options : CurveOptions or None
+    cls : type
+        The frozen option dataclass.
+    options : cls or None
     overrides : dict
-        Keywords a fit received beyond its own; each must be a field of CurveOptions.
+        Keywords a function received beyond its own; each must be a field of ``cls``.
     where : str
         The function's name, for the error.
     own : tuple of str
@@ -194,14 +203,20 @@ def resolve_curve_options(options: CurveOptions | None, overrides: dict, where: 
     ------
     TypeError
         An unknown keyword (one line listing the valid names), or ``options`` that is not
-        a CurveOptions.
+        a ``cls``.
     """
     if options is None:
-        options = CurveOptions()
-    elif not isinstance(options, CurveOptions):
-        raise TypeError(f"{where}() options must be a CurveOptions, got {options!r}")
-    _refuse_unknown(overrides, where, own)
+        options = cls()
+    elif not isinstance(options, cls):
+        raise TypeError(f"{where}() options must be a {cls.__name__}, got {options!r}")
+    refuse_unknown(cls, overrides, where, own)
     return replace(options, **overrides) if overrides else options
+
+
+def resolve_curve_options(options: CurveOptions | None, overrides: dict, where: str,
+                          own: tuple[str, ...] = ()) -> CurveOptions:
+    """:func:`resolve_options` for :class:`CurveOptions` (what the fits call)."""
+    return resolve_options(CurveOptions, options, overrides, where, own)
 
 
 def check_tangential(tangential: Any, model: Any = None, where: str = "fit") -> bool:
