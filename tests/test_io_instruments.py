@@ -45,15 +45,78 @@ def read(shared_data):
     return curves
 
 
-def _check_segments(curve):
-    segments = curve.segments
-    assert segments, curve.source
-    assert segments[0].start == 0 and segments[-1].stop == len(curve), curve.source
-    for before, after in zip(segments, segments[1:]):
-        assert before.stop == after.start, (curve.source, before, after)
+PRE_CONTACT = ("approach", "liftoff")
+
+
+def _depth_noise(depth):
+    """Point-to-point scatter of the depth (second differences, MAD), in nm."""
+    second = np.diff(depth, 2)
+    return 1.4826 * np.median(np.abs(second - np.median(second))) / np.sqrt(6.0)
+
+
+def check_segment_physics(curve):
+    """What every segmented test must satisfy, whatever the instrument.
+
+    The segments cover the rows in order; the tip is off the surface (approach, lift-off)
+    only before the first loading, which starts at contact; a (re)loading raises the load
+    to its end and the depth with it, never with the depth recovering as in an unloading;
+    a hold keeps the load; an unloading is a sustained fall of the load with the depth
+    recovering; a reloading comes only after an unloading; each cycle is loading, hold,
+    unloading in that order, the unloading starting from the cycle's peak load.
+    """
+    where = curve.source
+    segments, load, depth = curve.segments, curve.load_mN, curve.depth_nm
+    peak = float(load.max())
     kinds = [s.kind for s in segments]
-    assert "loading" in kinds, curve.source
-    # the loading segment starts at contact: its load at the start is small
+    assert segments[0].start == 0 and segments[-1].stop == len(curve), where
+    for before, after in zip(segments, segments[1:]):
+        assert before.stop == after.start, (where, before, after)
+    assert "loading" in kinds, where
+    first = kinds.index("loading")
+    # surface before loading: nothing but approach or lift-off before contact, none after
+    assert all(kind in PRE_CONTACT for kind in kinds[:first]), (where, kinds)
+    assert not any(kind in PRE_CONTACT for kind in kinds[first:]), (where, kinds)
+    # loading before unloading
+    if "reloading" in kinds:
+        assert "unloading" in kinds[: kinds.index("reloading")], (where, kinds)
+    contact = segments[first].start
+    level = float(np.median(load[: max(contact, 3)]))
+    # the loading starts at contact: its load is at the level before contact
+    assert load[contact] - level < 0.05 * peak, where
+    noise = 3.0 * _depth_noise(depth) + 1e-9
+    for segment in segments:
+        part, h = load[segment.slice], depth[segment.slice]
+        label = (where, segment)
+        if segment.kind == "approach":
+            assert abs(np.median(part) - level) < 0.02 * peak, label
+        elif segment.kind == "liftoff":  # from under a preload to off the surface
+            assert part[-1] <= part[0] and h[-1] < h[0], label
+        elif segment.kind in ("loading", "reloading"):
+            assert part[-1] - part[0] > 0.5 * (part.max() - part[0]), label
+            assert part[-1] > part.max() - 0.05 * peak, label  # ends at its highest load
+            assert h[-1] > h[0], label
+            # no unloading hidden inside: the depth never falls back as it does on
+            # unloading (a tenth of the segment's depth span, beyond the noise)
+            recovered = np.max(np.maximum.accumulate(h) - h)
+            assert recovered < 0.1 * (h.max() - h[0]) + 2 * noise, (label, recovered)
+        elif segment.kind == "unloading":
+            assert len(segment) >= 5, label  # sustained, not a transient drop
+            assert part[0] - part[-1] > 0.2 * part[0], label
+            assert h[-1] < h[0] - noise, label  # the depth recovers with the load
+        elif segment.kind in ("hold", "drift"):
+            assert np.ptp(part) < 0.1 * peak, label
+            if segment.kind == "drift":  # the thermal-drift hold is at a low load
+                assert np.median(part) < 0.5 * peak, label
+    for cycle in curve.cycles:
+        assert cycle.loading.stop <= cycle.unloading.start, (where, cycle)
+        if cycle.hold is not None:
+            assert cycle.loading.stop <= cycle.hold.start < cycle.unloading.start
+        cycle_peak = load[cycle.loading.start: cycle.unloading.stop].max()
+        assert load[cycle.unloading.start] > 0.9 * cycle_peak, (where, cycle)
+
+
+def _check_segments(curve):
+    check_segment_physics(curve)
     loading = curve.loading_segment()
     assert loading.load_mN[0] < 0.05 * curve.load_mN.max(), curve.source
 
@@ -64,6 +127,31 @@ def test_every_file_is_read_with_segments(read, name):
     assert len(curves) == EXPECTED_TESTS[name]
     for curve in curves:
         _check_segments(curve)
+
+
+def test_every_tungsten_test_is_segmented(tungsten_curves):
+    assert len(tungsten_curves) == 14
+    for curve in tungsten_curves:
+        _check_segments(curve)
+
+
+@pytest.mark.parametrize("name", ["hysitron/experiment_c.hld", "hysitron/experiment_d.hld",
+                                  "tungsten"])
+def test_a_pop_in_load_drop_stays_in_the_loading(read, tungsten_curves, name):
+    curves = tungsten_curves if name == "tungsten" else read(name)
+    for curve in curves:
+        load, depth = curve.load_mN, curve.depth_nm
+        peak = int(np.argmax(load))
+        loaded = int(np.argmax(load > 0.05 * load[peak]))  # in contact, whatever segments say
+        # the largest depth jump under load (the burst where there is one)
+        burst = loaded + int(np.argmax(np.diff(depth[loaded: peak + 1]))) + 1
+        bottom = burst + int(np.argmin(load[burst: burst + 20]))  # where the load drop ends
+        loading = curve.segments_of("loading")[0]
+        assert loading.start < burst - 1 and bottom < loading.stop, (curve.source, loading)
+        assert len(curve.cycles) == 1, curve.source
+        unloading = curve.cycles[0].unloading
+        # the unloading starts from the peak load, after the burst
+        assert unloading.start > bottom and load[unloading.start] > 0.9 * load[peak]
 
 
 def test_agilent_segment_channel_and_info(read):
@@ -95,8 +183,13 @@ def test_agilent_multi_cycle_tests(read):
 
 def test_hysitron_header_segments_and_area_function(read):
     (curve,) = read("hysitron/Exp-50mN_0000.hld")
+    # demands 0 -> 0, 0 -> 0, 100 -> 5e4, 5e4 -> 0 uN: the zero-demand segments before the
+    # loading lift the tip off the surface and bring it back (the depth says which)
     file_kinds = [s.kind for s in curve.segments if s.source == "file"]
-    assert file_kinds == ["hold", "hold", "loading", "unloading"]  # demands 0,0,100->5e4,->0
+    assert file_kinds == ["liftoff", "approach", "loading", "unloading"]
+    liftoff, approach = curve.segments[:2]
+    assert curve.depth_nm[liftoff.stop - 1] < curve.depth_nm[liftoff.start]
+    assert curve.depth_nm[approach.stop - 1] > curve.depth_nm[approach.start]
     assert curve.info.area_coefficients_nm[:2] == (24.5, -329697.0)
     assert curve.info.drift_rate_nm_per_s == pytest.approx(0.03648)
     (other,) = read("hysitron/experiment_c.hld")
@@ -166,12 +259,22 @@ def test_tungsten_info_and_surface_override(tungsten_curves):
         assert hold.source == "file" and hold.start == curve.markers["End Of Loading Index"] + 1
     first = tungsten_curves[0]
     assert first.info.instrument_modulus_GPa == 744.21  # Results E-IT of Test 1
-    # Tests 10, 11 and 14 mark the surface at row 0, well before the load rises:
-    # reported and overridden, the loading starts 15-40 nm in.
-    for number in (10, 11, 14):
-        curve = tungsten_curves[number - 1]
-        assert any("before the contact" in note for note in curve.notes), curve.name
-        start = curve.loading_segment().depth_nm[0]
-        assert 15.0 < start < 40.0, (curve.name, start)
-        assert curve.segments[0].kind == "approach"
+    # Every test marks the surface at row 0; where the load rises only after the tip
+    # has moved on (Tests 10, 11 and 14 by 20-30 nm), the marker is reported and
+    # overridden: the rows before contact are an approach at the zero-load level, the
+    # tip advancing through them, and the loading starts where the load rises.
+    overridden = [curve.name for curve in tungsten_curves if curve.segments[0].kind ==
+                  "approach"]
+    assert {"Test 10", "Test 11", "Test 14"} <= set(overridden)
+    for curve in tungsten_curves:
+        noted = any("before the contact" in note for note in curve.notes)
+        assert noted == (curve.name in overridden), curve.name
+        if not noted:
+            continue
+        approach, loading = curve.segments[:2]
+        load, depth = curve.load_mN, curve.depth_nm
+        assert np.ptp(load[approach.slice]) < 0.01 * load.max(), curve.name
+        assert depth[loading.start] > depth[approach.start] + 1.0, curve.name
+        rise = load[loading.start + (len(loading) // 10)] - load[loading.start]
+        assert rise > 10 * np.ptp(load[approach.slice]), curve.name
     assert not tungsten_curves[0].notes

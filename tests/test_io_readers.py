@@ -57,12 +57,18 @@ def test_tungsten_loading_is_monotone_within_noise(tungsten):
 def test_tungsten_markers_and_metadata(tungsten):
     for curve in tungsten:
         assert curve.markers["Surface Index"] == 0
-        assert 2800 < curve.markers["End Of Loading Index"] < 2950
-        assert curve.markers["End Of Hold At Load Index"] > curve.markers["End Of Loading Index"]
-        assert curve.metadata["poissons_ratio"] == 0.3
+        end_of_loading = curve.markers["End Of Loading Index"]
+        end_of_hold = curve.markers["End Of Hold At Load Index"]
         inputs = curve.metadata["Pre-Test Inputs"]
         assert inputs["Target Load [mN]"] == 3.0
         assert inputs["Dwell Time [s]"] == 5.0
+        # the markers follow the protocol: loading ends at the target load, and the
+        # hold at load lasts the dwell time
+        assert curve.load_mN[end_of_loading] == pytest.approx(inputs["Target Load [mN]"],
+                                                              rel=0.01)
+        assert curve.time_s[end_of_hold] - curve.time_s[end_of_loading] == pytest.approx(
+            inputs["Dwell Time [s]"], abs=0.1)
+        assert curve.metadata["poissons_ratio"] == 0.3
         assert inputs["Surface Approach Distance [nm]"] == 2000.0
         assert curve.metadata["Results"]["Pmax [mN]"] == pytest.approx(3.0, abs=0.01)
 

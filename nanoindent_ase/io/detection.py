@@ -29,6 +29,10 @@ _MAX_WORK_POINTS = 20000
 _MIN_APPROACH_ROWS = 5
 # Load rise (fraction of the peak) that is contact even when the noise is tinier.
 _REL_THRESHOLD = 1e-3
+# A fall of the load over fewer (work) points than this is a transient, not an unloading.
+_MIN_UNLOADING_POINTS = 4
+# A hold changes its load at most this fraction as fast as the ramps beside it.
+_HOLD_RATE_FRACTION = 0.2
 
 
 @dataclass(frozen=True)
@@ -164,6 +168,41 @@ def _plateaus(values: np.ndarray, band: float, min_points: int) -> list[tuple[in
     return _runs(covered)
 
 
+def _is_unloading(depth: np.ndarray, depth_noise: float, rise_points: int) -> bool:
+    """Whether a fall of the load over these (work) points is an unloading.
+
+    An unloading is sustained (more than :data:`_MIN_UNLOADING_POINTS` points, or half
+    the `rise_points` of the rise before it on a very short curve) and the depth
+    recovers with the load: it ends below its start by more than the noise and by more
+    than the tip ever sank below its start on the way. At a burst (pop-in) the load
+    drops for a moment while the tip sinks in; a displacement controller may pull it
+    back afterwards, but not by more than it sank.
+    """
+    if depth.size <= min(_MIN_UNLOADING_POINTS, max(rise_points // 2, 1)):
+        return False
+    recovered = float(depth[0] - depth[-1])
+    sank = float(np.max(depth) - depth[0])
+    return recovered > max(depth_noise, sank)
+
+
+def _ramp_pauses(work: np.ndarray, a: int, b: int, width: int) -> bool:
+    """Whether the load over ``a:b`` changes much more slowly than on the ramps beside it.
+
+    A hold is a pause between ramps: its net rate of change is below
+    :data:`_HOLD_RATE_FRACTION` of the faster neighbouring ramp's. A slow part of one
+    ramp (the foot of a Hertz curve) changes about as fast as the ramp next to it.
+    """
+    def rate(start: int, stop: int) -> float:
+        start, stop = max(start, 0), min(stop, work.size)
+        if stop - start < 2:
+            return 0.0
+        return abs(float(work[stop - 1] - work[start])) / (stop - 1 - start)
+
+    inner = rate(a + width // 2, b - width // 2)
+    beside = max(rate(a - width, a + 1), rate(b - 1, b + width))
+    return inner <= _HOLD_RATE_FRACTION * beside
+
+
 def _detect_after_contact(load: np.ndarray, depth: np.ndarray, contact: int,
                           sigma: float) -> list[Segment]:
     """Loading / hold / unloading / reloading / drift segments from the contact on."""
@@ -194,15 +233,16 @@ def _detect_after_contact(load: np.ndarray, depth: np.ndarray, contact: int,
     depth_noise = 3.0 * _robust_sigma(work_depth)
     labels = np.empty(work.size, dtype=object)
     unloaded = False
+    rise_points = 0
     for kind, a, b in pieces:
         if kind == "up":
             labels[a: b + 1] = "reloading" if unloaded else "loading"
-        elif work_depth[b] < work_depth[a] - depth_noise:
+            rise_points = b - a + 1
+        elif _is_unloading(work_depth[a: b + 1], depth_noise, rise_points):
             labels[a + 1: b + 1] = "unloading"
             unloaded = True
         else:
-            # The load falls while the depth does not: a burst (pop-in) under
-            # displacement control, part of the loading, not an unloading.
+            # A transient drop at a burst (pop-in): part of the loading.
             labels[a + 1: b + 1] = labels[a] or "loading"
     if labels[0] is None:
         labels[0] = "loading"
@@ -215,6 +255,8 @@ def _detect_after_contact(load: np.ndarray, depth: np.ndarray, contact: int,
         at_turn = bool(np.any((turn_rows >= a - min_points) & (turn_rows <= b + min_points)))
         if b - a < (2 if at_turn else 3) * min_points:
             continue  # a sharp turn or a short pause in a ramp is not a hold
+        if not _ramp_pauses(work, a, b, min_points):
+            continue  # a slow stretch of a ramp (e.g. the foot of a Hertz curve)
         level = float(np.median(work[a:b]))
         if level < 0.02 * span + float(work.min()):
             if a > peak_index and b >= work.size - 1:

@@ -231,10 +231,27 @@ def _fill(
 
 
 def _split_tail_holds(segments: Sequence[Segment], detected: Sequence[Segment]) -> list[Segment]:
-    """A file (re)loading that ends in a detected hold is split into loading + hold."""
+    """A file segment whose tail the data show to be another kind is split in two.
+
+    A file (re)loading that ends in a detected hold becomes loading + hold; a file hold
+    or thermal-drift hold that ends in a detected unloading (Agilent labels the drift
+    hold but not the final unloading after it) becomes hold + unloading.
+    """
     out: list[Segment] = []
     holds = [s for s in detected if s.kind == "hold"]
+    unloadings = [s for s in detected if s.kind == "unloading"]
     for segment in segments:
+        if segment.kind in ("hold", "drift") and segment.source == "file":
+            tails = [u for u in unloadings if segment.start < u.start < segment.stop
+                     and u.stop >= segment.stop and segment.stop - u.start >= 3
+                     and u.start - segment.start >= 3
+                     and segment.stop - u.start >= 0.5 * len(u)]  # not the next one's
+            if tails:
+                cut = tails[0].start
+                out.append(Segment(segment.kind, segment.start, cut, "file", segment.label))
+                out.append(Segment("unloading", cut, segment.stop, "detected",
+                                   f"unloading after the file's {segment.label or segment.kind}"))
+                continue
         if segment.kind in ("loading", "reloading") and segment.source == "file":
             inside = [h for h in holds if segment.start < h.start < segment.stop
                       and h.stop >= segment.stop - max(2, len(segment) // 50)

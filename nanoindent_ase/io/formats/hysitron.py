@@ -78,8 +78,24 @@ def _markers(segments: Sequence[Mapping[str, str]], time_s: np.ndarray) -> dict[
     return markers
 
 
-def _file_segments(segments: Sequence[Mapping[str, str]], time_s: np.ndarray) -> list[Segment]:
-    """The load function's segments as row ranges, kinds from the begin/end demands."""
+def _pre_contact_kind(depth_nm: np.ndarray | None, start: int, stop: int) -> str:
+    """A zero-demand segment before the loading: the tip lifts off or approaches.
+
+    Hysitron load functions begin with segments of zero demand (lift the tip from the
+    surface, come back to it); which one is which follows from the depth.
+    """
+    if depth_nm is None or stop - start < 2:
+        return "approach"
+    return "liftoff" if depth_nm[stop - 1] < depth_nm[start] else "approach"
+
+
+def _file_segments(segments: Sequence[Mapping[str, str]], time_s: np.ndarray,
+                   depth_nm: np.ndarray | None = None) -> list[Segment]:
+    """The load function's segments as row ranges, kinds from the begin/end demands.
+
+    Segments of zero demand before the first loading are pre-contact (lift-off or
+    approach, from the depth), not holds.
+    """
     parsed: list[list[float]] = []
     for segment in segments:
         values = [leading_number(segment.get(key, "")) for key in (
@@ -100,9 +116,13 @@ def _file_segments(segments: Sequence[Mapping[str, str]], time_s: np.ndarray) ->
             stop = time_s.size
         if stop <= start:
             continue
+        loaded = any(segment.kind == "loading" for segment in out)
         if math.isclose(first, last, rel_tol=1e-3, abs_tol=1e-3 * peak):
             low = abs(last) < 0.3 * peak
-            kind = "drift" if number > peak_index and low else "hold"
+            if not loaded and abs(last) <= 1e-3 * peak:
+                kind = _pre_contact_kind(depth_nm, start, stop)
+            else:
+                kind = "drift" if number > peak_index and low else "hold"
         else:
             kind = "loading" if last > first else "unloading"
         out.append(Segment(kind, start, stop, "file",
@@ -204,13 +224,18 @@ def read_hld(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
         drift_rate_nm_per_s=drift_rate,
         instrument="Hysitron",
     )
-    time_rows = None
+    time_rows = depth_rows = None
     if "time" in columns.index:
         try:
             time_rows = np.array([float(cells[columns.index["time"]]) for _, cells in rows])
         except (ValueError, IndexError):
             time_rows = None  # curve_from_rows reports the bad cell
-    file_segments = _file_segments(segments, time_rows) if time_rows is not None else []
+        try:
+            depth_rows = np.array([float(cells[columns.index["depth"]]) for _, cells in rows])
+        except (KeyError, ValueError, IndexError):
+            depth_rows = None  # only the direction of pre-contact segments needs it
+    file_segments = (_file_segments(segments, time_rows, depth_rows)
+                     if time_rows is not None else [])
     markers = _markers(segments, time_rows) if time_rows is not None and segments else {}
     curve = curve_from_rows(
         columns, rows, source=source, name=path.stem,
