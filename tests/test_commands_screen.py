@@ -89,3 +89,26 @@ def test_locked_database_is_a_one_line_error_naming_it(tmp_path, capsys):
         holder.close()
     err = capsys.readouterr().err
     assert code == 2 and "locked" in err and str(db) in err and err.count("\n") == 1
+
+
+def test_final_depth_flag_and_its_hidden_old_spelling_give_one_row(tmp_path, capsys):
+    # The item key depends on the final depth: the same key from both spellings means the
+    # same settings; --hf-nm is kept for old scripts and left out of --help.
+    db = tmp_path / "s.db"
+    base = ["screen", str(tmp_path / "names.txt"), "--db", str(db), "--depth-nm", "20",
+            "--json"]
+    (tmp_path / "names.txt").write_text("Cu\n")
+    assert main(base + ["--final-depth-nm", "5"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_done"] == 1
+    assert main(base + ["--hf-nm", "5"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_skipped"] == 1
+    assert main(base + ["--final-depth-nm", "6"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_done"] == 1
+    assert main(base + ["--final-depth-nm", "30"]) == 2
+    assert "final_depth_nm must be in [0, hmax) = [0, 20) nm, got 30" in capsys.readouterr().err
+    try:
+        main(["screen", "--help"])
+    except SystemExit:
+        pass
+    text = capsys.readouterr().out
+    assert "--final-depth-nm" in text and "--hf-nm" not in text

@@ -194,3 +194,27 @@ def test_bad_arguments_are_refused_with_their_name():
         oliver_pharr(curve, poisson=0.18, gamma=1.0, fit_range=(0.9, 0.2))
     with pytest.raises(ValueError, match="poisson"):
         oliver_pharr(curve, poisson=0.7, gamma=1.0)
+
+
+def test_rows_and_fits_saved_with_the_old_hf_nm_name_still_load():
+    from nanoindent_ase.oliverpharr import CycleResult, UnloadingFit
+
+    h = np.linspace(300.0, 200.0, 60)
+    fit = fit_unloading(h, 0.02 * (h - 150.0) ** 1.35)
+    old = fit.to_dict()
+    old["hf_nm"], old["hf_err_nm"] = old.pop("final_depth_nm"), old.pop("final_depth_err_nm")
+    assert UnloadingFit.from_dict(old) == fit
+    row = CycleResult.from_dict({"file": "f", "test": "t", "hf_nm": 150.0})
+    assert row.final_depth_nm == 150.0
+
+
+def test_summary_is_flat_and_report_is_its_text():
+    result = oliver_pharr([_cone_reference(200.0, "good"), _no_unloading()], poisson=0.18,
+                          gamma=1.0, tip=Cone(70.3), area=ideal_area_function(Cone(70.3)))
+    summary = result.summary()
+    assert not any(isinstance(v, (dict, list)) for v in summary.values())
+    assert (summary["cycles"], summary["analysed"], summary["E_GPa_n"]) == (2, 1, 1)
+    assert summary["E_GPa_mean"] == result.cycles[0].E_GPa and summary["E_GPa_std"] == 0.0
+    text = result.report()
+    assert text.startswith("2 cycles, 1 analysed, 1 failed") and "no unloading" in text
+    assert str(result) == text

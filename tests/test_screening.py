@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import textwrap
@@ -35,6 +36,11 @@ D, DEPTHS = 100.0, (20.0, 50.0, 80.0)
 
 def _rows(path):
     return list(ase.db.connect(str(path)).select())
+
+
+def _count_read_only(path):
+    with sqlite3.connect(Path(path).resolve().as_uri() + "?mode=ro", uri=True) as con:
+        return con.execute("SELECT COUNT(*) FROM systems").fetchone()[0]
 
 
 def _random_cubic(n, seed=0):
@@ -206,10 +212,10 @@ def test_worker_killed_then_resume(tmp_path):
     def killer():
         deadline = time.time() + 30
         while time.time() < deadline:
-            try:
-                if db.exists() and len(_rows(db)) >= 1:
+            try:  # read-only: an ase.db connect here could race the run creating its tables
+                if db.exists() and _count_read_only(db) >= 1:
                     break
-            except Exception:  # noqa: BLE001 - ase.db may be creating its tables
+            except sqlite3.Error:  # the tables may not exist yet
                 pass
             time.sleep(0.05)
         for pid in list(pool._processes):  # noqa: SLF001 - the test needs a worker pid

@@ -20,7 +20,7 @@ from pathlib import Path
 import ase.db
 import pytest
 
-from nanoindent_ase.screening import screen
+from nanoindent_ase.screening import ScreenSettings, make_settings, screen
 
 ITEMS = ["LiF", "KCl", "Cu", "W"]
 FIXTURE = Path(__file__).parent / "fixtures" / "screen_v2_hf.db"
@@ -49,7 +49,7 @@ V3 = [
 ]
 V1_METADATA = {'v': 2, 'd': 30.0, 'h': [10.0, 20.0], 'curve': [1.666666666667, 3.333333333333, 5.0, 6.666666666667, 8.333333333333, 10.0, 11.666666666667, 13.333333333333, 15.0, 16.666666666667, 18.333333333333, 20.0], 'hf': 5.0, 'tip': 'berkovich', 'indenter': ['diamond', 1141.0, 0.07], 'method': 'auto', 'tol': 0.0001, 'normal': None}
 
-V1_SETTINGS = dict(bluntness_nm=30.0, depth_nm=[10.0, 20.0], hf_nm=5.0)
+V1_SETTINGS = dict(bluntness_nm=30.0, depth_nm=[10.0, 20.0], final_depth_nm=5.0)
 V2_SETTINGS = dict(bluntness_nm=100.0, depth_nm=[20.0, 50.0, 80.0], tip="berkovich-exact",
                    method="table")
 V3_SETTINGS = dict(bluntness_nm=100.0, depth_nm=50.0, surface_normal=(1, 1, 1))
@@ -89,3 +89,40 @@ def test_a_database_written_before_resumes_without_duplicates(tmp_path):
     summary = screen(ITEMS, db=db, progress=False, workers=0, **V1_SETTINGS)
     assert (summary.n_done, summary.n_skipped, summary.n_failed) == (0, len(ITEMS), 0)
     _check(db, V1)
+    # Its metadata (the old short names, "hf") reads back as the settings of this run.
+    old = ase.db.connect(str(db)).metadata["screen_settings"][V1[0][2]]
+    assert ScreenSettings.from_dict(old) == make_settings(**V1_SETTINGS)
+
+
+def test_the_settings_object_and_overrides_give_the_keyword_paths_rows(tmp_path):
+    settings = make_settings(**{**V1_SETTINGS, "final_depth_nm": 0.0})
+    assert ScreenSettings.from_dict(settings.to_dict()) == settings
+    screen(ITEMS, settings.replace(final_depth_nm=5.0), db=tmp_path / "a.db", progress=False)
+    _check(tmp_path / "a.db", V1)
+    screen(ITEMS, settings, final_depth_nm=5.0, db=tmp_path / "b.db", progress=False)
+    _check(tmp_path / "b.db", V1)
+    with pytest.warns(DeprecationWarning, match="hf_nm is now final_depth_nm"):
+        screen(ITEMS, bluntness_nm=30.0, depth_nm=[10.0, 20.0], hf_nm=5.0,
+               db=tmp_path / "c.db", progress=False)
+    _check(tmp_path / "c.db", V1)
+    normal = make_settings(**V3_SETTINGS)
+    screen(ITEMS, settings=normal, db=tmp_path / "d.db", progress=False)
+    _check(tmp_path / "d.db", V3)
+    # New runs record the settings under their public names.
+    meta = ase.db.connect(str(tmp_path / "d.db")).metadata["screen_settings"]
+    assert meta == {V3[0][2]: normal.to_dict()} and meta[V3[0][2]]["final_depth_nm"] == 0.0
+
+
+def test_unknown_or_missing_keywords_are_one_line_type_errors(tmp_path):
+    with pytest.raises(TypeError) as raised:
+        screen(ITEMS, bluntness_nm=30.0, depth_nm=20.0, final_depth=5.0, db=tmp_path / "x.db")
+    message = str(raised.value)
+    assert message.startswith("screen() got unexpected keyword argument(s) final_depth; "
+                              "valid names: ")
+    assert "final_depth_nm" in message and "chunk_size" in message and "\n" not in message
+    with pytest.raises(TypeError, match=r"screen\(\) needs settings= or the keyword\(s\) "
+                                        "depth_nm"):
+        screen(ITEMS, bluntness_nm=30.0, db=tmp_path / "x.db")
+    with pytest.raises(TypeError, match="settings must be a ScreenSettings"):
+        screen(ITEMS, {"bluntness_nm": 30.0}, db=tmp_path / "x.db")
+    assert not (tmp_path / "x.db").exists()

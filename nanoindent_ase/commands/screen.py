@@ -8,26 +8,13 @@ beyond ``--lock-timeout-s``, or when a worker process died (a rerun resumes).
 
 from __future__ import annotations
 
+import argparse
+
 from ..cli import options
 
 __all__ = ["register", "run"]
 
 _METHODS = ("auto", "table", "formula", "bem", "paper")
-
-
-def _summary_text(summary, db, csv) -> str:
-    lines = [f"screened into {db}: {summary.n_done} done, {summary.n_skipped} skipped, "
-             f"{summary.n_failed} failed in {summary.seconds:.2f} s "
-             f"({summary.throughput:.0f} items/s)"]
-    lines += [f"  failed: {name}: {message}" for name, message in summary.failures[:20]]
-    if len(summary.failures) > 20:
-        lines.append(f"  ... and {len(summary.failures) - 20} more failures")
-    lines += [f"  merged: {item} into {into}" for item, into in summary.merged[:20]]
-    if len(summary.merged) > 20:
-        lines.append(f"  ... and {len(summary.merged) - 20} more merged items")
-    if csv:
-        lines.append(f"  CSV: {csv}")
-    return "\n".join(lines)
 
 
 def run(args) -> None:
@@ -42,11 +29,12 @@ def run(args) -> None:
         raise FileNotFoundError(f"no such input: {args.input} (give a file, a folder or 'all')")
     db = check_output_path(args.db, "--db")
     csv = check_output_path(args.csv, "--csv") if args.csv else None
-    kwargs = dict(bluntness_nm=args.bluntness_nm, depth_nm=args.depth_nm, tip=args.tip,
-                  indenter=args.indenter, method=args.method, tol=args.tol,
-                  n_points=args.n_points, hf_nm=args.hf_nm,
-                  surface_normal=surface_normal(args.normal))
-    make_settings(**kwargs)  # every setting refused before a scheduler or pool starts
+    # Every setting is checked before a scheduler or pool starts.
+    settings = make_settings(bluntness_nm=args.bluntness_nm, depth_nm=args.depth_nm,
+                             tip=args.tip, indenter=args.indenter, method=args.method,
+                             tol=args.tol, n_points=args.n_points,
+                             final_depth_nm=args.final_depth_nm,
+                             surface_normal=surface_normal(args.normal))
     store = ScreenStore(db, lock_timeout_s=args.lock_timeout_s).open()
     client = executor = None
     if args.scheduler:
@@ -55,15 +43,16 @@ def run(args) -> None:
         client = Client(args.scheduler)
         executor = client.get_executor()
     try:
-        summary = screen(args.input, db=store, executor=executor, workers=args.workers,
-                         resume=not args.no_resume, progress=not args.json, **kwargs)
+        summary = screen(args.input, settings, db=store, executor=executor,
+                         workers=args.workers, resume=not args.no_resume,
+                         progress=not args.json)
     finally:
         if client is not None:
             client.close()
     out = summary.to_dict()
     if csv is not None:
         out["csv"] = str(to_csv(store, csv))
-    emit(out, args.json, _summary_text(summary, db, csv))
+    emit(out, args.json, summary.report() + (f"\n  CSV: {csv}" if csv else ""))
     if summary.n_failed and not (summary.n_done or summary.n_skipped):
         name, message = summary.failures[0]
         raise ValueError(f"every item failed ({summary.n_failed}); the first: {name}: "
@@ -87,8 +76,12 @@ def register(subparsers) -> None:
                    help="tip bluntness d (nm)")
     p.add_argument("--depth-nm", type=options.length_nm("--depth-nm"), nargs="+",
                    default=[50.0], help="depths (nm); the largest is h_max")
-    p.add_argument("--hf-nm", type=options.number("--hf-nm", minimum=0.0), default=0.0,
-                   help="final depth of the unloading (nm) for the modulus bias")
+    p.add_argument("--final-depth-nm", dest="final_depth_nm", default=0.0,
+                   type=options.number("--final-depth-nm", minimum=0.0),
+                   help="final (residual) depth of the unloading (nm) for the modulus bias")
+    # The flag's name before issue 14, kept working and out of --help.
+    p.add_argument("--hf-nm", dest="final_depth_nm", help=argparse.SUPPRESS,
+                   type=options.number("--hf-nm", minimum=0.0))
     p.add_argument("--n-points", type=options.n_points("--n-points", minimum=3), default=12,
                    help="depths of the stored curves")
     p.add_argument("--normal", type=options.number("--normal"), nargs=3, default=None,

@@ -44,10 +44,10 @@ def _row(name, E, nu, M, Er, zener, settings: ScreenSettings, *, depths, P0_td, 
     requested = np.searchsorted(curve, np.round(settings.depths_nm, 12))
     hmax = settings.hmax_nm
     i_max = int(np.searchsorted(curve, round(hmax, 12)))
-    i_b = int(np.searchsorted(curve, round(hmax - settings.hf_nm, 12)))
+    i_b = int(np.searchsorted(curve, round(hmax - settings.final_depth_nm, 12)))
     dev = (P0_td - P0_no) / P0_td
     d = settings.bluntness_nm
-    x = (hmax - settings.hf_nm) / d if d else float("nan")
+    x = (hmax - settings.final_depth_nm) / d if d else float("nan")
     bias = float(S_no[i_b] / S_td[i_b])
     depth_ok = settings.tip.validity_warning(hmax / d if d else 1.0) is None
     rigid_ok = not (math.isfinite(settings.indenter.E_GPa)

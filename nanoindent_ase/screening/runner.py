@@ -26,7 +26,7 @@ from ..validation import as_bool, as_int
 from . import pool
 from .compute import run_chunk
 from .inputs import ScreenItem, item_key, iter_items
-from .settings import ScreenSettings, make_settings
+from .settings import ScreenSettings, resolve_settings
 from .store import ScreenStore
 
 __all__ = ["screen", "ScreenSummary", "WorkerDiedError"]
@@ -67,6 +67,29 @@ class ScreenSummary:
     throughput: float = 0.0
     db: str | None = None
     merged: tuple = field(default=())
+
+    def summary(self) -> dict:
+        """The counts, time and throughput as a flat dict (no failure or merge lists)."""
+        return {"n_done": self.n_done, "n_skipped": self.n_skipped, "n_failed": self.n_failed,
+                "n_merged": len(self.merged), "seconds": self.seconds,
+                "throughput_per_s": self.throughput, "db": self.db}
+
+    def report(self, max_lines: int = 20) -> str:
+        """The run as lines of text: counts, then up to ``max_lines`` failures and merges
+        (what ``nanoindent screen`` prints)."""
+        lines = [f"screened into {self.db}: {self.n_done} done, {self.n_skipped} skipped, "
+                 f"{self.n_failed} failed in {self.seconds:.2f} s "
+                 f"({self.throughput:.0f} items/s)"]
+        lines += [f"  failed: {name}: {message}" for name, message in self.failures[:max_lines]]
+        if len(self.failures) > max_lines:
+            lines.append(f"  ... and {len(self.failures) - max_lines} more failures")
+        lines += [f"  merged: {item} into {into}" for item, into in self.merged[:max_lines]]
+        if len(self.merged) > max_lines:
+            lines.append(f"  ... and {len(self.merged) - max_lines} more merged items")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
 
     def to_dict(self) -> dict:
         """Plain dict (JSON-able)."""
@@ -237,10 +260,14 @@ def _count(items: Any) -> int | None:
     return None
 
 
-def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen.db",
-           executor=None, resume=True, workers=None, method="auto", tol=1e-4, n_points=12,
-           hf_nm=0.0, surface_normal=None, chunk_size=None, progress=True,
-           on_chunk=None, anisotropic=False, tip_azimuth_deg=0.0) -> ScreenSummary:
+#: The keywords of :func:`screen` that are not settings (for the error message).
+RUN_KEYWORDS = ("settings", "db", "executor", "resume", "workers", "chunk_size", "progress",
+                "on_chunk")
+
+
+def screen(items, settings: ScreenSettings | None = None, *, db="screen.db", executor=None,
+           resume=True, workers=None, chunk_size=None, progress=True, on_chunk=None,
+           **overrides) -> ScreenSummary:
     """Screen crystals for the TD effect; results go into the ase.db ``db``.
 
     Parameters
@@ -249,29 +276,25 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
         Material names, ``ElasticConstants``, pymatgen ``ElasticTensor`` / ``Structure``,
         ASE ``Atoms``, MP elasticity documents (dicts, or a JSON / JSON-lines file or a
         folder of them), ase.db rows, an ase.db path, or ``"all"`` (shipped materials).
-    bluntness_nm, depth_nm : float, float or sequence
-        Tip bluntness and the requested depths (nm).
-    tip, indenter : optional
-        A Tip or tip name (default the blunted Berkovich); an Indenter or preset name.
+    settings : ScreenSettings, optional
+        What is computed for every item, from :func:`make_settings`. Without it the
+        keywords of :func:`make_settings` give it: ``bluntness_nm`` and ``depth_nm``
+        (required), ``tip``, ``indenter``, ``method``, ``tol``, ``n_points``,
+        ``final_depth_nm``, ``surface_normal``, ``anisotropic``, ``tip_azimuth_deg``;
+        with it they override its fields.
     db : str, Path, ase.db SQLite database or ScreenStore
         Where the rows go (a :class:`ScreenStore` sets the lock timeout). Two processes
         may screen into one file at once: each key is written once.
     executor : concurrent.futures.Executor, optional
         Where the chunks run, e.g. ``dask.distributed.Client(...).get_executor()``. Not
         shut down here.
+    resume : bool
+        Skip items whose key already has an ``ok`` row (failed rows are retried and
+        overwritten). ``False`` recomputes and overwrites every item in place.
     workers : int, optional
         Without ``executor``: number of local worker processes (one BLAS thread each;
         default the CPU count). ``workers=0`` computes in the main process, which is the
         default for the table method (vectorised batches, faster than processes).
-    resume : bool
-        Skip items whose key already has an ``ok`` row (failed rows are retried and
-        overwritten). ``False`` recomputes and overwrites every item in place.
-    method, tol, n_points, hf_nm, surface_normal
-        As for ``load_curve``; ``n_points`` depths up to ``max(depth_nm)`` for the
-        curves in ``data``; ``hf_nm`` the final depth of the unloading for the bias.
-    anisotropic, tip_azimuth_deg
-        As for ``load_curve``: the refined model on the crystal face (the BEM, one item
-        per task); every row then carries ``model_error``.
     chunk_size : int, optional
         Items per task (default 1024 for the table method, 1 otherwise; at most 4000);
         each chunk is written in transactions of at most 256 rows.
@@ -279,6 +302,9 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
         A tqdm progress bar.
     on_chunk : callable, optional
         Called with the number of rows of each committed chunk.
+    **overrides
+        Names of :func:`make_settings` (see ``settings``); an unknown name is a one-line
+        TypeError listing the valid ones.
 
     Returns
     -------
@@ -288,22 +314,21 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
     ------
     ValueError
         Bad settings (before any work starts).
+    TypeError
+        An unknown keyword, or neither ``settings`` nor ``bluntness_nm`` and ``depth_nm``.
     DatabaseLockedError
         Another process held the database's write lock beyond the timeout.
     WorkerDiedError
         A worker process died; rerun to resume.
     """
     start = time.perf_counter()
-    settings = make_settings(bluntness_nm=bluntness_nm, depth_nm=depth_nm, tip=tip,
-                             indenter=indenter, method=method, tol=tol, n_points=n_points,
-                             hf_nm=hf_nm, surface_normal=surface_normal,
-                             anisotropic=anisotropic, tip_azimuth_deg=tip_azimuth_deg)
+    settings = resolve_settings(settings, overrides, "screen", RUN_KEYWORDS)
     resume, progress = as_bool(resume, "resume"), as_bool(progress, "progress")
     # "auto" takes the vectorised table path whenever the tip has a table that meets tol
     # (items beyond its range fall back to the BEM one by one).
     table = table_for(settings.tip)
     batch = not settings.anisotropic and (settings.method == "table" or (
-        settings.method == "auto" and table is not None and table.error_estimate <= tol))
+        settings.method == "auto" and table is not None and table.error_estimate <= settings.tol))
     chunk_size = as_int((1024 if batch else 1) if chunk_size is None else chunk_size,
                         "chunk_size", minimum=1, maximum=MAX_CHUNK)
     if workers is not None:
@@ -312,7 +337,7 @@ def screen(items, *, bluntness_nm, depth_nm, tip=None, indenter=None, db="screen
         raise ValueError("db is required: the path of the ase.db file for the results")
     store = db if isinstance(db, ScreenStore) else ScreenStore(db)
     store.open()
-    store.record_settings(settings.identifier, settings.fingerprint())
+    store.record_settings(settings.identifier, settings.to_dict())
     own_pool = None
     if executor is None:
         if workers is None:

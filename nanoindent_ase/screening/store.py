@@ -269,9 +269,11 @@ class ScreenStore:
             con.executemany(_UPSERT, guard)
         return written
 
-    def record_settings(self, identifier: str, fingerprint: dict) -> None:
-        """Add the settings to the metadata entry ``screen_settings`` (read fresh inside
-        the transaction, so that two writers do not drop each other's entries)."""
+    def record_settings(self, identifier: str, settings: dict) -> None:
+        """Add ``settings`` (a plain dict, ``ScreenSettings.to_dict()``) under
+        ``identifier`` to the metadata entry ``screen_settings`` (read fresh inside the
+        transaction, so that two writers do not drop each other's entries); an identifier
+        already there keeps its entry."""
         import ase.db
 
         with self.transaction():
@@ -279,7 +281,7 @@ class ScreenStore:
             known = dict(current.get("screen_settings", {}))
             if identifier in known:
                 return
-            known[identifier] = fingerprint
+            known[identifier] = settings
             current["screen_settings"] = known
             self.db.metadata = current
 
