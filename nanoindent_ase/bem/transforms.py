@@ -102,9 +102,7 @@ class _FFTWTransforms:
         self.normalisation = 1.0 / (size * size)
         empty = pyfftw.empty_aligned
         self.padded_input = empty((count, size), dtype="float64")
-        self.padded_input[:] = 0.0
         self.padded_rows = empty((size, half), dtype="complex128")
-        self.padded_rows[:] = 0.0
         self.spectrum = empty((size, half), dtype="complex128")
         self.product = empty((size, half), dtype="complex128")
         self.columns = empty((size, half), dtype="complex128")
@@ -117,6 +115,9 @@ class _FFTWTransforms:
                                      direction="FFTW_BACKWARD",
                                      flags=(flags, "FFTW_DESTROY_INPUT")).execute
         self._inverse_rows: dict[int, Any] = {}
+        # FFTW_MEASURE plans by running transforms on the buffers: zero the padding after.
+        self.padded_input[:] = 0.0
+        self.padded_rows[:] = 0.0
 
     def forward(self, u: np.ndarray, factor: float) -> np.ndarray:
         np.multiply(u, factor * self.normalisation, out=self.padded_input[:, : self.count])
@@ -127,13 +128,14 @@ class _FFTWTransforms:
     def inverse_cropped(self, spectrum: np.ndarray, kernel: np.ndarray, start: int) -> np.ndarray:
         import pyfftw
 
-        np.multiply(spectrum, kernel, out=self.product)
-        self._inverse_columns()
         execute = self._inverse_rows.get(start)
-        if execute is None:  # c2r destroys its input: it is the product's last use
+        if execute is None:  # planned before the buffers it may overwrite are filled;
+            # c2r destroys its input, which is the product's last use
             execute = self._inverse_rows[start] = pyfftw.FFTW(
                 self.columns[start : start + self.count], self.real_output, axes=(1,),
                 direction="FFTW_BACKWARD", flags=(self.flags, "FFTW_DESTROY_INPUT")).execute
+        np.multiply(spectrum, kernel, out=self.product)
+        self._inverse_columns()
         execute()
         return self.real_output[:, start : start + self.count]
 

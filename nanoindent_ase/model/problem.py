@@ -11,12 +11,20 @@ the contact. The grid refinement (:mod:`.refinement`) and the sweep over depths
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from ..bem import ConvergenceError, Grid, NewtonReport, make_operator, solve_contact, transfer
+from ..bem import (
+    ConvergenceError,
+    Grid,
+    NewtonReport,
+    check_fft_backend,
+    make_operator,
+    solve_contact_parts,
+    transfer,
+)
 from ..tips import Tip, as_tip, check_h_over_d
 from ..validation import as_bool, check_poisson
 from .substrate import as_substrate
@@ -68,12 +76,17 @@ class GridSolution:
     P0 : float
         ``sum max(v, 0) * cell area``.
     report : NewtonReport
+    parts : tuple of ndarray or None
+        The operator's parts of ``K max(v, 0)`` (:meth:`~nanoindent_ase.bem.FFTOperator.
+        parts`: the normal and, with TD, the tangential convolutions of the pressure), which
+        the next depth of a sweep and the solution's displacements (eq. 16) reuse.
     """
 
     grid: Grid
     v: np.ndarray
     P0: float
     report: NewtonReport
+    parts: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def contact(self) -> np.ndarray:
@@ -120,6 +133,10 @@ class ContactProblem:
         AnisotropicKernels`, normalised by the Vlassak-Nix modulus), or None for the
         isotropic half-space. Their tangential tables carry the TD strength, so ``eps`` is
         then 1 (TD) or 0 (no TD).
+    fft_backend : {"numpy", "pyfftw", "pyfftw-measure"}
+        The FFT operator's transforms (:mod:`nanoindent_ase.bem.transforms`): numpy's
+        (default) or planned FFTW ones (``pip install nanoindent-ase[fftw]``); the same
+        numbers to round-off.
     """
 
     tip: Tip
@@ -128,20 +145,25 @@ class ContactProblem:
     operator: str = "fft"
     inner: str = "auto"
     kernels: Any = None
+    fft_backend: str = "numpy"
+
+    def __post_init__(self):
+        object.__setattr__(self, "fft_backend", check_fft_backend(self.fft_backend))
 
     @classmethod
     def create(cls, tip: Any, h_over_d: Any, poisson: Any = None, *, tangential: bool = True,
                operator: str = "fft", inner: str = "auto",
-               substrate: Any = None) -> ContactProblem:
+               substrate: Any = None, fft_backend: str = "numpy") -> ContactProblem:
         """The problem at Poisson ratio ``poisson``, or on ``substrate`` (a
         :class:`~nanoindent_ase.model.substrate.Substrate`); ``tangential=False``: no TD."""
         tangential = as_bool(tangential, "tangential")
         medium = as_substrate(substrate, poisson)
         if medium.is_anisotropic:
             return cls(as_tip(tip), check_h_over_d(h_over_d), 1.0 if tangential else 0.0,
-                       operator, inner, medium.kernels)
+                       operator, inner, medium.kernels, fft_backend)
         eps = td_epsilon(medium.poisson) if tangential else 0.0
-        return cls(as_tip(tip), check_h_over_d(h_over_d), eps, operator, inner)
+        return cls(as_tip(tip), check_h_over_d(h_over_d), eps, operator, inner,
+                   fft_backend=fft_backend)
 
     @property
     def tangential(self) -> bool:
@@ -183,11 +205,13 @@ class ContactProblem:
 
     def operator_on(self, grid: Grid, gradient: tuple[np.ndarray, np.ndarray] | None = None):
         """The discrete ``K`` (with the TD coupling) on ``grid``."""
-        return make_operator(grid, self.coupling(grid, gradient), self.operator, self.kernels)
+        return make_operator(grid, self.coupling(grid, gradient), self.operator, self.kernels,
+                             self.fft_backend)
 
     def solve_on(self, grid: Grid, initial: np.ndarray | None = None, *,
                  tol: float | None = None, warm_start: bool = False,
-                 fields: Fields | None = None) -> GridSolution:
+                 fields: Fields | None = None, initial_parts: tuple | None = None,
+                 operator: Any = None) -> GridSolution:
         """Solve on one grid.
 
         Parameters
@@ -202,16 +226,24 @@ class ContactProblem:
         fields : tuple, optional
             :meth:`tip_fields` on this grid if already known (a sweep reuses them at
             every depth when ``f0`` does not change with depth).
+        initial_parts : tuple, optional
+            The operator's parts of ``K max(initial, 0)`` (see :attr:`GridSolution.parts`),
+            if known: saves the first application of ``K``.
+        operator : optional
+            :meth:`operator_on` this grid if already built (with ``fields``' gradient).
         """
         if fields is None:
             fields = self.tip_fields(grid)
         rhs, gradient = fields
-        operator = self.operator_on(grid, gradient)
+        if operator is None:
+            operator = self.operator_on(grid, gradient)
         inner = "direct" if self.inner == "auto" and self.operator == "dense" else self.inner
-        v, report = solve_contact(operator, rhs, initial=initial, inner=inner,
-                                  warm_start=warm_start, **newton_tolerances(tol))
+        v, report, parts = solve_contact_parts(
+            operator, rhs, initial=initial, initial_parts=initial_parts, inner=inner,
+            warm_start=warm_start, **newton_tolerances(tol))
         P0 = float(np.maximum(v, 0.0).sum() * grid.cell_area)
-        return GridSolution(grid, v, P0, report)
+        return GridSolution(grid, v, P0, report,
+                            parts if getattr(operator, "parts_reusable", False) else None)
 
     def fitted_domain(self) -> tuple[float, GridSolution]:
         """Half-width of a square that holds the contact with a margin, from a coarse

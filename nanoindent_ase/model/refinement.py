@@ -177,6 +177,7 @@ def solve(
     operator: str = "fft",
     inner: str = "auto",
     substrate: Any = None,
+    fft_backend: str = "numpy",
 ) -> ContactSolution:
     """Solve the dimensionless contact problem (eq. 15).
 
@@ -211,6 +212,10 @@ def solve(
         tensor. Its P0 is scaled by the face's Vlassak-Nix modulus ``M``: eq. 17 with
         ``1/lambda = pi M`` (see :mod:`nanoindent_ase.model.substrate`, also for the
         orientation convention). Keep the object to reuse its cached kernels.
+    fft_backend : {"numpy", "pyfftw", "pyfftw-measure"}
+        Transforms of the FFT operator: numpy's (default) or planned FFTW ones
+        (``pip install nanoindent-ase[fftw]``; see :mod:`nanoindent_ase.bem.transforms`).
+        The same P0 to round-off.
 
     Returns
     -------
@@ -239,7 +244,7 @@ def solve(
     if message:
         warnings.warn(message, ModelValidityWarning, stacklevel=2)
     problem = ContactProblem.create(tip, h_over_d, tangential=tangential, operator=operator,
-                                    inner=inner, substrate=medium)
+                                    inner=inner, substrate=medium, fft_backend=fft_backend)
     if spec == "auto":
         half_width, coarse = problem.fitted_domain()
         history, extrapolated, estimate = refine(problem, tol, half_width, coarse)

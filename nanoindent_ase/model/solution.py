@@ -170,6 +170,21 @@ class ContactSolution:
         }
 
 
+    def report(self) -> str:
+        """A human-readable summary of :meth:`summary`."""
+        nu = "crystal face" if self.poisson is None else f"nu = {self.poisson:g}"
+        model = "with TD" if self.tangential else "without TD"
+        status = "converged" if self.converged else "NOT converged"
+        return (
+            f"{self.tip.label()} at h/d = {self.h_over_d:g}, {nu}, {model}: "
+            f"P0 = {self.P0:.8g} (error estimate {self.error_estimate:.2g}, extrapolated "
+            f"{self.P0_extrapolated:.8g}), contact area {self.contact_area:.6g}; "
+            f"{self.method} on {self.cells} x {self.cells} cells (grids "
+            f"{', '.join(map(str, self.grids))}), {status} in {self.iterations} Newton "
+            f"iterations, {self.seconds:.3g} s"
+        )
+
+
 def _axis_profile(field_values: np.ndarray, axis: int) -> np.ndarray:
     """Values on the line x2 = 0 (axis=0) or x1 = 0 (axis=1) by linear interpolation."""
     n = field_values.shape[0]
@@ -196,8 +211,12 @@ def build_solution(tip: Tip, h_over_d: float, nu: Any, tangential: bool, final: 
     pressure = np.maximum(final.v, 0.0)
     contact = pressure > 0
     x, y = grid.mesh()
-    # w/h and eq. 16 (a crystal's tangential tables carry the TD strength themselves)
-    normal_displacement, gx, gy = FFTOperator(grid, kernels=kernels).convolutions(pressure)
+    # w/h and eq. 16 (a crystal's tangential tables carry the TD strength themselves): the
+    # solver's parts of K max(v, 0) where it kept all three convolutions (a TD solve)
+    if final.parts is not None and len(final.parts) == 3:
+        normal_displacement, gx, gy = final.parts
+    else:
+        normal_displacement, gx, gy = FFTOperator(grid, kernels=kernels).convolutions(pressure)
     eps_physical = 1.0 if nu is None else td_epsilon(nu)
     # Tangential displacement exists whether or not the model couples it (eq. 16):
     # u / h = -eps G U, and u / L = (h / L)(u / h).

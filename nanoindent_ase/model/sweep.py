@@ -15,22 +15,80 @@ from .problem import ContactProblem
 from .refinement import error_estimate, refine
 from .substrate import as_substrate
 
-__all__ = ["SweepResult", "solve_sweep", "predict"]
+__all__ = ["SweepResult", "solve_sweep", "predict", "prediction_weights"]
+
+#: Up to this many cells where the predicted pressure differs from the same combination of
+#: the known pressures, the predicted field is corrected column by column; beyond, the
+#: first inner solve applies K (a column costs 1/20-1/13 of an application at 64-160^2;
+#: limits of 6-16 timed alike on the 50-depth curve of benchmarks/core_speed.py, 6-8 %
+#: faster than no carried parts).
+_CARRIED_CORRECTION = 8
+
+
+def prediction_weights(known: list, depth: float) -> tuple[float, ...]:
+    """Weights of the last (up to two) solved depths ``[(depth, v, ...), ...]`` in the
+    initial guess at ``depth``: ``(1,)`` for the nearest solution alone, ``(-a, 1 + a)``
+    for the linear extrapolation ``v1 + a (v1 - v0)``.
+
+    The nearest solution alone is used where extrapolation would be unsafe: one depth
+    known, repeated depths, or a step much longer than the last one (as on the coarse
+    grids, solved at a few depths only).
+    """
+    h1 = known[-1][0]
+    if len(known) == 1:
+        return (1.0,)
+    h0 = known[-2][0]
+    last_step = h1 - h0
+    if abs(last_step) <= 1e-12 * max(abs(h1), 1.0) or abs(depth - h1) > 2.0 * abs(last_step):
+        return (1.0,)
+    a = (depth - h1) / last_step
+    return (-a, 1.0 + a)
 
 
 def predict(known: list, depth: float) -> np.ndarray | None:
     """Initial guess at ``depth`` from up to two solved depths ``[(depth, v), ...]``:
     linear extrapolation in depth, or the nearest solution alone where that would be
-    unsafe (one depth known, repeated depths, or a step much longer than the last one,
-    as on the coarse grids, solved at a few depths only)."""
+    unsafe (see :func:`prediction_weights`)."""
     if not known:
         return None
-    (h0, v0), (h1, v1) = known[0] if len(known) == 1 else known[-2], known[-1]
-    last_step = h1 - h0
-    if len(known) == 1 or abs(last_step) <= 1e-12 * max(abs(h1), 1.0) \
-            or abs(depth - h1) > 2.0 * abs(last_step):
-        return v1
-    return v1 + (depth - h1) / last_step * (v1 - v0)
+    weights = prediction_weights(known, depth)
+    recent = known[-len(weights):]
+    if len(weights) == 1:
+        return recent[-1][1]
+    return recent[-1][1] + (weights[1] - 1.0) * (recent[-1][1] - recent[0][1])
+
+
+def predicted_parts(operator, known: list, depth: float, initial: np.ndarray):
+    """The operator's parts of ``K max(initial, 0)`` from the parts the known depths
+    carry (``[(depth, v, parts), ...]``, parts of ``K max(v, 0)``), or None.
+
+    The parts are convolutions, linear in the pressure and independent of the coupling,
+    so the prediction's weights carry over; where ``max(initial, 0)`` differs from the
+    same combination of the known pressures (cells crossing the contact edge), a few
+    columns correct them. This saves each depth the application of ``K`` its first inner
+    solve would make.
+    """
+    weights = prediction_weights(known, depth)
+    recent = known[-len(weights):]
+    if not getattr(operator, "parts_reusable", False) \
+            or any(entry[2] is None for entry in recent):
+        return None
+    combined = np.zeros_like(initial)
+    for weight, (_, v, _) in zip(weights, recent):
+        combined += weight * np.maximum(v, 0.0)
+    difference = (np.maximum(initial, 0.0) - combined).ravel()
+    # Round-off of the combination is not a difference of the pressures.
+    cells = np.flatnonzero(np.abs(difference) > 1e-14 * max(float(np.abs(combined).max()), 1.0))
+    if cells.size > _CARRIED_CORRECTION:
+        return None
+    parts = [weights[0] * part for part in recent[0][2]]
+    for weight, (_, _, known_parts) in zip(weights[1:], recent[1:]):
+        for total, part in zip(parts, known_parts):
+            total += weight * part
+    if cells.size:
+        for total, column in zip(parts, operator.parts_columns(cells, difference[cells])):
+            total += column
+    return tuple(parts)
 
 
 @dataclass(frozen=True)
@@ -44,6 +102,23 @@ class SweepResult:
     half_width: float
     newton_iterations: int
     seconds: float
+
+    def summary(self) -> dict:
+        """Headline numbers (flat, JSON-clean)."""
+        return {"depths": int(self.h_over_d.size), "h_over_d_min": float(self.h_over_d.min()),
+                "h_over_d_max": float(self.h_over_d.max()), "P0_min": float(self.P0.min()),
+                "P0_max": float(self.P0.max()),
+                "error_estimate_max": float(self.error_estimate.max()),
+                "grids": list(self.grids), "newton_iterations": self.newton_iterations,
+                "seconds": self.seconds}
+
+    def report(self) -> str:
+        """A human-readable summary."""
+        s = self.summary()
+        return (f"BEM sweep over {s['depths']} depths, h/d = {s['h_over_d_min']:g} ... "
+                f"{s['h_over_d_max']:g}: P0 = {s['P0_min']:.6g} ... {s['P0_max']:.6g}, "
+                f"error estimate <= {s['error_estimate_max']:.2g}, grids {s['grids']}, "
+                f"{s['newton_iterations']} Newton iterations, {s['seconds']:.3g} s")
 
     def to_dict(self) -> dict:
         return {"h_over_d": self.h_over_d.tolist(), "P0": self.P0.tolist(),
@@ -61,7 +136,8 @@ class SweepResult:
 
 def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
                 tangential: bool = True, tol: float = 1e-4, operator: str = "fft",
-                inner: str = "auto", substrate: Any = None) -> SweepResult:
+                inner: str = "auto", substrate: Any = None,
+                fft_backend: str = "numpy") -> SweepResult:
     """Solve eq. 15 at many depths by continuation: the cheap way to a BEM load curve.
 
     The grids and the domain are chosen once, at the deepest point (where the contact is
@@ -73,6 +149,11 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
 
     ``substrate``: a :class:`~.substrate.Substrate` instead of ``poisson`` (a crystal face;
     P0 then scales with its Vlassak-Nix modulus, see :func:`~.refinement.solve`).
+    ``fft_backend``: the FFT operator's transforms, as in :func:`~.refinement.solve`.
+
+    Each depth's first inner solve starts from the predicted pressure's field, made of
+    the two previous depths' normal and tangential convolutions (with this depth's TD
+    coupling) rather than a new application of the operator.
     """
     start = time.perf_counter()
     tip = as_tip(tip)
@@ -87,7 +168,7 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
     order = np.argsort(h)[::-1]
     deepest = float(check_h_over_d(h[order[0]]))
     problem = ContactProblem.create(tip, deepest, tangential=tangential, operator=operator,
-                                    inner=inner, substrate=medium)
+                                    inner=inner, substrate=medium, fft_backend=fft_backend)
     # The refinement at the deepest point (the largest contact) picks the domain and the
     # grids; its last four grids are that depth's solutions and error estimate.
     half_width, coarse = problem.fitted_domain()
@@ -99,9 +180,10 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
     # deepest, the middle and the shallowest depth, and solve only the finest grid at the
     # others.
     checked = {order[len(order) // 2], order[-1]}
-    # The last two solutions per grid, with their depths: a secant predictor starts each
-    # depth (one Newton iteration fewer than starting from the neighbour alone).
-    previous: list = [[(deepest, level.v)] for level in levels]
+    # The last two solutions per grid, with their depths and the parts of their fields
+    # K max(v, 0): a secant predictor starts each depth (one Newton iteration fewer than
+    # starting from the neighbour alone), and the parts give its field without applying K.
+    previous: list = [[(deepest, level.v, level.parts)] for level in levels]
     # 1 - f0 and its gradient are the same at every depth unless the tip's shape changes
     # with depth (exact caps): computed once per grid then.
     fields = [None if tip.gap_depends_on_depth else problem.tip_fields(g) for g in grids]
@@ -115,15 +197,21 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
         solved = range(len(grids)) if index in checked else (finest,)
         history = []
         for k in solved:
-            initial = predict(previous[k], float(h[index]))
-            result = depth_problem.solve_on(grids[k], initial, tol=tol, warm_start=True,
-                                            fields=fields[k])
+            depth = float(h[index])
+            initial = predict(previous[k], depth)
+            assert initial is not None  # every grid knows the deepest solution
+            depth_fields = fields[k] or depth_problem.tip_fields(grids[k])
+            operator = depth_problem.operator_on(grids[k], depth_fields[1])
+            result = depth_problem.solve_on(
+                grids[k], initial, tol=tol, warm_start=True, fields=depth_fields,
+                operator=operator,
+                initial_parts=predicted_parts(operator, previous[k], depth, initial))
             if result.touches_edge():
                 raise ConvergenceError(
                     f"contact reached the domain edge at h/d = {h[index]:g} in a sweep")
             newton += result.report.iterations
             history.append(result)
-            previous[k] = (previous[k] + [(float(h[index]), result.v)])[-2:]
+            previous[k] = (previous[k] + [(depth, result.v, result.parts)])[-2:]
         if len(history) > 1:
             _, errors[index] = error_estimate(history)
         P0[index] = history[-1].P0
