@@ -70,31 +70,92 @@ def test_tungsten_d_with_and_without_td_and_honest_errors(tungsten_fits):
     assert "Test 10" in flagged  # no pop-in, unloading far from the loading: not elastic
 
 
+#: Glaucophane single-crystal stiffness (GPa, Voigt; Bezacier et al. 2010, EPSL 289, 198,
+#: Brillouin scattering; x2 the monoclinic b axis), the mineral of the TriboScan grains.
+GLAUCOPHANE_VOIGT = {(0, 0): 122.3, (1, 1): 231.5, (2, 2): 254.6, (3, 3): 79.6, (4, 4): 52.8,
+                     (5, 5): 51.2, (0, 1): 45.7, (0, 2): 37.2, (1, 2): 74.9, (0, 4): 2.3,
+                     (1, 4): -4.8, (2, 4): -2.37, (3, 5): 8.9}
+
+
+def _triboscan_windows():
+    """Each sphere file's elastic window by the Hertz test (fitting.prepare)."""
+    from nanoindent_ase.fitting.prepare import prepare_curve
+
+    out = {}
+    for path in sorted((INSTRUMENTS / "triboscan").glob("*.txt")):
+        (curve,) = read_curves(path)
+        out[path.name.split("_")[0]] = (curve, prepare_curve(curve, elastic_limit="hertz"))
+    return out
+
+
+@needs_shared
+def test_triboscan_elastic_limit_without_pop_in():
+    windows = _triboscan_windows()
+    assert sorted(windows) == ["grain1", "grain2", "grain3"]
+    # grain 1 has no pop-in: the Hertz test ends its window where the load falls 2 %
+    # below the Hertz law (measured 35 mN, 178 nm; the residuals of a 12 mN Hertz fit
+    # stay within 0.2 mN up to 25 mN and reach -1 mN at 35 mN). Grains 2 and 3 end at
+    # 0.95 of their first pop-in (32.7 mN, 5.7 nm burst; 84.8 mN, 45.7 nm burst).
+    _, first = windows["grain1"]
+    assert first.pop_in is None and first.window["end_reason"] == "hertz departure"
+    assert 25.0 < first.window["end_load_mN"] < 45.0
+    assert first.window["hertz_limit"]["departure_percent"] < -2.0
+    for name, pop_load in (("grain2", 32.7), ("grain3", 84.8)):
+        _, prep = windows[name]
+        assert prep.window["end_reason"] == "pop-in"
+        assert prep.pop_in.load_mN == pytest.approx(pop_load, abs=0.5)
+        assert prep.window["hertz_limit"]["reason"] == "end of range"
+    for _, prep in windows.values():
+        # The preload, lift-off and re-approach stay out; the surface is in the result.
+        assert prep.window["start_index"] >= prep.surface.index
+        assert -45.0 < prep.surface.depth_nm < -25.0 and prep.surface.method
+        for pop in prep.pop_ins:
+            assert pop.load_mN > prep.surface.baseline_mN + 10 * prep.surface.noise_mN
+
+
 @needs_shared
 def test_triboscan_spheres_modulus_against_hertz():
-    files = sorted((INSTRUMENTS / "triboscan").glob("*.txt"))
-    assert len(files) == 3
     moduli = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for path in files:
-            (curve,) = read_curves(path)
-            td = fit_modulus(curve, tip=Sphere(radius_nm=5323), poisson=0.25, max_load_mN=20)
+        for curve, prep in _triboscan_windows().values():
+            limit = prep.window["end_load_mN"]
+            td = fit_modulus(curve, tip=Sphere(radius_nm=5323), poisson=0.25,
+                             max_load_mN=limit)
             no_td = fit_modulus(curve, tip=Sphere(radius_nm=5323), poisson=0.25,
-                                max_load_mN=20, model="no-td")
-            prep = td.preparation
-            # The preload, lift-off and re-approach stay out of the window.
-            assert prep.window["start_index"] >= prep.surface.index
-            assert prep.window["start_depth_nm"] >= prep.surface.depth_nm - 1.0
+                                max_load_mN=limit, tangential=False)
             assert td.tip == "sphere:5323" and td.reliable
-            # Without TD the sphere model is Hertz (h/R < 0.03): within 2 %; TD lowers E*
-            # by a few per cent (nu = 0.25), as its stiffness is higher at the same E*.
+            assert td.preparation.window["start_index"] >= td.preparation.surface.index
+            # Without TD the sphere model is Hertz (h/R < 0.06): within 2 %; TD lowers E*
+            # by 3-5 % (nu = 0.25), its stiffness being higher at the same E*.
             assert no_td.reduced_modulus_GPa == pytest.approx(td.hertz.reduced_modulus_GPa,
                                                               rel=0.02)
-            assert 0.95 < td.reduced_modulus_GPa / no_td.reduced_modulus_GPa < 0.995
-            moduli.append(td.reduced_modulus_GPa)
-    # Three grains of an anisotropic mineral on a thin section: 105-135 GPa.
-    assert np.ptp(moduli) / np.mean(moduli) < 0.25
+            assert 0.94 < td.reduced_modulus_GPa / no_td.reduced_modulus_GPa < 0.99
+            moduli.append(no_td.reduced_modulus_GPa)
+    # Measured (Hertz-equivalent, no TD): 118.7, 115.3, 141.7 GPa; the unloadings
+    # (Oliver-Pharr, sphere area) give 118.8, 120.7, 145.6: grain 3 is stiffer either way.
+    spread = np.ptp(moduli) / np.mean(moduli)
+    assert 0.1 < spread < 0.3
+    assert moduli[2] > 1.1 * max(moduli[:2])
+
+
+def test_glaucophane_orientation_spread_covers_the_grains():
+    from nanoindent_ase.materials import ElasticConstants
+    from nanoindent_ase.materials.anisotropic_batch import indentation_moduli
+
+    C = np.zeros((6, 6))
+    for (i, j), value in GLAUCOPHANE_VOIGT.items():
+        C[i, j] = C[j, i] = value
+    glaucophane = ElasticConstants.from_voigt(C)
+    normals = np.eye(3)
+    M = indentation_moduli(glaucophane, normals, n_phi=64, n_omega=64)
+    reduced = 1.0 / (1.0 / M + (1.0 - 0.07 ** 2) / 1141.0)  # diamond indenter
+    # Vlassak-Nix: indenting along x1 (a*) gives E* = 113.9 GPa, along x3 (c) 171.4 GPa;
+    # 2000 random normals give 113.6-171.5 GPa (median 146): a 40 % spread, twice the
+    # 20 % between the three grains, whose 115-142 GPa sit inside it.
+    assert reduced[0] == pytest.approx(113.9, abs=0.5)
+    assert reduced[2] == pytest.approx(171.4, abs=0.5)
+    assert (reduced.max() - reduced.min()) / reduced.mean() > 0.35
 
 
 @needs_shared

@@ -280,3 +280,73 @@ def test_tungsten_drift_matches_the_instrument(tungsten):
         # The file's own drift segment is the post-unload hold.
         assert corrected.metadata["drift_segment"] in ("drift segment", "post-unload hold"), name
         assert corrected.metadata["drift_rate_nm_per_s"] == pytest.approx(reported, abs=0.01), name
+
+
+# ---------------------------------------------------------------------- Hertz limit
+def sphere_loading(*, yield_mN=None, stiffen=0.0, noise_mN=0.02, n=4000, seed=1):
+    """Load-controlled sphere loading P = A (h - h0)^1.5 to 100 mN, A = 0.0117 mN/nm^1.5
+    (E* = 120 GPa, R = 5323 nm), h0 = 10 nm, after a 200-point approach. Beyond
+    `yield_mN` the depth grows 30 % faster per load (plastic, no burst); `stiffen` > 0
+    makes the load rise as (h - h0)^(1.5 + stiffen) (a compliant surface layer)."""
+    rng = np.random.default_rng(seed)
+    A, h0 = 0.0117, 10.0
+    load = np.linspace(0.0, 100.0, n)
+    depth = h0 + (load / A) ** (1.0 / (1.5 + stiffen)) * (30.0 ** (stiffen / (1.5 + stiffen)))
+    if yield_mN is not None:
+        hy = h0 + (yield_mN / A) ** (2.0 / 3.0)
+        beyond = load > yield_mN
+        depth = np.where(beyond, hy + 1.3 * (depth - hy), depth)
+    approach = np.linspace(-30.0, h0, 200, endpoint=False)
+    depth = np.concatenate([approach, depth])
+    load = np.concatenate([np.zeros(200), load]) + rng.normal(0.0, noise_mN, n + 200)
+    return MeasuredCurve(depth, load, name="sphere")
+
+
+def test_hertz_limit_at_a_yield_without_burst():
+    from nanoindent_ase.io.prepare import find_hertz_limit
+
+    for yield_mN in (20.0, 45.0):
+        limit = find_hertz_limit(sphere_loading(yield_mN=yield_mN))
+        assert limit.reason == "departure"
+        # The range ends within one load step (x 1.15, the test's resolution) of the yield.
+        assert yield_mN / 1.15 ** 2 <= limit.load_mN <= yield_mN * 1.15, limit.steps
+        assert limit.departure_percent < -2.0
+        # The Hertz fit of the range kept gives back E* = 120 GPa (A = 0.0117).
+        assert limit.coefficient_mN_per_nm15 == pytest.approx(0.0117, rel=0.01)
+        assert limit.contact_nm == pytest.approx(10.0, abs=1.0)
+
+
+def test_hertz_limit_elastic_and_stiffening_curves():
+    from nanoindent_ase.io.prepare import find_hertz_limit
+
+    elastic = find_hertz_limit(sphere_loading())
+    assert elastic.reason == "end of range" and elastic.load_mN > 95.0
+    assert "no yield" in elastic.describe()
+    # A load rising above Hertz (exponent 1.65) is not a yield: the range is not cut ...
+    stiff = sphere_loading(stiffen=0.15)
+    assert find_hertz_limit(stiff).reason == "end of range"
+    assert "stiffer than Hertz" in find_hertz_limit(stiff).describe()
+    # ... unless asked to end on either departure.
+    assert find_hertz_limit(stiff, departures="both").reason == "departure"
+    for bad in ({"tolerance": 0.0}, {"step": 1.0}, {"persistence": 0},
+                {"departures": "up"}):
+        with pytest.raises(ValueError):
+            find_hertz_limit(stiff, **bad)
+
+
+def test_elastic_window_ends_at_the_hertz_limit_and_says_why():
+    curve = sphere_loading(yield_mN=30.0)
+    by_pop_in = elastic_window(curve)
+    assert by_pop_in.metadata["window"]["end_reason"] == "end of loading"
+    hertz = elastic_window(curve, elastic_limit="hertz")
+    info = hertz.metadata["window"]
+    assert info["end_reason"] == "hertz departure"
+    assert 30.0 / 1.15 ** 2 <= info["end_load_mN"] <= 30.0 * 1.15
+    assert info["hertz_limit"]["reason"] == "departure" and info["hertz_limit"]["steps"]
+    assert any("Hertzian range ends" in note for note in info["notes"])
+    # An explicit max_load_mN wins: no Hertz test.
+    given = elastic_window(curve, elastic_limit="hertz", max_load_mN=10.0)
+    assert given.metadata["window"]["end_reason"] == "max_load_mN"
+    assert given.metadata["hertz_limit"] is None
+    with pytest.raises(ValueError, match="elastic_limit"):
+        elastic_window(curve, elastic_limit="yield")

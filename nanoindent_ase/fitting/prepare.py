@@ -2,8 +2,10 @@
 
 Steps, all from :mod:`nanoindent_ase.io.prepare`: thermal drift (``drift="auto"`` follows
 the file's flag), the surface (contact point), every pop-in, and the window from the
-surface to just before the first real pop-in (or a load or depth limit). What was done is
-recorded in the :class:`PreparedCurve`.
+surface to just before the first real pop-in (or a load or depth limit; for a sphere,
+``elastic_limit="hertz"`` also ends it where the load falls below the Hertz law). What was
+done is recorded in the :class:`PreparedCurve` (``window["end_reason"]`` says what ended
+the window, ``window["hertz_limit"]`` the Hertz test's steps).
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ import numpy as np
 
 from ..io import MeasuredCurve
 from ..io.prepare import (
+    HERTZ_TOLERANCE,
     DriftCorrection,
+    HertzLimit,
     PopIn,
     Surface,
     correct_thermal_drift,
@@ -163,7 +167,9 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
                   surface_depth_nm: float | None = None, surface_index: int | None = None,
                   end_fraction_before_pop_in: float = 0.95, max_load_mN: float | None = None,
                   min_load_mN: float = 0.0, start_depth_nm: float | None = None,
-                  contact_nm: float | None = None, **pop_in_options) -> PreparedCurve:
+                  contact_nm: float | None = None, elastic_limit: str = "pop-in",
+                  hertz_tolerance: float = HERTZ_TOLERANCE,
+                  **pop_in_options) -> PreparedCurve:
     """Drift, surface, pop-ins and the elastic window of a curve.
 
     Parameters
@@ -185,6 +191,12 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
         Start the window this far past the surface.
     contact_nm : float, optional
         Known contact depth h0 (the fits keep it fixed); also the surface unless given.
+    elastic_limit : {"pop-in", "hertz"}
+        ``"hertz"`` (spheres, paraboloids) also ends the window at the end of the Hertzian
+        range (:func:`~nanoindent_ase.io.prepare.find_hertz_limit`) when no ``max_load_mN``
+        is given.
+    hertz_tolerance : float
+        Relative departure from the Hertz law that ends the range (beyond the noise).
     **pop_in_options
         ``min_jump_nm``, ``jump_factor``, ``noise_factor``, ``baseline_window`` of
         :func:`~nanoindent_ase.io.find_pop_ins`.
@@ -210,7 +222,8 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
         window = elastic_window(measured, end_fraction_before_pop_in=end_fraction_before_pop_in,
                                 min_load_mN=min_load_mN, max_load_mN=max_load_mN,
                                 start_depth_nm=start_depth_nm, surface=surface,
-                                **pop_in_options)
+                                elastic_limit=elastic_limit,
+                                hertz_tolerance=hertz_tolerance, **pop_in_options)
     except ValueError as error:
         raise ValueError(f"{where}: no elastic points to fit before the pop-in ({error})") \
             from None
@@ -218,13 +231,19 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
     pop_ins = cast("tuple[PopIn, ...]", window.metadata["pop_ins"])
     pop_in = cast("PopIn | None", window.metadata["pop_in"])
     info = cast(dict, window.metadata["window"])
-    if pop_in is None:
+    hertz = cast("HertzLimit | None", window.metadata["hertz_limit"])
+    if hertz is not None:
+        ended = info.get("end_reason") == "hertz departure"
+        notes.append(("window ends at the elastic limit: " if ended else "Hertz test: ")
+                     + hertz.describe())
+    if pop_in is not None:
+        ends = (f"window ends at {end_fraction_before_pop_in:g} of its load"
+                if info.get("end_reason") == "pop-in" else "the window ends before it")
+        notes.append(f"{len(pop_ins)} pop-in(s); the first at {pop_in.depth_nm:.4g} nm, "
+                     f"{pop_in.load_mN:.4g} mN (burst {pop_in.jump_nm:.3g} nm); {ends}")
+    elif info.get("end_reason") == "end of loading":
         notes.append("no pop-in found: the window is the whole loading"
                      + ("" if max_load_mN else "; give max_load_mN if it turns plastic"))
-    else:
-        notes.append(f"{len(pop_ins)} pop-in(s); the first at {pop_in.depth_nm:.4g} nm, "
-                     f"{pop_in.load_mN:.4g} mN (burst {pop_in.jump_nm:.3g} nm); window ends "
-                     f"at {end_fraction_before_pop_in:g} of its load")
     depth, load = np.asarray(window.depth_nm), np.asarray(window.load_mN)
     if np.count_nonzero(load > 0) < MIN_FIT_POINTS:
         raise ValueError(f"{where}: the elastic window is empty ({np.count_nonzero(load > 0)} "
