@@ -1,8 +1,10 @@
 """Speed and accuracy of one BEM solve (issue: core), against the paper's dense solver.
 
 Run: ``python -m benchmarks.core_speed`` (``--units`` prints only the figures of issue 15
-as ratios to one 128 x 128 TD operator application, CPU time, best of several,
-interleaved: one TD solve to 1e-4 at h/d = 1, nu = 0, and a 50-depth TD curve).
+as ratios to one 128 x 128 TD operator application with numpy's transforms, CPU time, best
+of several, interleaved: one TD solve to 1e-4 at h/d = 1, nu = 0, a 50-depth TD curve,
+and single applications on the small grids 24-64, for each FFT backend installed: numpy,
+and with ``.[fftw]`` pyFFTW's estimated and measured plans).
 The full run prints, for the blunted Berkovich at h/d = 1,
 nu = 0 (with TD) and nu = 0.5, the grid, P0, its error against the finest grid's
 Richardson extrapolation, wall time, Newton and Krylov iterations; then the timing of
@@ -33,40 +35,65 @@ def _cpu(fn):
     return time.process_time() - start, out
 
 
+def _backends() -> list[str]:
+    """numpy always; the FFTW backends where pyFFTW is installed (``.[fftw]``)."""
+    try:
+        import pyfftw  # noqa: F401
+    except ImportError:
+        return ["numpy"]
+    return ["numpy", "pyfftw", "pyfftw-measure"]
+
+
 def units(repeats: int = 5) -> None:
-    """The issue-15 figures in units of one 128^2 TD operator application."""
+    """The issue-15 figures in units of one 128^2 TD operator application (numpy's
+    transforms: the default backend is the unit for every backend), CPU time, best of
+    ``repeats``, all jobs interleaved."""
     warnings.simplefilter("ignore")
     tip = BluntedBerkovich()
     problem = ContactProblem.create(tip, 1.0, 0.0)
-    grid = Grid(128, 3.0)
-    operator = FFTOperator(grid, problem.coupling(grid))
-    field = np.maximum(problem.rhs(grid), 0.0)
+    backends = _backends()
+    jobs = {}
+    for backend in backends:
+        for cells in (24, 32, 48, 64, 128):
+            grid = Grid(cells, 3.0)
+            operator = FFTOperator(grid, problem.coupling(grid), fft_backend=backend)
+            field = np.maximum(problem.rhs(grid), 0.0)
+            count = int(20 * (128 / cells) ** 2)
 
-    def applications():
-        for _ in range(20):
-            operator.apply(field)
+            def applications(operator=operator, field=field, count=count):
+                for _ in range(count):
+                    operator.apply(field)
 
-    jobs = {
-        "apply": applications,
-        "solve": lambda: solve(tip, 1.0, 0.0, tol=1e-4),
-        "curve": lambda: solve_sweep(tip, CURVE_DEPTHS, 0.3, tol=1e-4),
-    }
+            jobs[("apply", backend, cells)] = (applications, count)
+        jobs[("solve", backend)] = (lambda b=backend: solve(tip, 1.0, 0.0, tol=1e-4,
+                                                          fft_backend=b), 1)
+        jobs[("curve", backend)] = (lambda b=backend: solve_sweep(
+            tip, CURVE_DEPTHS, 0.3, tol=1e-4, fft_backend=b), 1)
+    for job, _ in jobs.values():  # warm-up: kernel spectra, buffers, FFTW plans
+        job()
     best = dict.fromkeys(jobs, np.inf)
     results = {}
     for _ in range(repeats):  # interleaved, so that machine load hits all alike
-        for name, job in jobs.items():
+        for name, (job, count) in jobs.items():
             seconds, results[name] = _cpu(job)
-            best[name] = min(best[name], seconds)
-    one = best["apply"] / 20
-    s, curve = results["solve"], results["curve"]
-    print(f"one 128^2 TD operator application: {1e3 * one:.2f} ms CPU")
-    print(f"TD solve to 1e-4, h/d = 1, nu = 0: {best['solve'] / one:6.1f} applications "
-          f"({1e3 * best['solve']:.0f} ms; target 55), P0 = {s.P0:.8f}, grids {s.grids}, "
-          f"{s.iterations} Newton / {s.krylov_iterations} Krylov on the finest")
-    print(f"50-depth TD curve (nu = 0.3):      {best['curve'] / one:6.1f} applications "
-          f"({1e3 * best['curve']:.0f} ms; target 600), grids {curve.grids}, "
-          f"{curve.newton_iterations} Newton iterations, P0[-1] = {curve.P0[-1]:.8f}, "
-          f"sum P0 = {curve.P0.sum():.8f}")
+            best[name] = min(best[name], seconds / count)
+    one = best[("apply", "numpy", 128)]
+    print(f"one 128^2 TD operator application (numpy): {1e3 * one:.2f} ms CPU = 1 unit")
+    for backend in backends:
+        own = best[("apply", backend, 128)]
+        small = ", ".join(f"{cells}^2 {1e6 * best[('apply', backend, cells)]:.0f} us"
+                          for cells in (24, 32, 48, 64))
+        s, curve = results[("solve", backend)], results[("curve", backend)]
+        print(f"\n[{backend}] one 128^2 application {own / one:.2f} units; {small}")
+        print(f"  TD solve to 1e-4, h/d = 1, nu = 0: {best[('solve', backend)] / one:6.1f} units "
+              f"({best[('solve', backend)] / own:5.1f} of its own applications, "
+              f"{1e3 * best[('solve', backend)]:.0f} ms; target 55 units, 45 ms), "
+              f"P0 = {s.P0:.8f}, grids {s.grids}, {s.iterations} Newton / "
+              f"{s.krylov_iterations} Krylov")
+        print(f"  50-depth TD curve (nu = 0.3):      {best[('curve', backend)] / one:6.1f} units "
+              f"({best[('curve', backend)] / own:5.1f} of its own applications, "
+              f"{1e3 * best[('curve', backend)]:.0f} ms; target 600 units), grids "
+              f"{curve.grids}, {curve.newton_iterations} Newton, sum P0 = {curve.P0.sum():.8f}")
 
 
 def main(argv=None):
