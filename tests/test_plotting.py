@@ -201,3 +201,69 @@ def test_deformed_surface_figure():
     faces = [line.get_markerfacecolor() for line in left.lines[:2]]
     assert faces[1] == "none" and faces[0] != "none"
     assert "h/d = 0.5" in fig.texts[0].get_text()
+
+
+def _fake_fit(scale, *, limit, tangential, n=1000):
+    depth = np.linspace(-1.0, 30.0, n)
+    load = scale * np.clip(depth, 0, None) ** 1.5
+    pointwise = {"depth_nm": np.arange(2.5, 30, 2.5), "d_nm": 8.0 + 1 / np.arange(1, 12),
+                 "limit_displacement_nm": limit}
+    return {"depth_nm": depth, "load_mN": load, "residuals_mN": 0.01 * np.sin(depth),
+            "pointwise": pointwise, "tangential": tangential}
+
+
+def test_evenly_spaced_keeps_the_ends():
+    from nanoindent_ase.plotting.measured import evenly_spaced
+
+    assert evenly_spaced(5, 10).tolist() == [0, 1, 2, 3, 4]
+    picked = evenly_spaced(1000, 150)
+    assert picked[0] == 0 and picked[-1] == 999 and picked.size == 150
+    assert np.all(np.diff(picked) > 0)
+    with pytest.raises(ValueError, match="at_most"):
+        evenly_spaced(10, 1)
+
+
+def test_measured_fits_draw_what_the_fits_hold(tmp_path):
+    td = [_fake_fit(1e-3, limit=5.0, tangential=True),
+          _fake_fit(2e-3, limit=7.5, tangential=True)]
+    no_td = [_fake_fit(1.1e-3, limit=5.0, tangential=False),
+             _fake_fit(2.1e-3, limit=5.0, tangential=False)]
+    fig = plotting.plot_measured_fits(no_td[:1] + td + no_td[1:], points_per_test=100)
+    assert plotting.save_figure(fig, tmp_path / "w.png").stat().st_size > 10_000
+    ax_load, ax_d = fig.axes
+    assert _has_unit(ax_load.get_xlabel()) and _has_unit(ax_load.get_ylabel())
+    assert _has_unit(ax_d.get_xlabel()) and _has_unit(ax_d.get_ylabel())
+    measured = [line for line in ax_load.lines if line.get_marker() == "."]
+    models = [line for line in ax_load.lines if line.get_linestyle() == "-"]
+    assert len(measured) == 2 and len(models) == 4  # measured once, a model line per fit
+    for line in measured + models:
+        assert len(line.get_xdata()) == 100
+    # the model line is the measured load minus the residual, at the same depths
+    first = td[0]
+    x, y = models[0].get_xdata(), models[0].get_ydata()
+    expected = first["load_mN"] - first["residuals_mN"]
+    assert np.allclose(y, np.interp(x, first["depth_nm"], expected), atol=1e-3)
+    assert x[0] == -1.0 and x[-1] == 30.0
+    points = [line for line in ax_d.lines if line.get_marker() == "o"]
+    faces = [line.get_markerfacecolor() for line in points]
+    assert "none" not in faces[:2] and faces[2:] == ["none", "none"]  # TD filled, no-TD open
+    limits = sorted(line.get_xdata()[0] for line in ax_d.lines if line.get_linestyle() == ":")
+    assert limits == [5.0, 5.0, 7.5]  # one line per distinct limit of each model
+    legend = [t.get_text() for t in ax_load.get_legend().get_texts()]
+    assert legend == ["measured", "fit with TD", "fit without TD"]
+    with pytest.raises(ValueError, match="nothing to plot"):
+        plotting.plot_measured_fits([])
+
+
+def test_plain_log_axis_and_fixed_margins(curves):
+    pairs = {"LiF": (curves[0], curves[1]), "KCl": (curves[2], curves[3])}
+    fig = plotting.plot_paper_curves(pairs)
+    assert fig.get_layout_engine() is None  # margins fixed: drawn once when saved
+    assert fig.subplotpars.wspace == pytest.approx(0.45)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in ax.xaxis.get_ticklabels() if t.get_text()]
+    assert "1" in labels and "10" in labels and all("$" not in t for t in labels)
+    assert ax.xaxis.get_minor_locator().__class__.__name__ == "NullLocator"
+    # both scales are still logarithmic after the tickers were set
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log"

@@ -25,9 +25,9 @@ _LAZY = {
     "plot_load_curves": "curves", "plot_bluntness_vs_depth": "curves",
     "plot_p0_vs_h_over_d": "curves",
     "plot_p0_and_deviation": "paper", "plot_deformed_surface": "paper",
-    "plot_paper_curves": "paper",
+    "plot_paper_curves": "paper", "plot_measured_fits": "measured",
     "td_style": "style", "new_figure": "style", "COLORS": "style", "MARKERS": "style",
-    "PAPER_STYLE": "style",
+    "PAPER_STYLE": "style", "plain_log_axis": "style",
 }
 
 __all__ = ["save_figure", "atomic_output", "figure_format", "figure_formats", *_LAZY]

@@ -163,7 +163,8 @@ def plot_bluntness_vs_depth(series: Sequence, *, title: str | None = None,
     series = list(series)
     if not series:
         raise ValueError("nothing to plot: give at least one series")
-    fig, ax = new_figure((6.0, 4.4))
+    fig, ax = new_figure((6.0, 4.4), margins={"left": 0.11, "right": 0.97, "bottom": 0.12,
+                                              "top": 0.91 if title else 0.96})
     groups: dict = {}
     for k, item in enumerate(series):
         tangential = bool(get_field(item, "tangential", True))

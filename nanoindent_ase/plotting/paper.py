@@ -2,7 +2,9 @@
 
 Each function takes results already computed (tables, solutions, curves) and returns a
 :class:`matplotlib.figure.Figure`; nothing is solved here and nothing is saved. The
-reproduce run draws them inside ``matplotlib.rc_context(PAPER_STYLE)``.
+reproduce run draws them inside ``matplotlib.rc_context(PAPER_STYLE)``. Their margins are
+fixed (no layout pass while saving, which would draw every label twice) and chosen for
+the labels they carry at the style's font size.
 """
 
 from __future__ import annotations
@@ -11,9 +13,12 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .style import new_figure
+from .style import new_figure, plain_log_axis
 
 __all__ = ["plot_p0_and_deviation", "plot_deformed_surface", "plot_paper_curves"]
+
+#: Margins of the two-panel figures (fractions of the 11 x 4.5 inch figure).
+_TWO_PANELS = {"left": 0.07, "right": 0.985, "bottom": 0.12, "top": 0.9, "wspace": 0.2}
 
 
 def plot_p0_and_deviation(h_over_d: Sequence[float], P0_by_poisson: Mapping[float, Sequence],
@@ -37,7 +42,7 @@ def plot_p0_and_deviation(h_over_d: Sequence[float], P0_by_poisson: Mapping[floa
     matplotlib.figure.Figure
     """
     h = np.asarray(h_over_d, dtype=float)
-    fig, (ax_a, ax_b) = new_figure((11, 4.5), layout="tight", ncols=2)
+    fig, (ax_a, ax_b) = new_figure((11, 4.5), margins={**_TWO_PANELS, "top": 0.93}, ncols=2)
     for nu, values in P0_by_poisson.items():
         p0 = np.asarray(values, dtype=float)
         (line,) = ax_a.plot(h, p0, label=f"ν = {nu:.1f}")
@@ -47,11 +52,11 @@ def plot_p0_and_deviation(h_over_d: Sequence[float], P0_by_poisson: Mapping[floa
     ax_a.set_xlabel("h / d")
     ax_a.set_ylabel("dimensionless load P0")
     ax_a.set_title("(a) P0 against depth (lines: table, points: BEM)")
-    ax_a.legend(fontsize=9)
+    ax_a.legend(fontsize=9, loc="upper left")  # a fixed place: "best" searches the lines
     ax_b.set_xlabel("h / d")
     ax_b.set_ylabel("relative deviation dev (%)  (eq. 8)")
     ax_b.set_title("(b) load deviation when TD is neglected")
-    ax_b.legend(fontsize=9)
+    ax_b.legend(fontsize=9, loc="upper left")
     return fig
 
 
@@ -73,7 +78,8 @@ def plot_deformed_surface(td, no_td, gap: Callable, *, h_over_d: float = 1.0,
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = new_figure((11, 4.5), layout="tight", ncols=2, sharey=True)
+    fig, axes = new_figure((11, 4.5), margins={**_TWO_PANELS, "top": 0.86, "wspace": 0.06},
+                           ncols=2, sharey=True)
     for ax, axis, title in zip(axes, ("x1", "x2"), ("(a) section through Ox1 (face)",
                                                      "(b) section through Ox2")):
         for solution, style, label in ((td, "o-", "with TD"), (no_td, "o--", "without TD")):
@@ -108,7 +114,9 @@ def plot_paper_curves(pairs: Mapping[str, tuple]):
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = new_figure((11, 4.5), layout="tight", ncols=len(pairs), squeeze=False)
+    fig, axes = new_figure((11, 4.5), margins={**_TWO_PANELS, "left": 0.075, "right": 0.935,
+                                               "top": 0.86, "wspace": 0.45},
+                           ncols=len(pairs), squeeze=False)
     for ax, (sample, (td, no_td)) in zip(axes[0], pairs.items()):
         ax.loglog(td.depth_nm, td.load_mN, "o", color="k", ms=4, label="with TD")
         ax.loglog(no_td.depth_nm, no_td.load_mN, "o", color="k", mfc="none", ms=6,
@@ -124,5 +132,7 @@ def plot_paper_curves(pairs: Mapping[str, tuple]):
         handles, labels = ax.get_legend_handles_labels()
         extra_handles, extra_labels = twin.get_legend_handles_labels()
         ax.legend(handles + extra_handles, labels + extra_labels, loc="upper left", fontsize=9)
+        plain_log_axis(ax.xaxis)  # after every scale change: they reset the tickers
+        plain_log_axis(ax.yaxis)
     fig.suptitle("Simulated loading curves (paper's Figs. 4 and 6)")
     return fig

@@ -11,7 +11,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, Literal
 
-__all__ = ["COLORS", "MARKERS", "PAPER_STYLE", "td_style", "new_figure", "get_field"]
+__all__ = ["COLORS", "MARKERS", "PAPER_STYLE", "td_style", "new_figure", "get_field",
+           "plain_log_axis"]
 
 #: The layout engines ``Figure(layout=...)`` accepts by name.
 Layout = Literal["constrained", "compressed", "tight"]
@@ -42,11 +43,15 @@ def get_field(item: Any, key: str, default: Any = None) -> Any:
     return getattr(item, key, default)
 
 
-def new_figure(figsize: tuple[float, float], *, layout: Layout | None = None, **subplots: Any):
+def new_figure(figsize: tuple[float, float], *, layout: Layout | None = None,
+               margins: Mapping[str, float] | None = None, **subplots: Any):
     """A new ``Figure`` of ``figsize`` inches and its axes (``Figure.subplots`` arguments).
 
-    ``layout="tight"`` applies matplotlib's tight layout when the figure is drawn (once,
-    while saving), which costs one rendering less than calling ``tight_layout()``.
+    ``margins`` fixes the subplot margins (``Figure.subplots_adjust`` keywords: ``left``,
+    ``right``, ``bottom``, ``top``, ``wspace``, ``hspace``, as fractions of the figure):
+    the figure is then drawn once when saved. ``layout="tight"`` instead measures every
+    label first, which costs about as much again as the drawing itself (use it for
+    figures whose labels are not known in advance).
 
     Returns
     -------
@@ -55,4 +60,20 @@ def new_figure(figsize: tuple[float, float], *, layout: Layout | None = None, **
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize, layout=layout)
+    if margins is not None:
+        fig.subplots_adjust(**margins)
     return fig, fig.subplots(**subplots)
+
+
+def plain_log_axis(axis) -> None:
+    """Ticks of a logarithmic ``axis`` at 1, 2, 5 per decade, labelled as plain numbers.
+
+    matplotlib's default labels (``10^k`` and labelled minor ticks) are typeset as math
+    text, most of the cost of drawing a log-log figure; plain ``%g`` labels read as
+    directly and draw several times faster.
+    """
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullLocator
+
+    axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FormatStrFormatter("%g"))
+    axis.set_minor_locator(NullLocator())
