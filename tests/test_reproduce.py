@@ -80,11 +80,11 @@ FILES = ("table1.json", "fig2.png", "fig3.png", "fig4_6.png", "modulus_bias.json
          "table2.json", "fig5.png", "tungsten.json", "fig5_tungsten.png", "report.md")
 
 
-def _run(tmp_path, capsys, *flags):
+def _run(tmp_path, capsys, *flags, files=FILES):
     out = tmp_path / "results"
     assert main(["reproduce", "--out", str(out), "--json", *flags]) == 0
     report = json.loads(capsys.readouterr().out)
-    for name in FILES:
+    for name in files:
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 100, name
     return out, report, {c["quantity"]: c for c in report["comparisons"]}
@@ -121,6 +121,20 @@ def test_reproduce_quick(tmp_path, capsys):
     assert [name for name, _ in report["step_seconds"]][:3] == [
         "Hertz check", "P0 at nu = 0.5", "Table 1"]
     assert json.loads((out / "table1.json").read_text())[0]["poisson"] == 0.0
+
+
+def test_reproduce_without_figures_gives_the_same_numbers(tmp_path, capsys):
+    tables = tuple(name for name in FILES if not name.endswith(".png"))
+    out, report, by_name = _run(tmp_path, capsys, "--quick", "--no-figures", files=tables)
+    _check_against_references(by_name)
+    assert sorted(report["files"]) == sorted(tables)
+    assert not list(out.glob("*.png"))
+    text = (out / "report.md").read_text()
+    assert "--no-figures" in text and "![" not in text
+    skipped = next(n for n in report["notes"] if n.startswith("Figures not drawn"))
+    for name in FILES:
+        if name.endswith(".png"):
+            assert name in skipped, name
 
 
 @pytest.mark.slow

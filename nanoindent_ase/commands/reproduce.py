@@ -13,7 +13,7 @@ def run(args) -> None:
 
     out_dir = check_output_path(args.out, "--out", folder=True)
     report = reproduce(out_dir, quick=args.quick, from_scratch=args.from_scratch,
-                       progress=not args.json)
+                       figures=not args.no_figures, progress=not args.json)
     failed = [c.quantity for c in report.comparisons if c.within_tolerance is False]
     text = (f"wrote {len(report.files)} files to {report.out_dir} in {report.seconds:.1f} s; "
             f"{len(report.comparisons)} numbers compared with the paper"
@@ -29,5 +29,8 @@ def register(subparsers) -> None:
     p.add_argument("--from-scratch", action="store_true",
                    help="recompute every BEM number instead of using the shipped converged "
                         "tables where their stored error is below the comparison's tolerance")
+    p.add_argument("--no-figures", action="store_true",
+                   help="skip drawing the figures (the same numbers and tables; the report "
+                        "lists the figures left out)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.set_defaults(func=run)

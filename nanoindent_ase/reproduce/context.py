@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,8 @@ class RunContext:
     """Settings and accumulated results of one run (internal to :func:`reproduce`).
 
     ``tol`` is the BEM tolerance of the solves that need fields; ``table1_grid`` and
-    ``table1_h`` the same-grid BEM fit of Table 1 with ``from_scratch``.
+    ``table1_h`` the same-grid BEM fit of Table 1 with ``from_scratch``; ``figures``
+    False skips drawing (the numbers are the same; :attr:`skipped_figures` names them).
     """
 
     out: Path
@@ -27,7 +29,9 @@ class RunContext:
     tol: float
     table1_grid: int
     table1_h: tuple[float, ...]
+    figures: bool = True
     files: list[str] = field(default_factory=list)
+    skipped_figures: list[str] = field(default_factory=list)
     comparisons: list[Comparison] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     results: dict[str, Any] = field(default_factory=dict)
@@ -49,11 +53,23 @@ class RunContext:
             tmp.write_text(text)
         self.files.append(name)
 
-    def save(self, fig, name: str, **kwargs) -> None:
-        """Save a Figure to ``out/name`` (see :func:`nanoindent_ase.plotting.save_figure`)."""
-        from ..plotting import save_figure
+    def figure(self, name: str, draw: Callable[[], Any], *, dpi: float = 110) -> None:
+        """Draw the Figure ``draw()`` returns and save it to ``out/name``, or skip it.
 
-        save_figure(fig, self.out / name, **kwargs)
+        ``draw`` runs inside ``matplotlib.rc_context(PAPER_STYLE)`` (matplotlib is
+        imported only here), and the figure is saved as drawn: its plotting function
+        fixes its margins, so no layout pass or tight bounding box draws it twice. With
+        ``figures`` off, nothing is drawn and ``name`` goes to :attr:`skipped_figures`.
+        """
+        if not self.figures:
+            self.skipped_figures.append(name)
+            return
+        import matplotlib
+
+        from ..plotting import PAPER_STYLE, save_figure
+
+        with matplotlib.rc_context(PAPER_STYLE):
+            save_figure(draw(), self.out / name, dpi=dpi, bbox_inches=None)
         self.files.append(name)
 
 

@@ -46,7 +46,7 @@ def step_fig4_6(ctx: RunContext) -> None:
     curves = _paper_curves(ctx)
     methods = sorted({c.method for pair in curves.values() for c in pair})
     ctx.notes.append(f"Figs. 4 and 6: load curves by method {', '.join(methods)}.")
-    ctx.save(plot_paper_curves(curves), "fig4_6.png", dpi=110, bbox_inches=None)
+    ctx.figure("fig4_6.png", lambda: plot_paper_curves(curves))
 
 
 def _interpolated_b(nu: float, b_by_poisson: dict) -> float:
@@ -97,25 +97,25 @@ def step_table2_fig5(ctx: RunContext) -> None:
         curve = load_curve(name, bluntness_nm=d_td, depth_nm=depths, indenter=Indenter.paper(),
                            method=_method(ctx))
         fits = {}
-        for model in ("td", "no-td"):
+        for tangential in (True, False):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ModelValidityWarning)
-                fits[model] = fit_bluntness((curve.depth_nm, curve.load_mN), name,
-                                            indenter=Indenter.paper(), model=model,
-                                            method="pointwise", fit_contact=False,
-                                            contact_nm=0.0)
-            pw = fits[model].pointwise
+                fits[tangential] = fit_bluntness((curve.depth_nm, curve.load_mN), name,
+                                                 indenter=Indenter.paper(),
+                                                 tangential=tangential, method="pointwise",
+                                                 fit_contact=False, contact_nm=0.0)
+            pw = fits[tangential].pointwise
             series.append({"depth_nm": pw.depth_nm, "bluntness_nm": pw.d_nm,
-                           "tangential": model == "td", "group": sample,
-                           "label": f"{sample}, {'with' if model == 'td' else 'without'} TD"})
-        ours_dev = 100 * (fits["no-td"].d_nm - fits["td"].d_nm) / fits["no-td"].d_nm
-        growth = fits["no-td"].pointwise.growth
-        rows.append({"sample": sample, "d_td_nm": fits["td"].d_nm,
-                     "d_no_td_nm": fits["no-td"].d_nm, "deviation_percent": ours_dev,
-                     "no_td_pointwise_growth": growth,
-                     "td_pointwise_growth": fits["td"].pointwise.growth})
+                           "tangential": tangential, "group": sample,
+                           "label": f"{sample}, {'with' if tangential else 'without'} TD"})
+        td, no_td = fits[True], fits[False]
+        ours_dev = 100 * (no_td.d_nm - td.d_nm) / no_td.d_nm
+        growth = no_td.pointwise.growth
+        rows.append({"sample": sample, "d_td_nm": td.d_nm, "d_no_td_nm": no_td.d_nm,
+                     "deviation_percent": ours_dev, "no_td_pointwise_growth": growth,
+                     "td_pointwise_growth": td.pointwise.growth})
         source = (f"pointwise fits to a {curve.method} curve at {depths.size} depths")
-        ctx.compare(f"Table 2 d without TD, {sample} (nm)", fits["no-td"].d_nm, d_no_td,
+        ctx.compare(f"Table 2 d without TD, {sample} (nm)", no_td.d_nm, d_no_td,
                     0.015 * d_no_td, why, source)
         ctx.compare(f"Table 2 deviation, {sample} (%)", ours_dev,
                     100 * (d_no_td - d_td) / d_no_td, 1.0,
@@ -123,48 +123,54 @@ def step_table2_fig5(ctx: RunContext) -> None:
         ctx.compare(f"Fig. 5 growth of pointwise d without TD over 7.5-25 nm, {sample}",
                     growth, None, None, "grows without TD (paper's Fig. 5)", source)
         ctx.compare(f"Fig. 5 growth of pointwise d with TD over 7.5-25 nm, {sample}",
-                    fits["td"].pointwise.growth, 0.0, 0.005,
+                    td.pointwise.growth, 0.0, 0.005,
                     "flat with TD: the curve was made by the same model", source)
     ctx.write_json("table2.json", rows)
-    fig = plot_bluntness_vs_depth(series, title="Pointwise bluntness of TD-made curves (Fig. 5)")
-    ctx.save(fig, "fig5.png")
+    ctx.figure("fig5.png", lambda: plot_bluntness_vs_depth(
+        series, title="Pointwise bluntness of TD-made curves (Fig. 5)"), dpi=150)
 
 
 def step_tungsten(ctx: RunContext) -> None:
-    """The real tungsten calibration: Hertz radius and the bluntness with and without TD."""
+    """The real tungsten calibration: Hertz radius and the bluntness with and without TD.
+
+    The workbook is read once and each test fitted once per model; the model without TD
+    is fitted only to the tests whose TD fit is reliable (the others leave the averages
+    either way), and the figure draws what the fits hold.
+    """
     from ..fitting import fit_bluntness
-    from ..fitting.plots import plot_fits
     from ..io import read_curves
+    from ..plotting import plot_measured_fits
     from ..resources import TUNGSTEN_XLSX, data_path
 
     curves = read_curves(data_path(*TUNGSTEN_XLSX))
     if ctx.quick:
         curves = curves[:3]
-    fits: dict[str, list] = {"td": [], "no-td": []}
+    td_fits, no_td_fits = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # h/d ~ 3-4, beyond the cap: noted in the report
         for curve in curves:
-            pair = {model: fit_bluntness(curve, reduced_modulus_GPa=309.1, poisson=0.28,
-                                         model=model) for model in fits}
+            td = fit_bluntness(curve, tangential=True, reduced_modulus_GPa=309.1, poisson=0.28)
             # The same selection as examples/fit_tungsten.py: tests whose TD fit carries no
             # quality flag (test 10 is not elastic, test 11 not Hertz-like).
-            if pair["td"].reliable:
-                for model, fit in pair.items():
-                    fits[model].append(fit)
-    radius = np.array([f.hertz.radius_nm for f in fits["td"]])
-    d = {m: np.array([f.d_nm for f in fs]) for m, fs in fits.items()}
+            if td.reliable:
+                td_fits.append(td)
+                no_td_fits.append(fit_bluntness(curve, tangential=False,
+                                                reduced_modulus_GPa=309.1, poisson=0.28))
+    radius = np.array([f.hertz.radius_nm for f in td_fits])
+    d = {"td": np.array([f.d_nm for f in td_fits]),
+         "no-td": np.array([f.d_nm for f in no_td_fits])}
     rows = [{"curve": f.curve, "hertz_radius_nm": f.hertz.radius_nm, "d_td_nm": f.d_nm,
              "d_no_td_nm": g.d_nm, "limit_displacement_nm": f.limit_displacement_nm,
-             "max_h_over_d": f.max_h_over_d} for f, g in zip(fits["td"], fits["no-td"])]
+             "max_h_over_d": f.max_h_over_d} for f, g in zip(td_fits, no_td_fits)]
     ctx.write_json("tungsten.json", rows)
-    ctx.save(plot_fits(fits), "fig5_tungsten.png", dpi=120, bbox_inches=None)
+    ctx.figure("fig5_tungsten.png", lambda: plot_measured_fits(td_fits + no_td_fits), dpi=120)
     source = f"fits to {radius.size} measured curves (data/tungsten)"
     ctx.compare("tungsten Hertz-equivalent radius at E* = 309.1 GPa (nm)",
                 float(radius.mean()), 178.0, 0.05 * 178.0,
                 f"mean over the {radius.size} reliable tests; published by "
                 "micromechanics/indentationGUI for the same data", source)
     ctx.compare("tungsten bluntness d with TD (nm)", float(d["td"].mean()), None, None,
-                f"paper's cap at h/d up to {max(f.max_h_over_d for f in fits['td']):.1f},"
+                f"paper's cap at h/d up to {max(f.max_h_over_d for f in td_fits):.1f},"
                 " beyond its validity (h < d): see the exact tip in the README", source)
     ctx.compare("tungsten bluntness d without TD (nm)", float(d["no-td"].mean()), None, None,
                 "without TD the fitted tip is blunter, as the paper found for LiF/KCl", source)

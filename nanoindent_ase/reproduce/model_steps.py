@@ -137,9 +137,8 @@ def step_fig2(ctx: RunContext) -> None:
         ctx.notes.append("Fig. 2: the points are the shipped table's BEM nodes.")
     else:
         points = {r.poisson: (r.h_over_d, r.P0) for r in ctx.results.get("table1", [])}
-    fig = plot_p0_and_deviation(h, {nu: table(h, nu) for nu in POISSONS}, table.P0_half,
-                                points=points)
-    ctx.save(fig, "fig2.png", dpi=110, bbox_inches=None)
+    ctx.figure("fig2.png", lambda: plot_p0_and_deviation(
+        h, {nu: table(h, nu) for nu in POISSONS}, table.P0_half, points=points))
     rows = {r.poisson: r for r in ctx.results.get("table1", [])}
     if ctx.from_scratch and 0.0 in rows and rows[0.0].h_over_d[-1] == 1.0:
         p0_1, p0_half = rows[0.0].P0[-1], rows[0.0].P0_half
@@ -160,8 +159,8 @@ def step_fig3(ctx: RunContext) -> None:
         warnings.simplefilter("ignore", ModelValidityWarning)
         td = solve(tip, 1.0, 0.0, tol=ctx.tol)
         no_td = solve(tip, 1.0, 0.0, tangential=False, tol=ctx.tol)
-    fig = plot_deformed_surface(td, no_td, tip.gap, h_over_d=1.0, poisson=0.0)
-    ctx.save(fig, "fig3.png", dpi=110, bbox_inches=None)
+    ctx.figure("fig3.png", lambda: plot_deformed_surface(td, no_td, tip.gap, h_over_d=1.0,
+                                                         poisson=0.0))
     ctx.compare("max tangential displacement / h at h = d, nu = 0", td.max_tangential_over_h,
                 0.21, 0.015, "Hertz-like closed form 2/(3 pi) = 0.212 at the contact edge",
                 _bem_source(td))

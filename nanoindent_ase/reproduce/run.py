@@ -30,7 +30,7 @@ STEPS: tuple[tuple[str, Callable[[RunContext], None]], ...] = (
 
 
 def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = False,
-              progress: bool = True,
+              figures: bool = True, progress: bool = True,
               extra_steps: Sequence[tuple[str, Callable[[RunContext], None]]] = ()
               ) -> ReproductionReport:
     """Reproduce the paper's tables and figures into ``out_dir``, with ``report.md``.
@@ -46,6 +46,10 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
         Recompute every BEM number (Table 1 on the same 128-cell grid, the Hertz check,
         P0 at nu = 0.5, the load curves) instead of taking it from the shipped converged
         tables where their stored error is below the comparison's tolerance.
+    figures : bool
+        Draw and save the figures (matplotlib, the ``plot`` extra). False skips them, and
+        the report says which: every number and table is the same either way, and the
+        drawing is about a third of a default run's CPU time.
     progress : bool
         Show a progress bar (tqdm) over the steps.
     extra_steps : sequence of (name, callable of the run context)
@@ -56,10 +60,6 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     ReproductionReport
         Every comparison with its source (table or BEM), the files written and the time.
     """
-    import matplotlib
-
-    from ..plotting import PAPER_STYLE
-
     start, cpu_start = time.perf_counter(), time.process_time()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -68,6 +68,7 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
         table1_grid=48 if quick else 128,
         table1_h=(0.1, 0.3, 0.6, 1.0) if quick and from_scratch
         else tuple(float(h) for h in np.round(np.linspace(0.1, 1, 10), 3)),
+        figures=figures,
     )
     steps = list(STEPS) + list(extra_steps)
     bar = None
@@ -80,8 +81,7 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
         if bar is not None:
             bar.set_postfix_str(name)
         step_start = time.process_time()
-        with matplotlib.rc_context(PAPER_STYLE):  # the figures' style, restored after
-            step(ctx)
+        step(ctx)
         step_seconds.append((name, time.process_time() - step_start))
         if bar is not None:
             bar.update()
@@ -95,8 +95,11 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
         ctx.notes.append("Numbers whose source is a shipped converged table were taken from "
                          "it because its stored error is below the comparison's tolerance; "
                          "`nanoindent reproduce --from-scratch` recomputes them by BEM.")
+    if ctx.skipped_figures:
+        ctx.notes.append("Figures not drawn (--no-figures): "
+                         + ", ".join(ctx.skipped_figures) + ".")
     command = "nanoindent reproduce" + (" --quick" if quick else "") + \
-        (" --from-scratch" if from_scratch else "")
+        (" --from-scratch" if from_scratch else "") + ("" if figures else " --no-figures")
     ctx.write_text("report.md", report_markdown(
         ctx.comparisons, ctx.files, ctx.notes, command=command,
         seconds=time.process_time() - cpu_start))
