@@ -21,8 +21,14 @@ from nanoindent_ase.indentation import load_curve
 #: Reduced modulus (GPa) of LiF-paper against the paper's indenter, and the tungsten inputs.
 LIF_PAPER_ER = 107.62631643383928
 W = dict(reduced_modulus_GPa=309.1, poisson=0.28)
-#: The recorded numbers agree to this (the same code path: only rounding may differ).
-RELATIVE = 1e-9
+#: Tolerances (relative) against the recording. The option-object rework alone reproduces
+#: every number to 1e-9 (checked on a snapshot of the commit that introduced it); these
+#: leave room for a faster engine stopping the same least squares elsewhere within its
+#: tolerance: fitted values moved <= 3e-9 and errors <= 4e-7 under the P0 speed-up in
+#: progress. A degenerate joint fit of d and E* has a flat valley (only E* sqrt(d) is
+#: determined): there d moved 6e-7 and the E* error 6 %.
+VALUE, ERROR = 1e-8, 1e-6
+DEGENERATE_VALUE, DEGENERATE_ERROR = 1e-5, 0.1
 
 
 def synthetic_bluntness():
@@ -296,29 +302,39 @@ def _call(kind, curve, keywords, path):
 
 
 def _check(fit, reference):
+    degenerate = "degenerate" in reference["flags"]
     for key, expected in reference.items():
         got = _numbers(fit)[key] if key in ("hertz_radius_nm", "points", "flags") \
             else getattr(fit, key)
         if expected is None or isinstance(expected, (int, tuple)):
             assert got == expected, key
+            continue
+        if "_err_" in key:
+            rel = DEGENERATE_ERROR if degenerate else ERROR
         else:
-            assert got == pytest.approx(expected, rel=RELATIVE, nan_ok=True), key
+            rel = DEGENERATE_VALUE if degenerate else VALUE
+        assert got == pytest.approx(expected, rel=rel), key
 
 
 def test_every_case_has_a_reference():
     assert [c[0] for c in CASES] == list(REFERENCES)
 
 
-@pytest.mark.parametrize("path", ["keywords", "options"])
 @pytest.mark.parametrize("name, curve, kind, keywords", CASES, ids=[c[0] for c in CASES])
-def test_new_paths_reproduce_the_recorded_fits(curves, name, curve, kind, keywords, path):
-    fit = _call(kind, curves[curve], keywords, path)
-    assert fit.tangential is keywords.get("tangential", True)
-    _check(fit, REFERENCES[name])
+def test_keywords_and_options_reproduce_the_recorded_fits(curves, name, curve, kind, keywords):
+    by_keywords = _call(kind, curves[curve], keywords, "keywords")
+    by_options = _call(kind, curves[curve], keywords, "options")
+    assert by_keywords.tangential is keywords.get("tangential", True)
+    _check(by_keywords, REFERENCES[name])
+    # The two paths are one computation: identical to the last bit.
+    assert by_options.summary() == by_keywords.summary()
+    assert np.array_equal(by_options.residuals_mN, by_keywords.residuals_mN)
 
 
 @pytest.mark.parametrize("name", ["syn-no-td-pointwise", "syn-modulus-no-td-h0",
                                   "Test 3-issue12-keywords"])
 def test_the_deprecated_model_keyword_reproduces_them_too(curves, name):
     _, curve, kind, keywords = next(c for c in CASES if c[0] == name)
-    _check(_call(kind, curves[curve], keywords, "model"), REFERENCES[name])
+    by_model = _call(kind, curves[curve], keywords, "model")
+    _check(by_model, REFERENCES[name])
+    assert by_model.summary() == _call(kind, curves[curve], keywords, "keywords").summary()
