@@ -2,6 +2,8 @@
 
 Model (eq. 17 for any tip, from the model layer's ``load_and_stiffness``):
 ``P = pi E* h L P0(h/d)`` with ``L`` the tip's own length scale, ``h = depth - h0``.
+Inside a fit the same equation is evaluated by :class:`FitModel`, which checks the tip
+and the P0 model once and then does array arithmetic only.
 """
 
 from __future__ import annotations
@@ -11,12 +13,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..model import NM2_GPA_TO_MN, load_and_stiffness
-from ..tips import BluntedBerkovich
-from .p0 import p0_and_slope
+from ..model import NM2_GPA_TO_MN, P0Model, load_and_stiffness
+from ..tips import BluntedBerkovich, Tip
+from .p0 import P0Lookup, p0_and_slope, p0_lookup
 
 __all__ = ["Moduli", "resolve_moduli", "model_load", "model_load_and_stiffness", "HertzFit",
-           "fit_hertz", "MODELS", "check_model"]
+           "fit_hertz", "MODELS", "check_model", "FitModel"]
 
 MODELS = ("td", "no-td")
 
@@ -92,6 +94,78 @@ def model_load(h_rel, d_nm, E_GPa, p0, *, tip=None) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class FitModel:
+    """Eq. 17 of one tip and one P0 model for the inner loop of a fit.
+
+    :func:`model_load_and_stiffness` checks its arguments and looks P0 up in the model at
+    every call; a fit calls it dozens of times with the same tip and model. This object
+    is built once per fit (:meth:`create`: one evaluation of the model at the nodes of a
+    :class:`~.p0.P0Lookup`) and evaluates the load and the stiffness by array arithmetic,
+    in the order of the model layer's ``load_and_stiffness`` (same products, same
+    clipping of P0 into its range).
+
+    Attributes
+    ----------
+    tip : Tip
+    p0 : P0Lookup
+    """
+
+    tip: Tip
+    p0: P0Lookup
+
+    @classmethod
+    def create(cls, p0: P0Model | P0Lookup, tip: Tip) -> FitModel:
+        """The model of ``tip`` with P0 from ``p0`` (a model, or a lookup built before)."""
+        return cls(tip, p0 if isinstance(p0, P0Lookup) else p0_lookup(p0))
+
+    def load_and_stiffness(self, h_rel: np.ndarray, d_nm: float,
+                           E_GPa: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(load_mN, stiffness_mN_per_nm)`` at depths ``h_rel`` past the contact (zero
+        where ``h <= 0``), bluntness ``d_nm`` and reduced modulus ``E_GPa``."""
+        h = np.asarray(h_rel, dtype=float)
+        positive = h > 0
+        whole = bool(positive.all())
+        if not whole and not positive.any():
+            return np.zeros(h.shape), np.zeros(h.shape)
+        depth = h if whole else h[positive]
+        tip = self.tip
+        exponent = tip.length_exponent
+        if exponent is None:
+            # A tip whose length scale is no power of the depth: the model layer's own
+            # finite differences (and checks).
+            x = tip.h_over_d(depth, d_nm)
+            load, stiffness = load_and_stiffness(tip, depth, d_nm, E_GPa,
+                                                 self.p0.value_and_slope(x))
+        else:
+            length_nm = tip.characteristic_length_nm(d_nm)
+            x = depth / length_nm if tip.has_length_parameter else np.ones(depth.shape)
+            P0, dP0 = self.p0.value_and_slope(x)
+            length = depth / tip.depth_over_length(x)  # L (eq. 17)
+            modulus = np.pi * E_GPa
+            load = modulus * depth
+            load *= length
+            load *= P0
+            load *= NM2_GPA_TO_MN
+            # S = pi E* 1e-6 ((1 + k) L P0 + h L dP0/d(h/d) (h/d)/h), L ~ h^k
+            slope = (1.0 + exponent) * length
+            slope *= P0
+            dP0 *= x / depth
+            dP0 *= depth * length
+            slope += dP0
+            stiffness = slope
+            stiffness *= modulus * NM2_GPA_TO_MN
+        if whole:
+            return load, stiffness
+        full_load, full_stiffness = np.zeros(h.shape), np.zeros(h.shape)
+        full_load[positive], full_stiffness[positive] = load, stiffness
+        return full_load, full_stiffness
+
+    def load(self, h_rel: np.ndarray, d_nm: float, E_GPa: float) -> np.ndarray:
+        """The load alone (mN)."""
+        return self.load_and_stiffness(h_rel, d_nm, E_GPa)[0]
+
+
+@dataclass(frozen=True)
 class HertzFit:
     """``P = (4/3) E* sqrt(R) (depth - h0)^(3/2)``: the radius other tools report.
 
@@ -142,12 +216,22 @@ def fit_hertz(depth, load, reduced_modulus_GPa=None, *, h0, fit_contact=True,
         c = x[1] if fit_contact else h0
         return (k * x[0] * np.clip(depth - c, 0, None) ** 1.5 - load) / scale
 
+    def jacobian(x):
+        # dP/dC = k z^1.5, dP/dh0 = -1.5 k C z^0.5 with z = depth - h0 (0 before contact).
+        root = np.sqrt(np.clip(depth - (x[1] if fit_contact else h0), 0, None))
+        J = np.empty((depth.size, x.size))
+        J[:, 0] = k * root ** 3 / scale
+        if fit_contact:
+            J[:, 1] = -1.5 * k * x[0] * root / scale
+        return J
+
     z = np.clip(depth - h0, 0, None) ** 1.5
     c0 = max(float(load @ z / (k * z @ z)) if z @ z > 0 else 1.0, 1e-6)
     start = [c0, h0] if fit_contact else [c0]
     hi = [np.inf, float(depth.max()) - 1e-3] if fit_contact else [np.inf]
     x0 = np.minimum(start, np.array(hi) - 1e-6)
-    result = least_squares(residual, x0, bounds=([0.0] + ([-np.inf] if fit_contact else []), hi),
+    result = least_squares(residual, x0, jac=jacobian,
+                           bounds=([0.0] + ([-np.inf] if fit_contact else []), hi),
                            x_scale="jac", xtol=1e-12, ftol=1e-12)
     C = float(result.x[0])
     dof = max(depth.size - result.x.size, 1)

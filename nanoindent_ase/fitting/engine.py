@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core import model_load_and_stiffness
+from .core import FitModel
 from .prepare import MIN_FIT_POINTS, PreparedCurve
 from .uncertainty import METHOD, fit_with_profile
 
@@ -73,7 +73,8 @@ def window_points(prep: PreparedCurve, min_depth_nm, max_depth_nm):
     return depth[keep], load[keep], time, h0
 
 
-def _solve(depth, load, p0, tip, *, d0, E0, h0, fit_d, fit_contact, fit_modulus, profile):
+def _solve(depth, load, model: FitModel, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
+           profile):
     names = [n for n, f in (("log_d", fit_d), ("h0", fit_contact), ("log_E", fit_modulus)) if f]
     if not names:
         raise ValueError("nothing to fit")
@@ -82,10 +83,11 @@ def _solve(depth, load, p0, tip, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
     scale = float(np.max(load))
     fixed = {"log_d": np.log(d0), "h0": h0, "log_E": np.log(E0)}
     index = {n: i for i, n in enumerate(names)}
+    columns = [index.get(n) for n in ("log_d", "h0", "log_E")]
 
     def unpack(x):
-        get = {n: (x[index[n]] if n in index else fixed[n]) for n in fixed}
-        return np.exp(get["log_d"]), get["h0"], np.exp(get["log_E"])
+        values = [fixed[n] if k is None else x[k] for n, k in zip(fixed, columns)]
+        return np.exp(values[0]), values[1], np.exp(values[2])
 
     last: dict = {}
 
@@ -96,12 +98,13 @@ def _solve(depth, load, p0, tip, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
         if last.get("key") != key:
             d, c, E = unpack(x)
             h = depth - c
-            P, S = model_load_and_stiffness(h, d, E, p0, tip)
+            P, S = model.load_and_stiffness(h, d, E)
             last.update(key=key, h=h, P=P, S=S)
         return last["h"], last["P"], last["S"]
 
     def residual(x):
-        return (evaluate(x)[1] - load) / scale
+        P = evaluate(x)[1]
+        return (P - load) / scale
 
     def jacobian(x):
         # One length parameter d: P(h; d) = d^2 F(h/d), so dP/dlog d = 2 P - h S exactly;
@@ -110,7 +113,8 @@ def _solve(depth, load, p0, tip, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
         J = np.empty((depth.size, len(names)))
         for k, name in enumerate(names):
             J[:, k] = -S if name == "h0" else P if name == "log_E" else 2.0 * P - h * S
-        return J / scale
+        J /= scale
+        return J
 
     span = max(float(np.ptp(depth)), 1.0)
     lower = {"log_d": np.log(D_BOUNDS_NM[0]), "h0": float(np.min(depth)) - 5.0 * span,
@@ -126,10 +130,16 @@ def _solve(depth, load, p0, tip, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
 
 def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_d=True,
             fit_contact=True, fit_modulus=False, window_check: bool = True) -> EngineResult:
-    """Least squares of the model over the window with profile intervals and flags."""
+    """Least squares of the model over the window with profile intervals and flags.
+
+    ``p0`` is the :class:`~nanoindent_ase.model.P0Model` (or a
+    :class:`~.p0.P0Lookup` of it built before); it is read through one lookup for the
+    whole fit, its refits and the residuals.
+    """
+    model = FitModel.create(p0, tip)
     profile = [n for n, f in (("log_d", fit_d), ("log_E", fit_modulus)) if f]
     fit, names, (d, c, E), scale, unpack = _solve(
-        depth, load, p0, tip, d0=d0, E0=E0, h0=h0, fit_d=fit_d, fit_contact=fit_contact,
+        depth, load, model, d0=d0, E0=E0, h0=h0, fit_d=fit_d, fit_contact=fit_contact,
         fit_modulus=fit_modulus, profile=profile)
     flags, warns = [], []
     labels = {"log_d": "d", "h0": "h0", "log_E": "E*"}
@@ -159,7 +169,7 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
             and record.reference_time_s is not None and fit_d):
         # Drift rate one standard error higher: the depth moves by -err (t - t_ref).
         moved = depth - record.rate_err_nm_per_s * (time - record.reference_time_s)
-        refit, *_ = _solve(moved, load, p0, tip, d0=d, E0=E, h0=c, fit_d=fit_d,
+        refit, *_ = _solve(moved, load, model, d0=d, E0=E, h0=c, fit_d=fit_d,
                            fit_contact=fit_contact, fit_modulus=fit_modulus, profile=())
         d_moved = float(np.exp(refit.x[names.index("log_d")]))
         drift_part = abs(d_moved - d)
@@ -173,7 +183,7 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
         # Model inadequacy shows as a d that moves with the window: refit on the lower
         # part and count the shift beyond what the statistics of the nested fits explain
         # (var(difference) = var(sub) - var(full) for nested least squares).
-        shorter, *_ = _solve(depth[sub], load[sub], p0, tip, d0=d, E0=E, h0=c, fit_d=fit_d,
+        shorter, *_ = _solve(depth[sub], load[sub], model, d0=d, E0=E, h0=c, fit_d=fit_d,
                              fit_contact=fit_contact, fit_modulus=fit_modulus, profile=())
         k = names.index("log_d")
         shift = float(np.exp(shorter.x[k])) - d
@@ -203,7 +213,7 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
                          f"{er_sqrt_d:.4g} GPa nm^0.5 (+- {100 * rel:.2g} %) is determined; fix "
                          "E* or reach deeper h/d where TD separates them")
     inflation = {labels[n]: float(t) for n, t in zip(names, fit.inflation)}
-    residuals = load - model_load_and_stiffness(depth - c, d, E, p0, tip)[0]
+    residuals = load - model.load(depth - c, d, E)
     method = METHOD + (f"; drift-rate error added ({drift_part:.2g} nm)" if drift_part else "")
     if window_part:
         method += (f"; window systematic added ({window_part:.2g} nm: d refitted below "

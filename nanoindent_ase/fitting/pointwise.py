@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..tips import BluntedBerkovich
-from .core import model_load
+from .core import FitModel
 from .p0 import DEFAULT_MAX_H_OVER_D
 
 __all__ = ["PointwiseBluntness", "pointwise_bluntness", "limit_displacement"]
@@ -72,17 +72,45 @@ class PointwiseBluntness:
 
 
 def _local_load(depth, load, at, half_width):
-    """Measured load at ``at``: quadratic fit within ``half_width`` (else interpolation)."""
-    out = np.empty(len(at))
+    """Measured load at ``at``: quadratic least squares within ``half_width`` (at least 7
+    points; else linear interpolation), every depth at once.
+
+    The points of each window, centred on its depth and scaled by ``half_width``, are
+    gathered into one padded array; the 3 x 3 normal equations of all windows are solved
+    together.
+    """
+    at = np.asarray(at, dtype=float)
     order = np.argsort(depth)
     ds, ls = depth[order], load[order]
-    for i, h in enumerate(at):
-        near = np.abs(ds - h) <= half_width
-        if np.count_nonzero(near) >= 7:
-            coeffs = np.polyfit(ds[near] - h, ls[near], 2)
-            out[i] = coeffs[-1]
-        else:
-            out[i] = np.interp(h, ds, ls)
+    out = np.interp(at, ds, ls)
+    if at.size == 0 or ds.size == 0:
+        return out
+    # Candidate ranges a little wider than the window; the window itself is then
+    # |depth - h| <= half_width, as the points are compared.
+    slack = 1e-9 * (abs(half_width) + np.abs(at))
+    first = np.searchsorted(ds, at - half_width - slack, "left")
+    last = np.searchsorted(ds, at + half_width + slack, "right")
+    width = int(np.max(last - first))
+    if width < 7:
+        return out
+    index = first[:, None] + np.arange(width)
+    inside = index < last[:, None]
+    index = np.minimum(index, ds.size - 1)
+    offset = ds[index] - at[:, None]
+    inside &= np.abs(offset) <= half_width
+    fitted = np.count_nonzero(inside, axis=1) >= 7
+    if not fitted.any():
+        return out
+    u = np.where(inside, offset / half_width, 0.0)[fitted]
+    w = inside[fitted].astype(float)
+    y = np.where(inside, ls[index], 0.0)[fitted]
+    powers = [w, w * u]
+    for _ in range(3):
+        powers.append(powers[-1] * u)
+    moments = np.stack([p.sum(axis=1) for p in powers], axis=1)  # sum w u^k, k = 0..4
+    normal = np.stack([moments[:, k:k + 3] for k in range(3)], axis=1)
+    rhs = np.stack([(y * powers[k]).sum(axis=1) for k in range(3)], axis=1)
+    out[fitted] = np.linalg.solve(normal, rhs[..., None])[:, 0, 0]  # the value at u = 0
     return out
 
 
@@ -109,6 +137,9 @@ def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm
                         max_h_over_d: float = DEFAULT_MAX_H_OVER_D,
                         tip=None, d_guess_nm: float | None = None) -> PointwiseBluntness:
     """Fig. 5: ``d_i`` at each depth (depths already relative to the contact point).
+
+    ``p0`` is the :class:`~nanoindent_ase.model.P0Model` (or a
+    :class:`~.p0.P0Lookup` or :class:`~.core.FitModel` built from it before).
 
     Sparse data (<= 60 points) are matched point by point; dense measured data at depths
     ``step_nm, 2 step_nm, ...`` (the paper's 2.5 nm), the load there taken from a local
@@ -142,11 +173,12 @@ def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm
     tip = tip or BluntedBerkovich()
     if tip.characteristic_length_nm(1.0) != 1.0:
         raise ValueError(f"tip {tip.label()} carries its own length: no bluntness to match")
+    model = p0 if isinstance(p0, FitModel) else FitModel.create(p0, tip)
 
     def f(log_d):
         # One length parameter: P(h; d) = d^2 P(h/d; 1), so every depth's d at once.
         d = np.exp(log_d)
-        return model_load(hv / d, 1.0, reduced_modulus_GPa, p0, tip=tip) * d ** 2 / Pv - 1.0
+        return model.load(hv / d, 1.0, reduced_modulus_GPa) * d ** 2 / Pv - 1.0
 
     a = (np.log(hv / max_h_over_d) + 1e-9 if np.isfinite(max_h_over_d)
          else np.log(1e-3 * hv))
@@ -159,7 +191,7 @@ def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm
         iterations = 28
     fa, fb = f(a), f(b)
     if d_guess_nm is not None and not np.all(fa * fb <= 0):
-        return pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0,
+        return pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, model,
                                    depths_nm=depths_nm, step_nm=step_nm,
                                    smoothing_nm=smoothing_nm,
                                    plateau_tolerance=plateau_tolerance,

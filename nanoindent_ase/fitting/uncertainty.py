@@ -94,7 +94,10 @@ def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray,
     """``(hac_covariance, tau, bandwidth)`` for residuals ``r`` and Jacobian ``J``.
 
     The bandwidth is twice the first lag at which the residual autocorrelation falls
-    below ``2/sqrt(n)`` (at least 1, at most n/4).
+    below ``2/sqrt(n)`` (at least 1, at most n/4). The Newey-West middle term
+    ``sum_k w_k gamma_k (A_k + A_k^T)``, ``A_k = A[:, :-k] A[:, k:]^T``, is summed as
+    ``A Y^T`` with ``Y`` the rows of ``A`` correlated with the weights ``w_k gamma_k``
+    (one correlation per parameter instead of one product per lag).
     """
     n, p = J.shape
     max_lag = max(1, n // 4)
@@ -105,11 +108,16 @@ def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray,
     bandwidth = int(min(max_lag, max(1, 2 * first)))
     JtJ_inv = np.linalg.pinv(J.T @ J)
     A = JtJ_inv @ J.T  # p x n
-    middle = acov[0] * (A @ A.T)
-    for k in range(1, bandwidth + 1):
-        w = 1.0 - k / (bandwidth + 1.0)
-        S = A[:, :-k] @ A[:, k:].T
-        middle += w * acov[k] * (S + S.T)
+    lags = np.arange(1, bandwidth + 1)
+    kernel = np.zeros(bandwidth + 1)
+    kernel[1:] = (1.0 - lags / (bandwidth + 1.0)) * acov[1:bandwidth + 1]
+    padded = np.zeros(n + bandwidth)
+    Y = np.empty_like(A)
+    for i in range(p):
+        padded[:n] = A[i]
+        Y[i] = np.correlate(padded, kernel, "valid")  # Y_i(t) = sum_k g_k A_i(t + k)
+    cross = A @ Y.T
+    middle = acov[0] * (A @ A.T) + cross + cross.T
     dof_scale = n / max(n - p, 1)
     hac = middle * dof_scale
     naive = JtJ_inv * float(r @ r) / max(n - p, 1)
@@ -139,6 +147,48 @@ def _crossing(excess, center: float, sign: float, bound: float, guess: float):
         previous = (t, root)
         t = float(min(max(t_new, 0.25 * t), 4.0 * t, limit))
     return center + sign * t, False
+
+
+def _nuisance_minimum(residual, jac, x_start: np.ndarray, j: int, value: float, others,
+                      lower: np.ndarray, upper: np.ndarray, rss: float):
+    """``(sum of squares, x)``: the minimum over the parameters ``others`` with ``x[j]``
+    held at ``value``, from ``x_start``.
+
+    Gauss-Newton with the exact Jacobian (one residual and one Jacobian at each point:
+    the caller's model evaluation serves both), each step halved until the sum of squares
+    falls and clipped into ``[lower, upper]``; it stops when the linearised decrease of
+    the next step is below ``1e-12 rss`` (the profile compares sums of squares with a
+    threshold of about ``4 rss / n``).
+    """
+    full = np.array(x_start, dtype=float)
+    full[j] = value
+    r = residual(full)
+    cost = float(r @ r)
+    floor = 1e-12 * rss if rss > 0 else 1e-300
+    for _ in range(50):
+        J = jac(full)[:, others]
+        gradient = J.T @ r
+        try:
+            step = -np.linalg.solve(J.T @ J, gradient)
+        except np.linalg.LinAlgError:
+            step = -np.linalg.lstsq(J, r, rcond=None)[0]
+        predicted = float(-gradient @ step)  # |J step|^2 at the Gauss-Newton step
+        if not predicted > floor:
+            break
+        length = 1.0
+        for _ in range(30):
+            trial = full.copy()
+            trial[others] = np.clip(full[others] + length * step, lower[others],
+                                    upper[others])
+            r_trial = residual(trial)
+            cost_trial = float(r_trial @ r_trial)
+            if cost_trial < cost:
+                break
+            length *= 0.5
+        else:
+            break  # no step lowers the sum of squares: at the minimum to rounding
+        full, r, cost = trial, r_trial, cost_trial
+    return cost, full
 
 
 def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=None,
@@ -191,6 +241,10 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
                 full[j] = v
                 res = residual(full)
                 return (float(res @ res) - rss) / threshold - 1.0
+            if jac is not None:
+                cost, start["x"] = _nuisance_minimum(residual, jac, start["x"], j, v, others,
+                                                     lo + margin, hi - margin, rss)
+                return (cost - rss) / threshold - 1.0
 
             def sub(y):
                 full = start["x"].copy()
@@ -198,19 +252,10 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
                 full[j] = v
                 return residual(full)
 
-            def sub_jac(y):
-                full = start["x"].copy()
-                full[others] = y
-                full[j] = v
-                return jac(full)[:, others]
-
             y0 = np.clip(start["x"][others], lo[others] + margin[others],
                          hi[others] - margin[others])
-            # Unbounded Levenberg-Marquardt: the nuisance parameters stay far from their
-            # bounds near the best fit, and MINPACK's overhead is a fraction of trf's.
-            inner = least_squares(sub, y0, jac="2-point" if jac is None else sub_jac,
-                                  method="lm", x_scale="jac", xtol=1e-8,
-                                  ftol=1e-10, gtol=1e-10, max_nfev=200)
+            inner = least_squares(sub, y0, jac="2-point", method="lm", x_scale="jac",
+                                  xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=200)
             start["x"][others] = inner.x
             return (2.0 * inner.cost - rss) / threshold - 1.0
 
