@@ -8,7 +8,6 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import ase.db
@@ -105,12 +104,12 @@ def test_locked_database_fails_fast_naming_the_file(tmp_path):
     holder = sqlite3.connect(str(db), isolation_level=None)
     holder.execute("BEGIN EXCLUSIVE")
     try:
-        start = time.perf_counter()
+        # How long the wait takes is measured by benchmarks/screening_throughput.py
+        # (--lock-timeout); here: the store's own timeout is the one that ran out.
         with pytest.raises(DatabaseLockedError, match="locked") as info:
             screen(["KCl"], bluntness_nm=D, depth_nm=DEPTH, progress=False,
                    db=ScreenStore(db, lock_timeout_s=0.3))
-        assert time.perf_counter() - start < 5.0
-        assert str(db) in str(info.value)
+        assert str(db) in str(info.value) and "for more than 0.3 s" in str(info.value)
     finally:
         holder.rollback()
         holder.close()

@@ -36,10 +36,14 @@ def _message(error: BaseException) -> str:
     return str(error) or type(error).__name__
 
 
-def _row(name, E, nu, M, Er, zener, settings: ScreenSettings, *, depths, P0_td, P0_no,
-         load_td, load_no, S_td, S_no, dev_formula_h, b, P0_half, method, error_estimate):
-    """Key-value pairs and data of one successful item from its curves (all 1-D arrays
-    over ``settings.curve_depths_nm``)."""
+def _rows(E, nu, M, Er, zeners, settings: ScreenSettings, *, P0_td, P0_no, load_td,
+          load_no, S_td, S_no, dev_formula_h, b, P0_half, method, error_estimate):
+    """Key-value pairs and data of successful items from their curves, for many at once.
+
+    ``E``, ``nu``, ``M``, ``Er``, ``b`` are 1-D arrays over the items; the curves 2-D
+    arrays (items, ``settings.curve_depths_nm``); ``zeners`` a list (None entries are
+    left out). Returns one ``(kv, data)`` per item.
+    """
     curve = np.asarray(settings.curve_depths_nm)
     requested = np.searchsorted(curve, np.round(settings.depths_nm, 12))
     hmax = settings.hmax_nm
@@ -48,35 +52,48 @@ def _row(name, E, nu, M, Er, zener, settings: ScreenSettings, *, depths, P0_td, 
     dev = (P0_td - P0_no) / P0_td
     d = settings.bluntness_nm
     x = (hmax - settings.final_depth_nm) / d if d else float("nan")
-    bias = float(S_no[i_b] / S_td[i_b])
+    bias = S_no[:, i_b] / S_td[:, i_b]
     depth_ok = settings.tip.validity_warning(hmax / d if d else 1.0) is None
-    rigid_ok = not (math.isfinite(settings.indenter.E_GPa)
-                    and E / settings.indenter.E_GPa > RIGID_TIP_RATIO)
+    n = len(E)
+    tip_E = settings.indenter.E_GPa
+    rigid_ok = ~(E / tip_E > RIGID_TIP_RATIO) if math.isfinite(tip_E) else np.ones(n, bool)
     # Searchable numbers as key-value pairs (each costs ase.db a key check per row, so only
     # the ones worth querying); the rest in ``data`` (see ``to_dataframe(data=True)``).
-    kv = {
-        "E_GPa": E, "nu": nu, "M_GPa": M, "Er_GPa": Er, "hmax_nm": hmax,
-        "P_td_mN": float(load_td[i_max]), "P_notd_mN": float(load_no[i_max]),
-        "dev": float(dev[i_max]), "dev_eq8": float(dev_formula_h[i_max]),
-        "bias_E": bias, "bias_eq11": float(eq11_bias(b, x)), "bias_eq12": float(eq11_bias(b, 1.0)),
-        "error_estimate": error_estimate, "method": method,
-        "valid": bool(depth_ok and rigid_ok),
+    columns = {
+        "E_GPa": E, "nu": nu, "M_GPa": M, "Er_GPa": Er, "hmax_nm": np.full(n, hmax),
+        "P_td_mN": load_td[:, i_max], "P_notd_mN": load_no[:, i_max], "dev": dev[:, i_max],
+        "dev_eq8": dev_formula_h[:, i_max], "bias_E": bias, "bias_eq11": eq11_bias(b, x),
+        "bias_eq12": eq11_bias(b, 1.0), "error_estimate": np.full(n, error_estimate),
     }
-    if zener is not None:
-        kv["zener"] = zener
-    data = {
-        "P0_td": float(P0_td[i_max]), "P0_notd": float(P0_no[i_max]),
-        "S_td_mN_per_nm": float(S_td[i_max]), "overestimate_pct": 100.0 * (1.0 / bias - 1.0),
-        "b_nu": b, "P0_half": P0_half, "valid_depth": bool(depth_ok),
-        "valid_rigid_tip": bool(rigid_ok),
-        "at_depths": np.vstack([np.asarray(settings.depths_nm), load_td[requested],
-                                load_no[requested], dev[requested], dev_formula_h[requested]]),
-        "at_depths_rows": "depth_nm,P_td_mN,P_notd_mN,dev,dev_eq8",
-        "curve": np.vstack([curve, load_td, load_no, S_td, S_no, P0_td, P0_no]),
-        "curve_rows": "depth_nm,P_td_mN,P_notd_mN,S_td_mN_per_nm,S_notd_mN_per_nm,P0_td,"
-                      "P0_notd",
-    }
-    return kv, data
+    kv_values = [np.asarray(v, dtype=float).tolist() for v in columns.values()]
+    valid = (rigid_ok & depth_ok).tolist()
+    at_depths = np.stack([np.broadcast_to(np.asarray(settings.depths_nm), (n, requested.size)),
+                          load_td[:, requested], load_no[:, requested], dev[:, requested],
+                          dev_formula_h[:, requested]], axis=1)
+    curves = np.stack([np.broadcast_to(curve, load_td.shape), load_td, load_no, S_td, S_no,
+                       P0_td, P0_no], axis=1)
+    data_values = [np.asarray(v, dtype=float).tolist() for v in (
+        P0_td[:, i_max], P0_no[:, i_max], S_td[:, i_max], 100.0 * (1.0 / bias - 1.0), b)]
+    out = []
+    for i in range(n):
+        kv = dict(zip(columns, (values[i] for values in kv_values)))
+        kv["method"] = method
+        kv["valid"] = bool(valid[i])
+        if zeners[i] is not None:
+            kv["zener"] = zeners[i]
+        P0_i, P0_no_i, S_i, over_i, b_i = (values[i] for values in data_values)
+        data = {
+            "P0_td": P0_i, "P0_notd": P0_no_i, "S_td_mN_per_nm": S_i, "overestimate_pct": over_i,
+            "b_nu": b_i, "P0_half": P0_half, "valid_depth": bool(depth_ok),
+            "valid_rigid_tip": bool(rigid_ok[i]),
+            "at_depths": at_depths[i],
+            "at_depths_rows": "depth_nm,P_td_mN,P_notd_mN,dev,dev_eq8",
+            "curve": curves[i],
+            "curve_rows": "depth_nm,P_td_mN,P_notd_mN,S_td_mN_per_nm,S_notd_mN_per_nm,P0_td,"
+                          "P0_notd",
+        }
+        out.append((kv, data))
+    return out
 
 
 def compute_one(voigt, name, settings: ScreenSettings):
@@ -113,13 +130,16 @@ def compute_one(voigt, name, settings: ScreenSettings):
                 moduli.reduced_modulus_GPa, moduli.poisson, bluntness_nm=settings.bluntness_nm,
                 depth_nm=depths, tip=settings.tip, tangential=tangential,
                 method=settings.method, tol=settings.tol) for tangential in (True, False))
-    b, P0_half, dev_formula = _eq8(settings, moduli.poisson, depths, formula_for(settings.tip))
-    kv, data = _row(name, moduli.E_GPa, moduli.poisson, moduli.indentation_modulus_GPa,
-                moduli.reduced_modulus_GPa, moduli.zener_ratio, settings, depths=depths,
-                P0_td=td.P0, P0_no=no.P0, load_td=td.load_mN, load_no=no.load_mN,
-                S_td=td.stiffness_mN_per_nm, S_no=no.stiffness_mN_per_nm,
-                dev_formula_h=dev_formula, b=b, P0_half=P0_half, method=td.method,
-                error_estimate=max(td.error_estimate, no.error_estimate))
+    b, P0_half, dev_formula = _eq8(settings, np.array([moduli.poisson]), depths,
+                                   formula_for(settings.tip))
+    one = np.atleast_1d
+    [(kv, data)] = _rows(
+        one(moduli.E_GPa), one(moduli.poisson), one(moduli.indentation_modulus_GPa),
+        one(moduli.reduced_modulus_GPa), [moduli.zener_ratio], settings,
+        P0_td=td.P0[None], P0_no=no.P0[None], load_td=td.load_mN[None],
+        load_no=no.load_mN[None], S_td=td.stiffness_mN_per_nm[None],
+        S_no=no.stiffness_mN_per_nm[None], dev_formula_h=dev_formula, b=b, P0_half=P0_half,
+        method=td.method, error_estimate=max(td.error_estimate, no.error_estimate))
     if isinstance(td, AnisotropicLoadCurve) and isinstance(no, AnisotropicLoadCurve):
         # The isotropic approximation's error at hmax, with TD (the searchable one) and
         # without (the non-circular contact alone).
@@ -128,15 +148,17 @@ def compute_one(voigt, name, settings: ScreenSettings):
     return kv, data
 
 
-def _eq8(settings, nu, depths, formula):
-    """b(nu), P0(nu=0.5) and eq. 8 at the depths, from ``formula``, the Table-1 fit of
-    the tip (``formula_for(tip)``; NaN where there is none)."""
+def _eq8(settings, poissons, depths, formula):
+    """b(nu) per crystal, P0(nu=0.5) and eq. 8 at the depths (crystals, depths), from
+    ``formula``, the Table-1 fit of the tip (``formula_for(tip)``; NaN where there is
+    none)."""
+    n = len(poissons)
     if formula is None or not settings.bluntness_nm:
-        nan = np.full(len(depths), np.nan)
-        return float("nan"), float("nan"), nan
-    b = formula.coefficients(nu)[0]  # b(nu) of the Table-1 fit (eqs. 8, 11, 12)
+        return np.full(n, np.nan), float("nan"), np.full((n, len(depths)), np.nan)
+    # b(nu) of the Table-1 fit (eqs. 8, 11, 12)
+    b = np.array([formula.coefficients(nu)[0] for nu in poissons])
     h_over_d = np.asarray(depths) / settings.bluntness_nm
-    return b, formula.P0_half, eq8_deviation(b, formula.P0_half, h_over_d)
+    return b, formula.P0_half, eq8_deviation(b[:, None], formula.P0_half, h_over_d[None, :])
 
 
 def _one_by_one(voigts, names, settings):
@@ -198,33 +220,30 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
                                            (P0, table.derivative(h, nu_ok, True)))
         load_no, S_no = load_and_stiffness(tip, depth, d, Er[ok][:, None],
                                            (P0_no, table.derivative(h, nu_ok, False)))
-    error = float(table.error_estimate)
-    formula = formula_for(tip)
-    out = []
+    # The rows of all covered crystals at once, then every item in its order.
+    covered = np.flatnonzero(ok)
+    b, P0_half, dev_formula = _eq8(settings, nu[ok], depth, formula_for(tip))
+    rows = _rows(E[ok], nu[ok], M[ok], Er[ok],
+                 [None if zeners is None else zeners[i] for i in covered], settings,
+                 P0_td=P0, P0_no=P0_no, load_td=load_td, load_no=load_no, S_td=S_td,
+                 S_no=S_no, dev_formula_h=dev_formula, b=b, P0_half=P0_half, method="table",
+                 error_estimate=float(table.error_estimate))
+    out: list = []
     for i, name in enumerate(names):
-        if not units_ok[i]:
+        if ok[i]:
+            out.append(rows[index[i]])
+        elif not units_ok[i]:
             try:  # the one-line "looks like Pa" message
                 check_modulus_GPa(float(E[i]), f"E_GPa (VRH) of {name}")
                 check_modulus_GPa(float(M[i]), f"indentation modulus of {name}")
             except ValueError as bad:
                 out.append(f"ValueError: {bad}")
-            continue
-        if not ok[i]:
-            if settings.method == "auto" or not stable[i]:
-                # beyond the table: the BEM for this item only (or its own error)
-                out.extend(_one_by_one([voigts[i]], [name], settings))
-                continue
+        elif settings.method == "auto" or not stable[i]:
+            # beyond the table: the BEM for this item only (or its own error)
+            out.extend(_one_by_one([voigts[i]], [name], settings))
+        else:
             out.append(f"nu = {nu[i]:.3g} at h/d up to {float(h.max()):.3g} is beyond the "
                        f"{tip.label()} table; use method='bem' or 'auto'")
-            continue
-        b, P0_half, dev_formula = _eq8(settings, float(nu[i]), depth, formula)
-        j = index[i]
-        out.append(_row(
-            name, float(E[i]), float(nu[i]), float(M[i]), float(Er[i]),
-            None if zeners is None else zeners[i], settings, depths=depth,
-            P0_td=P0[j], P0_no=P0_no[j], load_td=load_td[j], load_no=load_no[j],
-            S_td=S_td[j], S_no=S_no[j], dev_formula_h=dev_formula, b=b, P0_half=P0_half,
-            method="table", error_estimate=error))
     return out
 
 
