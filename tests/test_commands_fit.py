@@ -95,6 +95,23 @@ def test_fit_sphere_modulus_cli(capsys):
     assert row["reduced_modulus_no_td_GPa"] == pytest.approx(row["hertz_modulus_GPa"], rel=0.02)
 
 
+@pytest.mark.skipif(not TRIBOSCAN.is_dir(), reason="shared data not present")
+def test_fit_sphere_without_limits_ends_at_the_hertz_limit(capsys):
+    """Grain 1 yields without a pop-in: a sphere's window ends where the load falls below
+    Hertz (measured 35 mN; the sphere's old default window up to 200 mN was refused)."""
+    path = str(next(TRIBOSCAN.glob("grain1*.txt")))
+    base = ["fit", path, "--tip", "sphere:5323", "--fit-modulus", "--poisson", "0.25",
+            "--model", "no-td", "--json"]
+    assert main(base) == 0
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["rows"]
+    assert out["options"]["elastic_limit"] is None and row["status"] == "ok"
+    assert row["reduced_modulus_no_td_GPa"] == pytest.approx(row["hertz_modulus_GPa"], rel=0.02)
+    # Ended only by a pop-in, the window runs into the plastic range and is refused.
+    assert main(base + ["--elastic-limit", "pop-in"]) == 2
+    assert "not an elastic indentation curve" in capsys.readouterr().err
+
+
 def test_fit_errors(capsys, tmp_path):
     assert main(["fit", DATA, "--test", "Test 3"]) == 2
     assert "material" in capsys.readouterr().err

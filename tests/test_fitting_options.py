@@ -15,7 +15,8 @@ from nanoindent_ase.fitting.options import check_tangential, resolve_curve_optio
 #: The field names are a contract: issue 12 names several of them as keywords of the fits.
 FIELDS = ("drift", "surface_method", "surface_depth_nm", "surface_index", "min_depth_nm",
           "max_depth_nm", "max_load_mN", "start_depth_nm", "end_fraction_before_pop_in",
-          "pop_in_noise_factor", "pop_in_min_jump_nm", "max_h_over_d")
+          "pop_in_noise_factor", "pop_in_min_jump_nm", "max_h_over_d", "elastic_limit",
+          "hertz_tolerance")
 
 
 def test_defaults_are_those_of_the_fits_before_the_object():
@@ -25,7 +26,26 @@ def test_defaults_are_those_of_the_fits_before_the_object():
         "drift": "auto", "surface_method": "auto", "surface_depth_nm": None,
         "surface_index": None, "min_depth_nm": None, "max_depth_nm": None,
         "max_load_mN": None, "start_depth_nm": None, "end_fraction_before_pop_in": 0.95,
-        "pop_in_noise_factor": 10.0, "pop_in_min_jump_nm": 1.0, "max_h_over_d": None}
+        "pop_in_noise_factor": 10.0, "pop_in_min_jump_nm": 1.0, "max_h_over_d": None,
+        "elastic_limit": None, "hertz_tolerance": 0.02}
+
+
+def test_elastic_limit_follows_the_tip_unless_given():
+    from nanoindent_ase.tips import BluntedBerkovich, Paraboloid, Sphere
+
+    options = CurveOptions()
+    assert options.elastic_limit_for(Sphere(radius_nm=5323)) == "hertz"
+    assert options.elastic_limit_for(Paraboloid()) == "hertz"
+    assert options.elastic_limit_for(BluntedBerkovich()) == "pop-in"
+    assert options.elastic_limit_for(None) == "pop-in"
+    forced = CurveOptions(elastic_limit="pop-in")
+    assert forced.elastic_limit_for(Sphere(radius_nm=5323)) == "pop-in"
+    assert forced.preparation_keywords(Sphere(radius_nm=5323))["elastic_limit"] == "pop-in"
+    with pytest.raises(ValueError, match="elastic_limit must be None, 'pop-in' or 'hertz', "
+                                         "got 'yield'"):
+        CurveOptions(elastic_limit="yield")
+    with pytest.raises(ValueError, match="hertz_tolerance must be in"):
+        CurveOptions(hertz_tolerance=2.0)
 
 
 def test_round_trip_through_json_and_plain_types():

@@ -119,11 +119,14 @@ def test_triboscan_spheres_modulus_against_hertz():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for curve, prep in _triboscan_windows().values():
-            limit = prep.window["end_load_mN"]
-            td = fit_modulus(curve, tip=Sphere(radius_nm=5323), poisson=0.25,
-                             max_load_mN=limit)
+            # No limits given: a sphere's window ends at the Hertz limit or the first
+            # pop-in by default, the same window as the Hertz test's above.
+            td = fit_modulus(curve, tip=Sphere(radius_nm=5323), poisson=0.25)
             no_td = fit_modulus(curve, tip=Sphere(radius_nm=5323), poisson=0.25,
-                                max_load_mN=limit, tangential=False)
+                                tangential=False)
+            assert td.preparation.window["end_load_mN"] == pytest.approx(
+                prep.window["end_load_mN"], rel=1e-9)
+            assert td.preparation.window["end_reason"] == prep.window["end_reason"]
             assert td.tip == "sphere:5323" and td.reliable
             assert td.preparation.window["start_index"] >= td.preparation.surface.index
             # Without TD the sphere model is Hertz (h/R < 0.06): within 2 %; TD lowers E*

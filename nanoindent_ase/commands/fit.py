@@ -40,6 +40,11 @@ def register(subparsers) -> None:
                    help="pop-in step threshold in local noise levels (default 10)")
     p.add_argument("--pop-in-min-nm", type=float, dest="pop_in_min", default=1.0,
                    help="smallest pop-in step (nm, default 1)")
+    p.add_argument("--elastic-limit", choices=("auto", "pop-in", "hertz"), default="auto",
+                   dest="elastic_limit",
+                   help="what ends the elastic window: the first pop-in, or also the end of "
+                        "the Hertzian range (yield without a pop-in); auto: hertz for a "
+                        "sphere or paraboloid, pop-in otherwise")
     p.add_argument("--surface-method", default="auto", dest="surface_method",
                    choices=("auto", "threshold", "gradient", "extrapolate", "marker"))
     p.add_argument("--surface-depth-nm", type=float, dest="surface_depth",
@@ -124,7 +129,9 @@ def run(args) -> None:
                            start_depth_nm=args.start_depth, surface_method=args.surface_method,
                            surface_depth_nm=args.surface_depth, surface_index=args.surface_index,
                            pop_in_noise_factor=args.pop_in_threshold,
-                           pop_in_min_jump_nm=args.pop_in_min)
+                           pop_in_min_jump_nm=args.pop_in_min,
+                           elastic_limit=None if args.elastic_limit == "auto"
+                           else args.elastic_limit)
     from ..tips import as_tip
 
     tip = as_tip(args.tip, "--tip")

@@ -39,9 +39,10 @@ METHODS = ("pointwise", "global")
 MATCH_TOLERANCE = 0.005
 
 
-def prepare_for_fit(curve, options: CurveOptions, contact_nm: float | None):
-    """Preparation and window shared by the fits: ``(prep, depth, load, time, h0, n)``."""
-    prep = prepare_curve(curve, contact_nm=contact_nm, **options.preparation_keywords())
+def prepare_for_fit(curve, options: CurveOptions, contact_nm: float | None, tip=None):
+    """Preparation and window shared by the fits: ``(prep, depth, load, time, h0, n)``
+    (``tip`` chooses the elastic limit when the options leave it to the tip)."""
+    prep = prepare_curve(curve, contact_nm=contact_nm, **options.preparation_keywords(tip))
     depth, load, time, h0 = window_points(prep, options.min_depth_nm, options.max_depth_nm)
     exponent = check_indentation_curve(depth, load, prep.surface.noise_mN,
                                        prep.source or prep.name or "curve")
@@ -132,7 +133,7 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
     moduli = resolve_moduli(material, reduced_modulus_GPa=reduced_modulus_GPa, poisson=poisson,
                             indenter=indenter)
     fit_contact = (contact_nm is None) if fit_contact is None else bool(fit_contact)
-    prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm)
+    prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm, tip_obj)
     p0 = p0_model or fit_p0_model(tip_obj, moduli.poisson, tangential=tangential,
                                   h_over_d_max=opts.max_h_over_d)
     E = moduli.reduced_modulus_GPa

@@ -84,7 +84,7 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
     assert d is not None, "check_length_nm without allow_none raises instead of returning None"
     moduli = resolve_moduli(material, poisson=poisson, indenter=indenter, need_modulus=False)
     fit_contact = (contact_nm is None) if fit_contact is None else bool(fit_contact)
-    prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm)
+    prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm, tip_obj)
     limit = _spline_range(tip_obj, depth, h0, d, opts.max_h_over_d)
     p0 = p0_model or fit_p0_model(tip_obj, moduli.poisson, tangential=tangential,
                                   h_over_d_max=limit)

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..io.prepare import SURFACE_METHODS
+from ..io.prepare_hertz import HERTZ_TOLERANCE
 from ..validation import as_bool, as_float, as_int, check_length_nm
 from .core import check_model
 
@@ -57,6 +58,14 @@ class CurveOptions:
     max_h_over_d : float, optional
         Range of a BEM spline of P0 (tips without a table; default 8, for a sphere the
         window's depth with a margin).
+    elastic_limit : {None, "pop-in", "hertz"}
+        What ends the elastic window besides the limits above: the first pop-in, or also
+        the end of the Hertzian range (the load falling below ``P ~ h^1.5`` by more than
+        the noise and ``hertz_tolerance``, :func:`nanoindent_ase.io.find_hertz_limit`),
+        which finds yield on a sphere curve without a pop-in. None: ``"hertz"`` for a tip
+        whose loading is Hertzian (a sphere or paraboloid), ``"pop-in"`` otherwise.
+    hertz_tolerance : float
+        Relative shortfall of the load below the Hertz law that ends the Hertzian range.
 
     Raises
     ------
@@ -76,6 +85,8 @@ class CurveOptions:
     pop_in_noise_factor: float = 10.0
     pop_in_min_jump_nm: float = 1.0
     max_h_over_d: float | None = None
+    elastic_limit: str | None = None
+    hertz_tolerance: float = HERTZ_TOLERANCE
 
     def __post_init__(self) -> None:
         for name, value in _checked(self).items():
@@ -91,9 +102,18 @@ class CurveOptions:
         refuse_unknown(CurveOptions, overrides, "CurveOptions.replace")
         return replace(self, **overrides)
 
-    def preparation_keywords(self) -> dict:
-        """Keywords of :func:`~nanoindent_ase.fitting.prepare_curve` from these options."""
+    def elastic_limit_for(self, tip: Any = None) -> str:
+        """The elastic limit used with ``tip``: the field, or by the tip when it is None."""
+        if self.elastic_limit is not None:
+            return self.elastic_limit
+        return "hertz" if tip is not None and hertzian_tip(tip) else "pop-in"
+
+    def preparation_keywords(self, tip: Any = None) -> dict:
+        """Keywords of :func:`~nanoindent_ase.fitting.prepare_curve` from these options
+        (``tip`` chooses the elastic limit when the field is None)."""
         return dict(drift=self.drift, surface_method=self.surface_method,
+                    elastic_limit=self.elastic_limit_for(tip),
+                    hertz_tolerance=self.hertz_tolerance,
                     surface_depth_nm=self.surface_depth_nm, surface_index=self.surface_index,
                     start_depth_nm=self.start_depth_nm, max_load_mN=self.max_load_mN,
                     end_fraction_before_pop_in=self.end_fraction_before_pop_in,
@@ -108,6 +128,11 @@ class CurveOptions:
         """Inverse of :meth:`to_dict`; missing fields take their defaults."""
         refuse_unknown(CurveOptions, data, "CurveOptions.from_dict")
         return cls(**data)
+
+
+def hertzian_tip(tip: Any) -> bool:
+    """Whether ``tip`` loads as ``P ~ h^1.5`` over its elastic range (sphere, paraboloid)."""
+    return tip.label().startswith(("sphere", "paraboloid"))
 
 
 def _optional(value, check):
@@ -166,7 +191,26 @@ def _checked(options: CurveOptions) -> dict:
                                               allow_zero=True),
         "max_h_over_d": _optional(options.max_h_over_d,
                                   _positive("max_h_over_d", "a depth ratio h/d")),
+        "elastic_limit": _elastic_limit(options.elastic_limit),
+        "hertz_tolerance": _tolerance(options.hertz_tolerance),
     }
+
+
+ELASTIC_LIMITS = ("pop-in", "hertz")
+
+
+def _elastic_limit(value):
+    if value is None or value in ELASTIC_LIMITS:
+        return value
+    raise ValueError(f"elastic_limit must be None, 'pop-in' or 'hertz', got {value!r}")
+
+
+def _tolerance(value):
+    number = as_float(value, "hertz_tolerance")
+    if not 0.0 < number < 0.5:
+        raise ValueError(f"hertz_tolerance must be in (0, 0.5) (a fraction of the load), "
+                         f"got {value!r}")
+    return number
 
 
 def refuse_unknown(cls, names, where: str, also: tuple[str, ...] = ()) -> None:

@@ -59,7 +59,8 @@ class PreparedCurve:
     plastic_fraction : float or None
         Unloading-vs-loading depth gap at a tenth of the peak load over the loaded depth.
     not_elastic : bool
-        No pop-in closes the window and ``plastic_fraction`` exceeds the limit.
+        Nothing closes the window (no pop-in, load limit or end of the Hertzian range) and
+        ``plastic_fraction`` exceeds the limit.
     notes : tuple of str
     name, source : str
     """
@@ -250,8 +251,11 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
                          f"points with positive load, need {MIN_FIT_POINTS})")
     stop = first_loading_stop(measured)
     fraction = plastic_fraction(measured.depth_nm, measured.load_mN, surface.depth_nm, stop)
-    not_elastic = bool(pop_in is None and max_load_mN is None and fraction is not None
-                       and fraction > PLASTIC_FRACTION)
+    # A window closed by a pop-in, a load limit or the end of the Hertzian range holds the
+    # elastic start of an elastic-plastic curve; only an open one is "not elastic".
+    bounded = pop_in is not None or max_load_mN is not None \
+        or info.get("end_reason") == "hertz departure"
+    not_elastic = bool(not bounded and fraction is not None and fraction > PLASTIC_FRACTION)
     guess = float(surface.depth_nm if contact_nm is None else contact_nm)
     if not np.isfinite(guess) or guess >= float(depth.max()):
         if contact_nm is not None:

@@ -2,7 +2,8 @@
 
 Flags (strings, in every result and its table row):
 
-- ``"not elastic"``: no pop-in closes the window and the unloading does not retrace the
+- ``"not elastic"``: nothing closes the window (a pop-in, a load limit, the end of the
+  Hertzian range) and the unloading does not retrace the
   loading (at a tenth of the peak load it is more than ``PLASTIC_FRACTION`` of the loaded
   depth deeper), as in an elastic-plastic curve (fused silica);
 - ``"not hertzian"``: the free exponent of ``P ~ (h - h0)^n`` is far from 1.5 (a blunted
@@ -113,7 +114,8 @@ def quality_flags(*, not_elastic: bool, exponent: float | None, hertz_like: bool
     flags, warns = [], []
     if not_elastic:
         flags.append("not elastic")
-        warns.append("not elastic: no pop-in ends the window and the unloading does not "
+        warns.append("not elastic: nothing ends the window (pop-in, load limit, Hertz "
+                     "limit) and the unloading does not "
                      "retrace the loading (elastic-plastic curve); the elastic model does not "
                      "apply (give max_load_mN for an elastic start)")
     if hertz_like and exponent is not None and not (
