@@ -63,6 +63,8 @@ _LAZY: dict[str, str] = {
     "MeasuredCurve": ".io",
     "fit_bluntness": ".fitting",
     "fit_modulus": ".fitting",
+    "CurveOptions": ".fitting",
+    "FitResult": ".fitting",
     # Oliver-Pharr (issue 13's contract names).
     "oliver_pharr": ".oliverpharr",
     "calibrate": ".oliverpharr",
@@ -92,7 +94,7 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:  # static type checkers and IDEs see the real objects
     from .bem import ConvergenceError
     from .calculator import IndentationCalculator
-    from .fitting import fit_bluntness, fit_modulus
+    from .fitting import CurveOptions, FitResult, fit_bluntness, fit_modulus
     from .indentation import load_curve, resolve_material, sample_moduli
     from .io import MeasuredCurve, read_curves
     from .materials import ElasticConstants, Indenter, get_material, list_materials
