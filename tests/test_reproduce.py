@@ -121,13 +121,20 @@ def test_reproduce_quick(tmp_path, capsys):
     assert [name for name, _ in report["step_seconds"]][:3] == [
         "Hertz check", "P0 at nu = 0.5", "Table 1"]
     assert json.loads((out / "table1.json").read_text())[0]["poisson"] == 0.0
+    assert report["figures"] is True
+    # the JSON report reads back into the same object
+    from nanoindent_ase.reproduce import ReproductionReport
+
+    again = ReproductionReport.from_dict(report)
+    assert again.to_dict() == report
+    assert again.comparison("Table 1 b, nu = 0.0").paper == 0.0617
 
 
 def test_reproduce_without_figures_gives_the_same_numbers(tmp_path, capsys):
     tables = tuple(name for name in FILES if not name.endswith(".png"))
     out, report, by_name = _run(tmp_path, capsys, "--quick", "--no-figures", files=tables)
     _check_against_references(by_name)
-    assert sorted(report["files"]) == sorted(tables)
+    assert report["figures"] is False and sorted(report["files"]) == sorted(tables)
     assert not list(out.glob("*.png"))
     text = (out / "report.md").read_text()
     assert "--no-figures" in text and "![" not in text

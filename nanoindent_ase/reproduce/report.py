@@ -73,8 +73,8 @@ class ReproductionReport:
         Names of the files written into ``out_dir``.
     seconds, cpu_seconds : float
         Wall-clock and CPU time of the run.
-    quick, from_scratch : bool
-        The run's settings.
+    quick, from_scratch, figures : bool
+        The run's settings (``figures`` False: no figure drawn; the notes name them).
     notes : tuple of str
     step_seconds : tuple of (str, float)
         CPU time of each step.
@@ -89,6 +89,7 @@ class ReproductionReport:
     from_scratch: bool = False
     cpu_seconds: float = 0.0
     step_seconds: tuple[tuple[str, float], ...] = field(default=())
+    figures: bool = True
 
     def comparison(self, quantity: str) -> Comparison:
         """The comparison named ``quantity`` (KeyError naming the known ones if absent)."""
@@ -101,7 +102,8 @@ class ReproductionReport:
     def to_dict(self) -> dict[str, Any]:
         return {
             "out_dir": str(self.out_dir), "quick": self.quick,
-            "from_scratch": self.from_scratch, "seconds": self.seconds,
+            "from_scratch": self.from_scratch, "figures": self.figures,
+            "seconds": self.seconds,
             "cpu_seconds": self.cpu_seconds, "files": list(self.files),
             "comparisons": [c.to_dict() for c in self.comparisons],
             "notes": list(self.notes),
@@ -115,7 +117,8 @@ class ReproductionReport:
                    tuple(data["files"]), float(data["seconds"]), bool(data["quick"]),
                    tuple(data.get("notes", ())), bool(data.get("from_scratch", False)),
                    float(data.get("cpu_seconds", 0.0)),
-                   tuple((str(n), float(t)) for n, t in data.get("step_seconds", ())))
+                   tuple((str(n), float(t)) for n, t in data.get("step_seconds", ())),
+                   bool(data.get("figures", True)))
 
 
 def report_markdown(comparisons, files, notes, *, command: str, seconds: float) -> str:

@@ -106,4 +106,4 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     return ReproductionReport(out, tuple(ctx.comparisons), tuple(ctx.files),
                               time.perf_counter() - start, quick, tuple(ctx.notes),
                               from_scratch, time.process_time() - cpu_start,
-                              tuple(step_seconds))
+                              tuple(step_seconds), figures)
