@@ -1,20 +1,38 @@
-"""Screening throughput: crystals per second, database writes included.
+"""Screening throughput: crystals per second, database writes included (issue 15).
 
-    python -m benchmarks.screening_throughput [--n-table 2000] [--repeat 3] [--n-bem 0]
+    python -m benchmarks.screening_throughput [--n 2000] [--repeat 3] [--all]
+        [--fresh] [--lock-timeout] [--n-bem 0]
 
 Every variant screens the same random cubic crystals into a fresh ase.db in the main
 process (the vectorised table path). Times are CPU seconds of this process
 (``time.process_time``; the machine is shared), best of ``--repeat`` runs with the
-variants interleaved. The baseline, measured in the same run, is writing the very rows
-the paper's tip produces straight into an ase.db through its API (no computation, no
-guard): the floor that database writes set. Each variant is printed as crystals per
-CPU second and as its ratio to that floor.
+variants interleaved; wall seconds are printed beside them. The baseline of each variant,
+measured in the same run, writes the very rows that variant stored (read back from its
+database: the same key-value pairs and data) straight into another fresh ase.db through
+its API, 256 rows a transaction, with no computation and no uniqueness guard: the floor
+that database writes set. Each variant is printed as crystals per CPU second and as its
+ratio to that floor.
+
+The exact blunted Berkovich is screened with ``method="auto"`` when its shipped table's
+stored error meets the default ``tol=1e-4`` (auto then takes the table), else with
+``method="table"``, and the line says which.
+
+``--fresh`` also times one screen of the exact tip and one with a surface normal in a
+new Python process each (imports, numba's load of the compiled Vlassak-Nix quadrature
+and the first database included), as a user's first call sees them.
+
+``--lock-timeout`` times how long a screen waits on a database that another connection
+holds locked before :class:`~nanoindent_ase.screening.DatabaseLockedError`, as a ratio to
+the store's ``lock_timeout_s`` (the test of that path checks the error, not the time).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import sqlite3
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -23,10 +41,13 @@ import numpy as np
 
 from nanoindent_ase.materials import ElasticConstants
 from nanoindent_ase.model.universal import table_for
-from nanoindent_ase.screening import compute_table_batch, make_settings, screen
+from nanoindent_ase.screening import DatabaseLockedError, ScreenStore, screen
+from nanoindent_ase.screening.store import WRITE_BATCH
 from nanoindent_ase.tips import tip_from_name
 
 SETTINGS = dict(bluntness_nm=100.0, depth_nm=(20.0, 50.0, 80.0))
+NORMAL = (1.0, 1.0, 1.0)
+DEFAULT_TOL = 1e-4
 
 
 def random_cubic(n, seed=0):
@@ -38,80 +59,158 @@ def random_cubic(n, seed=0):
 
 
 def _fresh(tmp, label):
-    db = Path(tmp) / f"{label.replace(' ', '_').replace(':', '')}.db"
+    db = Path(tmp) / f"{''.join(ch if ch.isalnum() else '_' for ch in label)}.db"
     if db.exists():
         db.unlink()
     return db
 
 
-def bare_writes(items, tmp):
-    """CPU seconds to write the paper tip's rows for ``items`` with ase.db alone."""
+def exact_tip_settings() -> tuple[dict, str]:
+    """Screen keywords of the exact tip, and which method they take and why."""
+    table = table_for(tip_from_name("berkovich-exact"))
+    if table is None:
+        return {}, "no shipped table"
+    error = float(table.error_estimate)
+    if error <= DEFAULT_TOL:
+        return dict(method="auto"), f"method='auto' (table error {error:.2g} <= tol 1e-4)"
+    return dict(method="table"), (f"method='table' (table error {error:.2g} > tol 1e-4: "
+                                  "'auto' would run the BEM)")
+
+
+def variants(everything: bool):
+    """(label, screen keyword arguments) of the variants whose table is shipped."""
+    exact, note = exact_tip_settings()
+    found = [("paper tip (berkovich)", dict(SETTINGS, tip="berkovich")),
+             ("paper tip, surface normal (1,1,1)",
+              dict(SETTINGS, tip="berkovich", surface_normal=NORMAL))]
+    if exact:
+        print(f"  exact tip: {note}")
+        found += [("exact tip", dict(SETTINGS, tip="berkovich-exact", **exact)),
+                  ("exact tip, surface normal (1,1,1)",
+                   dict(SETTINGS, tip="berkovich-exact", surface_normal=NORMAL, **exact))]
+    else:
+        print(f"  (exact tip: {note}, skipped)")
+    if everything:
+        for name, d in (("sphere", 400.0), ("cone:70.3", None)):
+            if table_for(tip_from_name(name)) is not None:
+                found.append((f"{name} table", dict(SETTINGS, tip=name, bluntness_nm=d,
+                                                    method="table")))
+    return found
+
+
+def screen_cpu(items, db, **kwargs):
+    """(CPU s, wall s) of one screen() into ``db``; checks nothing failed."""
+    start, wall = time.process_time(), time.perf_counter()
+    summary = screen(items, db=db, progress=False, workers=0, **kwargs)
+    cpu, wall = time.process_time() - start, time.perf_counter() - wall
+    assert summary.n_failed == 0 and summary.n_done == len(items), summary.failures[:3]
+    return cpu, wall
+
+
+def bare_writes(source_db, target_db):
+    """CPU seconds to write the rows of ``source_db`` again with ase.db alone."""
     import ase.db
     from ase import Atoms
 
-    settings = make_settings(**SETTINGS, method="table")
-    rows = compute_table_batch([c.voigt_GPa for c in items], [c.name for c in items],
-                               settings)
-    db = ase.db.connect(str(_fresh(tmp, "bare")), use_lock_file=False)
+    rows = [(dict(r.key_value_pairs), dict(r.data))
+            for r in ase.db.connect(str(source_db)).select()]
+    db = ase.db.connect(str(target_db), use_lock_file=False)
     empty = Atoms()
     start = time.process_time()
-    for first in range(0, len(rows), 512):
+    for first in range(0, len(rows), WRITE_BATCH):
         with db:
-            for i, (kv, data) in enumerate(rows[first:first + 512], first):
-                kv = dict(kv, screen_key=f"k{i}", name=items[i].name, status="ok")
-                db.write(empty, key_value_pairs=kv, data=dict(data))
+            for kv, data in rows[first:first + WRITE_BATCH]:
+                db.write(empty, key_value_pairs=kv, data=data)
     return time.process_time() - start
 
 
-def screen_cpu(items, tmp, label, **kwargs):
-    """CPU seconds of one screen() into a fresh database; checks nothing failed."""
-    db = _fresh(tmp, label)
-    start = time.process_time()
-    summary = screen(items, db=db, progress=False, **kwargs)
-    cpu = time.process_time() - start
-    assert summary.n_failed == 0 and summary.n_done == len(items), summary.failures[:3]
-    return cpu
+FRESH = """
+import sys, time, tempfile
+start = time.process_time()
+from benchmarks.screening_throughput import random_cubic
+from nanoindent_ase.screening import screen
+items = random_cubic({n})
+with tempfile.TemporaryDirectory() as tmp:
+    screen(items, db=tmp + "/f.db", progress=False, workers=0, **{kwargs!r})
+print(time.process_time() - start)
+"""
 
 
-def variants():
-    """(label, screen keyword arguments) of the variants whose table is shipped."""
-    found = [("paper tip (berkovich)", dict(SETTINGS, tip="berkovich")),
-             ("paper tip, surface normal (1,1,1)",
-              dict(SETTINGS, tip="berkovich", surface_normal=(1.0, 1.0, 1.0)))]
-    for name, d in (("berkovich-exact", 100.0), ("sphere", 400.0), ("cone:70.3", None)):
-        tip = tip_from_name(name)
-        if table_for(tip) is None:
-            print(f"  ({name}: no shipped table here, skipped)")
-            continue
-        found.append((f"{name} table", dict(SETTINGS, tip=name, bluntness_nm=d,
-                                            method="table")))
-    return found
+def fresh_process(n, kwargs) -> float:
+    """CPU seconds of a new interpreter that imports the package and screens ``n``."""
+    out = subprocess.run([sys.executable, "-c", FRESH.format(n=n, kwargs=kwargs)],
+                         capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def lock_wait(tmp, timeout_s: float) -> float:
+    """Wall seconds until a screen gives up on a database held by another connection."""
+    db = _fresh(tmp, f"locked{timeout_s}")
+    screen(["Cu"], db=db, progress=False, **SETTINGS)
+    holder = sqlite3.connect(str(db), isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")
+    try:
+        start = time.perf_counter()
+        try:
+            screen(["KCl"], db=ScreenStore(db, lock_timeout_s=timeout_s), progress=False,
+                   **SETTINGS)
+        except DatabaseLockedError:
+            return time.perf_counter() - start
+        raise AssertionError("the locked database was written")
+    finally:
+        holder.rollback()
+        holder.close()
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n-table", type=int, default=2000)
+    parser.add_argument("--n", "--n-table", dest="n", type=int, default=2000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--all", action="store_true", help="also the sphere and cone tables")
+    parser.add_argument("--fresh", action="store_true",
+                        help="also time a first screen in a new process")
+    parser.add_argument("--lock-timeout", action="store_true",
+                        help="also time the wait on a locked database")
     parser.add_argument("--n-bem", type=int, default=0,
                         help="also time the BEM (tol 1e-2) serially and on 2 workers")
     args = parser.parse_args()
     print(f"cores: {os.cpu_count()}, load average: "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
-    items = random_cubic(args.n_table)
+    items = random_cubic(args.n)
     with tempfile.TemporaryDirectory() as tmp:
-        cases = variants()
-        best = {"bare ase.db writes (baseline)": float("inf")}
-        best.update({label: float("inf") for label, _ in cases})
+        cases = variants(args.all)
+        screen(items[:50], db=_fresh(tmp, "warm"), progress=False,  # imports, numba load
+               **dict(SETTINGS, surface_normal=NORMAL))
+        best = {label: [np.inf, np.inf, np.inf] for label, _ in cases}
         for _ in range(args.repeat):  # interleaved: load changes hit every variant
-            best["bare ase.db writes (baseline)"] = min(
-                best["bare ase.db writes (baseline)"], bare_writes(items, tmp))
             for label, kwargs in cases:
-                best[label] = min(best[label], screen_cpu(items, tmp, label, **kwargs))
-        floor = best["bare ase.db writes (baseline)"]
-        print(f"{args.n_table} crystals, best of {args.repeat}, CPU time of this process:")
-        for label, cpu in best.items():
-            print(f"  {label:38s} {cpu:6.2f} s  {args.n_table / cpu:7.0f} crystals/s  "
-                  f"{cpu / floor:5.2f}x the baseline")
+                db = _fresh(tmp, label)
+                cpu, wall = screen_cpu(items, db, **kwargs)
+                bare = bare_writes(db, _fresh(tmp, label + " bare"))
+                entry = best[label]
+                entry[0], entry[1], entry[2] = min(entry[0], cpu), min(entry[1], wall), \
+                    min(entry[2], bare)
+        print(f"{args.n} crystals, best of {args.repeat}, CPU time of this process "
+              "(baseline: the same rows written by ase.db alone):")
+        for label, (cpu, wall, bare) in best.items():
+            print(f"  {label:36s} {cpu:5.2f} s CPU  {args.n / cpu:6.0f} crystals/s  "
+                  f"{cpu / bare:5.2f}x its baseline ({args.n / bare:5.0f} rows/s)  "
+                  f"wall {wall:5.2f} s ({args.n / wall:5.0f}/s)")
+        if args.fresh:
+            exact, _ = exact_tip_settings()
+            for label, kwargs in (("new process, exact tip", dict(
+                    SETTINGS, tip="berkovich-exact", **exact)),
+                    ("new process, surface normal (1,1,1)", dict(SETTINGS,
+                                                                 surface_normal=NORMAL))):
+                cpu = fresh_process(args.n, kwargs)
+                print(f"  {label:36s} {cpu:5.2f} s CPU  {args.n / cpu:6.0f} crystals/s "
+                      "(imports and first calls included)")
+        if args.lock_timeout:
+            for timeout in (0.3, 1.0):
+                waited = lock_wait(tmp, timeout)
+                print(f"  locked database, lock_timeout_s={timeout:g}: refused after "
+                      f"{waited:.2f} s wall ({waited / timeout:.2f}x the timeout)")
         if args.n_bem:
             bem = dict(bluntness_nm=100.0, depth_nm=50.0, method="bem", tol=1e-2, n_points=3)
             few = random_cubic(args.n_bem, seed=1)
@@ -119,7 +218,7 @@ def main():
                 start = time.perf_counter()
                 screen(few, db=_fresh(tmp, label), progress=False, workers=workers, **bem)
                 wall = time.perf_counter() - start
-                print(f"  {label:38s} {wall:6.2f} s wall  {args.n_bem / wall:7.1f} crystals/s")
+                print(f"  {label:36s} {wall:6.2f} s wall  {args.n_bem / wall:7.1f} crystals/s")
 
 
 if __name__ == "__main__":

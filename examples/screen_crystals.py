@@ -10,16 +10,16 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from nanoindent_ase.plotting import save_figure
-from nanoindent_ase.screening import iter_records, screen, to_csv
+from nanoindent_ase.screening import iter_records, make_settings, screen, to_csv
 
 HERE = Path(__file__).resolve().parent
 FIXTURE = HERE.parent / "tests" / "fixtures" / "mp_elasticity"
 
-summary = screen(["all", FIXTURE], bluntness_nm=100.0, depth_nm=(20.0, 50.0, 80.0),
-                 db="screen_crystals.db", progress=False)
-print(f"{summary.n_done} done, {summary.n_skipped} skipped, {summary.n_failed} failed")
-for item, into in summary.merged:
-    print(f"  merged: {item} into {into}")
+# One settings object describes the run (checked here, before any work); the same names
+# also work as keywords of screen(), or as overrides: screen(items, settings, tol=1e-3).
+settings = make_settings(bluntness_nm=100.0, depth_nm=(20.0, 50.0, 80.0))
+summary = screen(["all", FIXTURE], settings, db="screen_crystals.db", progress=False)
+print(summary.report())
 to_csv("screen_crystals.db", "screen_crystals.csv", status="ok", sort_by="bias_E")
 rows = sorted(iter_records("screen_crystals.db", status="ok"), key=lambda r: r["bias_E"])
 print(f"{'name':28s} {'E_GPa':>8s} {'nu':>6s} {'bias_E':>7s} {'eq. 11':>7s} {'dev':>7s} valid")

@@ -94,6 +94,12 @@ def test_mixed_inputs_failures_and_atoms(tmp_path):
     assert isinstance(summary, ScreenSummary)
     # 5 direct + 4 jsonl + 1 hexagonal; bad: 3 docs, the unknown name, the array
     assert (summary.n_done, summary.n_failed, summary.n_skipped) == (10, 5, 0)
+    flat = summary.summary()
+    assert not any(isinstance(v, (list, tuple, dict)) for v in flat.values())
+    assert (flat["n_done"], flat["n_failed"], flat["db"]) == (10, 5, str(db))
+    text = summary.report(max_lines=2)
+    assert text.startswith(f"screened into {db}: 10 done, 0 skipped, 5 failed")
+    assert text.count("  failed: ") == 2 and "... and 3 more failures" in text
     rows = _rows(db)
     assert len(rows) == 15
     failed = {r.name: r.error for r in rows if r.status == "failed"}
