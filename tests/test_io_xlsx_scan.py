@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from nanoindent_ase.io.xlsx_decimals import parse_decimals
 from nanoindent_ase.io.xlsx_numbers import PADDING, Tags, integers_until_quote
 from nanoindent_ase.io.xlsx_scan import ScanFallback, scan_sheet
 
@@ -102,3 +103,53 @@ def test_integers_until_quote_refuses_non_digits():
     assert integers_until_quote(buffer, starts[:1]).tolist() == [12]
     assert integers_until_quote(buffer, starts[:2]) is None
     assert integers_until_quote(buffer, starts[2:]) is None
+
+
+def _fields(texts: list[bytes]) -> np.ndarray:
+    width = max(max(len(text) for text in texts), 1)
+    return np.array(texts, dtype=f"S{width}").view(np.uint8).reshape(len(texts), width).copy()
+
+
+def test_plain_decimals_are_converted_as_float_does():
+    # random decimals written as instruments and spreadsheets write them, and edge cases
+    rng = np.random.default_rng(12)
+    texts = []
+    for _ in range(20000):
+        x = rng.normal() * 10.0 ** int(rng.integers(-9, 9))
+        digits = int(rng.integers(0, 18))
+        texts += [repr(x).encode(), f"{x:.{digits}f}".encode(), f"{x:.15g}".encode()]
+    texts += [b"0", b"-0", b"7.", b"-.5", b"00012.500", b"9007199254740991",
+              b"9007199254740993", b"0.1000000000000000055511151231257827", b"1e5", b"+3",
+              b" 1", b"1..2", b"--1", b"1-", b".", b"-", b"", b"inf", b"1\x002"]
+    values, fast = parse_decimals(_fields(texts))
+    for text, value, on_fast_path in zip(texts, values, fast):
+        if on_fast_path:
+            expected = float(text)
+            assert value == expected and np.signbit(value) == np.signbit(expected), text
+        else:
+            assert np.isnan(value), text
+    # 15 significant digits without an exponent (what KLA exports write) are never left out
+    plain = [i for i, text in enumerate(texts[:60000]) if i % 3 == 2 and b"e" not in text]
+    assert len(plain) > 10000 and fast[plain].all()
+    # what the fast path must leave to a general parser
+    rest = dict(zip(texts, fast))
+    for text in (b"1e5", b"+3", b" 1", b"1..2", b"--1", b"1-", b".", b"-", b"", b"inf",
+                 b"1\x002", b"9007199254740993"):
+        assert not rest[text], text
+    assert rest[b"9007199254740991"] and rest[b"-.5"] and rest[b"-0"]
+
+
+def test_the_tungsten_sheets_agree_with_python_calamine(tungsten_curves):
+    # an independent reader of the same workbook: every number the same double
+    calamine = pytest.importorskip("python_calamine")
+    from conftest import TUNGSTEN_WORKBOOK
+
+    book = calamine.CalamineWorkbook.from_path(str(TUNGSTEN_WORKBOOK))
+    for curve in tungsten_curves:
+        rows = book.get_sheet_by_name(curve.name).to_python()
+        names = [str(name).strip().upper() for name in rows[0]]
+        table = [row for row in rows[2:] if row[names.index("DEPTH")] != ""]
+        for name, array in (("DEPTH", curve.depth_nm), ("LOAD", curve.load_mN),
+                            ("TIME", curve.time_s)):
+            column = np.array([row[names.index(name)] for row in table], dtype=float)
+            assert np.array_equal(column, array), (curve.name, name)

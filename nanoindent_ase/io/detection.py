@@ -33,6 +33,9 @@ _REL_THRESHOLD = 1e-3
 _MIN_UNLOADING_POINTS = 4
 # A hold changes its load at most this fraction as fast as the ramps beside it.
 _HOLD_RATE_FRACTION = 0.2
+# Segment kinds found after contact, by label code (0: not labelled yet).
+_KINDS = ("", "loading", "reloading", "unloading", "hold", "drift")
+_CODE = {kind: code for code, kind in enumerate(_KINDS) if kind}
 
 
 @dataclass(frozen=True)
@@ -130,28 +133,47 @@ def _find_contact(load: np.ndarray, depth: np.ndarray) -> _Contact:
     return _Contact(liftoff_stop, min(contact, n - 1), sigma, floor)
 
 
+def _first_turn(values: np.ndarray, start: int, hysteresis: float, upwards: bool):
+    """``(extreme, confirm)`` of the phase that begins at `start`, or None if unconfirmed.
+
+    Upwards, the extreme is the (first) maximum from `start` on, confirmed at the first
+    index where the signal has fallen `hysteresis` below the maximum so far; downwards
+    the same with minima. The search window doubles until the turn is found, so a phase
+    costs time in proportion to its own length.
+    """
+    window = 1024
+    while True:
+        part = values[start: start + window]
+        if upwards:
+            moved = np.maximum.accumulate(part) - part
+        else:
+            moved = part - np.minimum.accumulate(part)
+        confirmed = np.flatnonzero(moved >= hysteresis)
+        if confirmed.size:
+            confirm = int(confirmed[0])
+            head = part[:confirm]
+            extreme = int(np.argmax(head) if upwards else np.argmin(head))
+            return start + extreme, start + confirm
+        if start + window >= values.size:
+            return None
+        window *= 2
+
+
 def _turning_points(values: np.ndarray, hysteresis: float) -> list[int]:
     """Indices of alternating maxima/minima (starting upwards), then the last index.
 
-    An extreme is confirmed once the signal has moved back by `hysteresis` from it.
+    An extreme is confirmed once the signal has moved back by `hysteresis` from it; the
+    next phase starts at the confirming index.
     """
     points: list[int] = []
-    direction = 1
-    extreme = 0
-    for index in range(1, values.size):
-        value = values[index]
-        if direction > 0:
-            if value > values[extreme]:
-                extreme = index
-            elif values[extreme] - value >= hysteresis:
-                points.append(extreme)
-                direction, extreme = -1, index
-        else:
-            if value < values[extreme]:
-                extreme = index
-            elif value - values[extreme] >= hysteresis:
-                points.append(extreme)
-                direction, extreme = 1, index
+    start, upwards = 0, True
+    while start < values.size - 1:
+        turn = _first_turn(values, start, hysteresis, upwards)
+        if turn is None:
+            break
+        extreme, start = turn
+        points.append(extreme)
+        upwards = not upwards
     points.append(values.size - 1)
     return points
 
@@ -231,21 +253,20 @@ def _detect_after_contact(load: np.ndarray, depth: np.ndarray, contact: int,
         pieces.append(("down" if work[-1] < work[begin] else "up", begin, work.size - 1))
     work_depth = _block_means(depth[contact:], factor)
     depth_noise = 3.0 * _robust_sigma(work_depth)
-    labels = np.empty(work.size, dtype=object)
+    # One kind code per work point (index into _KINDS; 0, unset, counts as loading).
+    labels = np.zeros(work.size, dtype=np.int8)
     unloaded = False
     rise_points = 0
     for kind, a, b in pieces:
         if kind == "up":
-            labels[a: b + 1] = "reloading" if unloaded else "loading"
+            labels[a: b + 1] = _CODE["reloading" if unloaded else "loading"]
             rise_points = b - a + 1
         elif _is_unloading(work_depth[a: b + 1], depth_noise, rise_points):
-            labels[a + 1: b + 1] = "unloading"
+            labels[a + 1: b + 1] = _CODE["unloading"]
             unloaded = True
         else:
             # A transient drop at a burst (pop-in): part of the loading.
-            labels[a + 1: b + 1] = labels[a] or "loading"
-    if labels[0] is None:
-        labels[0] = "loading"
+            labels[a + 1: b + 1] = labels[a] or _CODE["loading"]
     # Holds: the load stays within a small band for a while, above the contact level.
     min_points = max(5, int(0.01 * work.size))
     band = max(6.0 * noise, 0.004 * span)
@@ -260,25 +281,18 @@ def _detect_after_contact(load: np.ndarray, depth: np.ndarray, contact: int,
         level = float(np.median(work[a:b]))
         if level < 0.02 * span + float(work.min()):
             if a > peak_index and b >= work.size - 1:
-                labels[a:b] = "drift"  # a hold near zero load at the very end
+                labels[a:b] = _CODE["drift"]  # a hold near zero load at the very end
             continue
         after_peak = a > peak_index and level < 0.5 * peak
-        labels[a:b] = "drift" if after_peak else "hold"
-    # Collapse to segments in full-resolution rows.
-    segments: list[Segment] = []
-    start = 0
-    for index in range(1, work.size + 1):
-        if index == work.size or labels[index] != labels[start]:
-            kind = labels[start] or "loading"
-            row_start = contact + start * factor
-            row_stop = n if index == work.size else contact + index * factor
-            if row_stop > row_start:
-                if segments and segments[-1].kind == kind:
-                    previous = segments.pop()
-                    row_start = previous.start
-                segments.append(Segment(kind, row_start, row_stop))
-            start = index
-    return segments
+        labels[a:b] = _CODE["drift" if after_peak else "hold"]
+    # Collapse runs of one kind to segments in full-resolution rows.
+    labels[labels == 0] = _CODE["loading"]
+    bounds = [0, *(np.flatnonzero(np.diff(labels)) + 1).tolist(), work.size]
+    return [
+        Segment(_KINDS[labels[first]], contact + first * factor,
+                n if stop == work.size else contact + stop * factor)
+        for first, stop in zip(bounds, bounds[1:])
+    ]
 
 
 def _time_or_rows(curve: MeasuredCurve) -> np.ndarray:

@@ -192,8 +192,8 @@ def curve_from_columns(
     """
     roles = [role for role in ("depth", "load", "time", *_CHANNELS) if role in columns.index]
     size = row_ids.size
-    nan = np.full(size, np.nan)
-    raw = {role: numbers.get(columns.index[role], nan) for role in roles}
+    raw = {role: numbers[columns.index[role]] if columns.index[role] in numbers
+           else np.full(size, np.nan) for role in roles}
     for role in roles:
         if role in _CHANNELS:
             continue
@@ -225,6 +225,10 @@ def curve_from_columns(
             if keep[position] and flag.strip():
                 markers.setdefault(flag.strip(), int(positions[position]))
                 marker_rows.append((int(positions[position]), flag.strip()))
-    values = {role: raw[role][keep] * columns.factor[role] for role in roles}
+    values = {}
+    for role in roles:  # one copy per column, scaled in place
+        values[role] = raw[role][keep]
+        if columns.factor[role] != 1.0:
+            values[role] *= columns.factor[role]
     return build_curve(columns, values, markers, source=source, name=name, metadata=metadata,
                        marker_rows=marker_rows, **curve_options)

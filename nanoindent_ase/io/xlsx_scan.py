@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .xlsx_decimals import parse_decimals
 from .xlsx_numbers import PADDING, Tags, fields, integers_until_quote
 
 __all__ = ["ScanFallback", "SheetCells", "scan_sheet"]
@@ -197,14 +198,24 @@ def _references(buffer: np.ndarray, starts: np.ndarray, total: int):
 
 
 def _values(chars: np.ndarray, rows: np.ndarray, columns: np.ndarray) -> np.ndarray:
-    """Floats of the ``(n, width)`` value fields; ValueError ``("B12", text)`` for no number."""
-    text = chars.view(f"S{chars.shape[1]}").reshape(-1)
+    """Floats of the ``(n, width)`` value fields; ValueError ``("B12", text)`` for no number.
+
+    Plain decimals are converted vectorised (exactly as ``float`` would), the rest
+    (exponents, long mantissas) by numpy's parser.
+    """
+    values, fast = parse_decimals(chars)
+    if fast.all():
+        return values
+    others = np.flatnonzero(~fast)
+    text = chars[others].view(f"S{chars.shape[1]}").reshape(-1)
     try:
-        return text.astype(float)
+        values[others] = text.astype(float)
     except ValueError:
         bad = next(i for i, v in enumerate(text) if not _is_float(v))
-        reference = f"{column_index(int(columns[bad]))}{int(rows[bad])}"
+        row = others[bad]
+        reference = f"{column_index(int(columns[row]))}{int(rows[row])}"
         raise ValueError(reference, text[bad].decode("utf-8", "replace")) from None
+    return values
 
 
 def _scan_chunk(text: bytes, rows, columns, values, typed) -> None:

@@ -34,6 +34,22 @@ def sheet_curve_from_cells(
     metadata: Mapping[str, object], **curve_options,
 ) -> MeasuredCurve:
     """One sheet: names in the first row, units in the second if it holds only text."""
+    return _curve(_sheet_table(cells, source=source, sheet=sheet, options=options),
+                  source=source, name=name, sheet=sheet, metadata=metadata, **curve_options)
+
+
+def _curve(table, *, source: str, name: str, sheet: str, metadata: Mapping[str, object],
+           **curve_options) -> MeasuredCurve:
+    columns, numbers, texts, row_ids = table
+    return curve_from_columns(
+        columns, numbers, texts, row_ids, source=source, name=name, metadata=metadata,
+        locate=lambda row, column: f"sheet {sheet!r} cell {column_index_to_letters(column)}{row}",
+        **curve_options,
+    )
+
+
+def _sheet_table(cells: SheetCells, *, source: str, sheet: str, options: ReaderOptions):
+    """``(columns, numbers, texts, row_ids)`` of one sheet's cells (see curve_from_columns)."""
     text_rows = np.array([row for row, *_ in cells.typed], dtype=np.int64)
     if cells.rows.size + text_rows.size == 0:
         raise CurveReadError(f"{source}: the sheet is empty; expected a header row and data")
@@ -79,11 +95,7 @@ def sheet_curve_from_cells(
     for row, column, _, value in cells.typed:
         if row >= first_data and column in wanted:
             texts.setdefault(column, {})[row - first_data] = str(value)
-    return curve_from_columns(
-        columns, numbers, texts, row_ids, source=source, name=name, metadata=metadata,
-        locate=lambda row, column: f"sheet {sheet!r} cell {column_index_to_letters(column)}{row}",
-        **curve_options,
-    )
+    return columns, numbers, texts, row_ids
 
 
 def read_xlsx(path: Path, options: ReaderOptions) -> ReadResult:
@@ -96,6 +108,10 @@ def read_xlsx(path: Path, options: ReaderOptions) -> ReadResult:
         return read_kla_workbook(
             path, options, sheet_names=workbook.sheet_names, rows_of=workbook.read_sheet,
             fmt="kla-xlsx",
-            curve_of=lambda sheet, **kw: sheet_curve_from_cells(
-                workbook.read_cells(sheet), sheet=sheet, **kw),
+            # The sheet's cells are freed once its columns are taken out, before the
+            # curve is built (a 1e6-row sheet: 48 MB less at the peak).
+            curve_of=lambda sheet, *, source, options, **kw: _curve(
+                _sheet_table(workbook.read_cells(sheet), source=source, sheet=sheet,
+                             options=options),
+                source=source, sheet=sheet, **kw),
         )
