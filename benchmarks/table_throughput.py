@@ -1,18 +1,21 @@
-"""Depth points per second of the table path, against the old per-depth path in one run.
+"""Depth points per second of ``load_curve(method="table")``, against the previous
+implementation's per-call sequence measured in the same run.
 
-Run: ``python -m benchmarks.table_throughput [--points 200000] [--repeats 5]``.
+Run: ``python -m benchmarks.table_throughput [--points 200000] [--repeats 7]``.
 
-- ``load_curve(method="table")`` on ``--points`` depths (the public entry point: material
-  look-up, validation, P0 model, eq. 17 and its derivative). Target: >= 1e7 points/s.
-- the old path as the baseline ratio: the same table and eq. 17, with the length scale
-  ``L`` from ``np.vectorize(tip.depth_over_length)`` called three times (what
-  ``Tip.length_scale_nm`` did before it was vectorised); its numbers are checked equal.
-- the bare table lookup (the same depths, and random (h/d, nu) pairs) and the eq. 7
-  formula per P0 evaluation: ``load_curve`` in units of one lookup is the figure that
-  machine load cancels from, and single BEM solves
-  (tol = 1e-4) for scale.
+- ``load_curve("LiF-paper", ..., method="table")`` on ``--points`` depths: the public entry
+  point (material look-up, validation, P0 model, eq. 17 and its derivative).
+  Target: >= 1e7 points/s.
+- the baseline: :func:`baseline_load_curve`, a faithful copy of the sequence
+  ``load_curve`` ran before the table path was fused (commit e3aa36e): the depths
+  validated twice, ``P0Model._depths`` copying them, the table's ``__call__`` and
+  ``derivative`` each running their own checks and their own ``q`` (about four passes of
+  the spline search per point), and eq. 17 on whole arrays. Its numbers are checked
+  against the new path (same loads and stiffness to round-off).
+- the bare table lookup (``table(h, nu)`` on the same depths) in the same run: the ratio
+  ``load_curve / lookup`` is the figure machine load cancels from.
 
-CPU time (``time.process_time``), variants interleaved, best of ``--repeats``.
+CPU time (``time.process_time``), the variants interleaved, best of ``--repeats``.
 """
 
 from __future__ import annotations
@@ -23,30 +26,76 @@ import warnings
 
 import numpy as np
 
-from nanoindent_ase import BluntedBerkovich, load_curve, solve
-from nanoindent_ase.model.universal import formula_for_name, load_table
+from nanoindent_ase import BluntedBerkovich, load_curve
+from nanoindent_ase.indentation import sample_moduli
+from nanoindent_ase.model.curves import LoadCurve
+from nanoindent_ase.model.p0 import P0Model
+from nanoindent_ase.model.universal import load_table
+from nanoindent_ase.validation import check_length_nm, check_lengths_nm, check_poisson
 
-D_NM, E_GPA, NU = 31.7, 114.0, 0.2  # LiF-paper
+D_NM = 31.7  # LiF, the paper's bluntness
 NM2_GPA_TO_MN = 1e-6
 
 
-def old_path(table, tip, depth):
-    """The table path as it was: P0 and its derivative from the table, ``L`` elementwise
-    through ``np.vectorize``."""
-    def length(x):
-        ratio = np.vectorize(lambda r: float(np.sqrt(r / 2.0)))(x / D_NM)
-        return x / ratio
+def _baseline_h_over_d_checked(tip, h_over_d):
+    """``P0Model._depths`` as it was: a copy, then min/max and the tip's depth limit."""
+    values = np.asarray(h_over_d)
+    h = np.atleast_1d(values.astype(float))
+    low, high = float(h.min()), float(h.max())
+    if not (low > 0 and np.isfinite(high)):
+        raise ValueError("h_over_d must be positive and finite")
+    message = tip.depth_limit_error(high)
+    if message:
+        raise ValueError(message)
+    return h
 
-    h = depth / D_NM
-    P0 = table(h, NU)
-    step = 1e-5 * h
-    dP0 = (table(h + step, NU) - table(h - step, NU)) / (2 * step)
-    L = length(depth)
-    load = np.pi * E_GPA * depth * L * P0 * NM2_GPA_TO_MN
-    eps = 1e-6 * depth
-    d_hl = ((depth + eps) * length(depth + eps) - (depth - eps) * length(depth - eps)) / (2 * eps)
-    stiffness = np.pi * E_GPA * NM2_GPA_TO_MN * (d_hl * P0 + depth * L * dP0 * (h / depth))
-    return load, stiffness
+
+def baseline_load_curve(material, *, bluntness_nm, depth_nm, indenter, tol=1e-4):
+    """``load_curve(material, method="table")`` as the previous implementation ran it,
+    step by step (validation, curve depths, P0 model, table value and derivative by two
+    checked calls, eq. 17 on whole arrays)."""
+    tip = BluntedBerkovich()
+    # indentation.load_curve: the unit-confusion checks, then the sample's moduli
+    check_length_nm(bluntness_nm, "bluntness_nm", allow_none=True)
+    check_lengths_nm(depth_nm, "depth_nm", allow_zero=True)
+    moduli = sample_moduli(material, indenter=indenter)
+    modulus, nu = moduli.reduced_modulus_GPa, check_poisson(moduli.poisson)
+    # curves.curve_depths
+    depth = check_lengths_nm(depth_nm, "depth_nm")
+    h_over_d = tip.h_over_d(depth, bluntness_nm)
+    tip.validity_warning(float(h_over_d.max()))
+    model = P0Model.create(tip, nu, method="table", tol=tol,
+                           h_over_d_max=float(h_over_d.max()),
+                           h_over_d_min=float(h_over_d.min()))
+    # P0Model.evaluate for a table: its own checks, then __call__ and derivative
+    h = _baseline_h_over_d_checked(tip, h_over_d)
+    table = model._source
+    P0 = np.asarray(table(h, nu, tangential=True), dtype=float)
+    dP0 = np.asarray(table.derivative(h, nu, tangential=True), dtype=float)
+    # load.load_and_stiffness: its checks, h/d again, eq. 17 and its derivative
+    depth_checked = np.asarray(depth).astype(float, copy=False)
+    if not np.all(np.isfinite(depth_checked)) or not np.all(depth_checked > 0):
+        raise ValueError("depth_nm must be positive")
+    E = np.asarray(modulus).astype(float, copy=False)
+    if not np.all(np.isfinite(E)):
+        raise ValueError("modulus")
+    h_over_d = tip.h_over_d(depth_checked, bluntness_nm)
+    length = depth_checked / tip.depth_over_length(h_over_d)
+    load = np.pi * E * depth_checked
+    load *= length
+    load *= P0
+    load *= NM2_GPA_TO_MN
+    d_hl = (1.0 + tip.length_exponent) * length
+    dP0_dh = h_over_d / depth_checked
+    dP0_dh *= dP0
+    slope = d_hl * P0
+    slope += (depth_checked * length) * dP0_dh
+    slope *= np.pi * E * NM2_GPA_TO_MN
+    return LoadCurve(depth_nm=depth, load_mN=load, stiffness_mN_per_nm=slope, P0=P0,
+                     reduced_modulus_GPa=float(modulus), poisson=nu,
+                     bluntness_nm=float(bluntness_nm), tip=tip.label(), tangential=True,
+                     method="table", error_estimate=model.error_estimate,
+                     material=moduli.name, indenter=moduli.indenter)
 
 
 def cpu(fn, *args):
@@ -58,50 +107,48 @@ def cpu(fn, *args):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=200_000)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     n = args.points
     depth = np.linspace(25.0 / n, 25.0, n)
-    table, tip = load_table("berkovich"), BluntedBerkovich()
+    table = load_table("berkovich")
 
     def new():
         return load_curve("LiF-paper", bluntness_nm=D_NM, depth_nm=depth, indenter="paper",
                           method="table")
 
-    curve = new()
-    E_GPA_used = curve.reduced_modulus_GPa
-    globals()["E_GPA"] = E_GPA_used  # the preset's E* with the paper's indenter
-    best = {"new": np.inf, "old": np.inf}
-    for _ in range(args.repeats):  # interleaved
-        t, curve = cpu(new)
-        best["new"] = min(best["new"], t)
-        t, (load, stiffness) = cpu(old_path, table, tip, depth)
-        best["old"] = min(best["old"], t)
-    load_diff = float(np.max(np.abs(curve.load_mN - load) / load))
-    stiff_diff = float(np.max(np.abs(curve.stiffness_mN_per_nm - stiffness) / stiffness))
+    def old():
+        return baseline_load_curve("LiF-paper", bluntness_nm=D_NM, depth_nm=depth,
+                                   indenter="paper")
 
-    same = min(cpu(table, depth / D_NM, NU)[0] for _ in range(args.repeats))
-    rng = np.random.default_rng(0)
-    h, nu = rng.uniform(0.01, 1.0, n), rng.uniform(-0.5, 0.5, n)
-    lookup = min(cpu(table, h, nu)[0] for _ in range(args.repeats))
-    formula = formula_for_name("berkovich")
-    formula_t = min(cpu(formula, h, 0.25)[0] for _ in range(args.repeats))
-    bem_t, _ = cpu(lambda: [solve(tip, 0.3 + 0.2 * k, 0.25, tol=1e-4) for k in range(3)])
-    bem_rate = 3 / bem_t
+    nu = new().poisson
+    h = depth / D_NM
+
+    def lookup():
+        return table(h, nu)
+
+    best = {"new": np.inf, "old": np.inf, "lookup": np.inf}
+    curves = {}
+    for _ in range(args.repeats):  # interleaved: the machine's load hits all three alike
+        for name, fn in (("new", new), ("old", old), ("lookup", lookup)):
+            t, out = cpu(fn)
+            best[name] = min(best[name], t)
+            curves[name] = out
+    ratio = {key: float(np.max(np.abs(getattr(curves["new"], key) / getattr(curves["old"], key)
+                                      - 1.0)))
+             for key in ("load_mN", "stiffness_mN_per_nm", "P0")}
 
     rate_new, rate_old = n / best["new"], n / best["old"]
     print(f"load_curve(method='table'), {n} depths: {rate_new:10.3e} points/s "
           f"(target >= 1e7)")
-    print(f"old path (np.vectorize L):              {rate_old:10.3e} points/s")
-    print(f"ratio new / old:                        {rate_new / rate_old:10.1f}")
-    print(f"load_curve costs {best['new'] / same:.1f} bare table lookups of the same depths "
-          f"({n / same:.3e}/s in this run)")
-    print(f"same numbers: max rel. difference load {load_diff:.1e}, stiffness {stiff_diff:.1e}")
-    print(f"bare table lookup:                      {n / lookup:10.3e} evaluations/s")
-    print(f"eq. 7 formula (one nu):                 {n / formula_t:10.3e} evaluations/s")
-    print(f"BEM solve to tol=1e-4:                  {bem_rate:10.1f} solves/s "
-          f"(table lookup {n / lookup / bem_rate:.1e} x faster)")
+    print(f"baseline (previous per-call sequence):  {rate_old:10.3e} points/s")
+    print(f"ratio new / baseline:                   {rate_new / rate_old:10.2f}")
+    print(f"load_curve costs {best['new'] / best['lookup']:.2f} bare table lookups of the same "
+          f"depths (baseline {best['old'] / best['lookup']:.2f}; lookup "
+          f"{n / best['lookup']:.3e}/s in this run)")
+    print("same numbers: max relative difference new/baseline "
+          + ", ".join(f"{key} {value:.1e}" for key, value in ratio.items()))
 
 
 if __name__ == "__main__":

@@ -235,3 +235,79 @@ def test_value_and_derivative_refuses_a_bad_depth_naming_it():
             model.value_and_derivative(bad)
     with pytest.raises(ValueError, match="beyond the table"):
         model.value_and_derivative(np.array([0.5, 80.0]))  # q = eps sqrt(h/d) > 0.75
+
+
+# load_curve(..., method="table") on 20 000 depths (three blocks), recorded from the
+# implementation before the table path ran in blocks (commit e3aa36e): E* = 107.626 GPa
+# (LiF-paper with the paper's indenter), nu = 0.2; the values at depths INDICES and the
+# sums of all loads and stiffnesses.
+E_RECORDED, NU_RECORDED = 107.62631643383926, 0.2
+INDICES = [0, 8191, 8192, 12345, 19999]
+RECORDED_CURVES = {
+    "berkovich": (BluntedBerkovich(), 31.7, (0.01, 25.0), {
+        "load_mN": [3.469377267787273e-06, 0.11600091081465214, 0.11602227752170165,
+                    0.21552220332746494, 0.44729013534645945],
+        "stiffness_mN_per_nm": [0.0005205142642338558, 0.01709881516643848,
+                                0.017099886246415345, 0.021118932655869293,
+                                0.027125528877290424],
+        "P0": [1.2886605997253122, 1.3139229706246525, 1.3139245991290127,
+               1.3200283745023378, 1.329126536727229],
+        "sums": (3560.7835593543423, 357.9684435267258)}),
+    "cone": (Cone(70.3), None, (1.0, 50.0), {
+        "load_mN": [0.0002083779355049144, 0.09249913214382433, 0.09252064696502761,
+                    0.20345191374463872, 0.5209448387622859],
+        "stiffness_mN_per_nm": [0.0004167558710098288, 0.008780610045350239,
+                                0.00878163114828936, 0.013022271654459022,
+                                0.020837793550491437],
+        "P0": [0.22066288319787075] * 5,
+        "sums": (3543.8974798936047, 212.54549421501264)}),
+    "sphere": (Sphere(500.0), None, (5.0, 120.0), {
+        "load_mN": [0.03649298589923406, 1.2682037675849391, 1.2684167391186207,
+                    2.2533271096351575, 4.528088384833747],
+        "stiffness_mN_per_nm": [0.011006796516461496, 0.037035598820837845,
+                                0.03703775250193257, 0.04521744270646927,
+                                0.05773859038753237],
+        "P0": [0.30527134737133366, 0.3153962604782848, 0.3153970090067084,
+               0.31815912082750697, 0.3221622702284178],
+        "sums": (37400.36960065614, 781.1423408295454)}),
+}
+
+
+@pytest.mark.parametrize("name", sorted(RECORDED_CURVES))
+def test_table_load_curve_is_the_recorded_one(name):
+    tip, bluntness, (low, high), recorded = RECORDED_CURVES[name]
+    curve = load_curve_from_modulus(E_RECORDED, NU_RECORDED, bluntness_nm=bluntness,
+                                    depth_nm=np.linspace(low, high, 20000), tip=tip,
+                                    method="table")
+    assert curve.method == "table"
+    for key in ("load_mN", "stiffness_mN_per_nm", "P0"):
+        np.testing.assert_allclose(np.asarray(getattr(curve, key))[INDICES], recorded[key],
+                                   rtol=1e-14, atol=0, err_msg=key)
+    np.testing.assert_allclose([curve.load_mN.sum(), curve.stiffness_mN_per_nm.sum()],
+                               recorded["sums"], rtol=1e-13)
+
+
+@pytest.mark.parametrize("tip, bluntness, low, high", [
+    (BluntedBerkovich(), 31.7, 0.01, 25.0), (BluntedBerkovich(shape="exact"), 20.0, 0.3, 140.0),
+    (Sphere(500.0), None, 5.0, 120.0), (Pyramid.vickers(), None, 1.0, 80.0)])
+def test_blocked_table_curve_is_the_whole_array_form(tip, bluntness, low, high):
+    # One curve from a table model runs in blocks; a (1, n) batch of the same depths with
+    # the arrays given runs the whole-array form: the same numbers.
+    depth = np.linspace(low, high, 20000)
+    model = P0Model.create(tip, 0.3, method="table")
+    load, stiffness = load_and_stiffness(tip, depth, bluntness, 150.0, model)
+    h = tip.h_over_d(depth, bluntness)
+    table_pair = (model._source(h, 0.3)[None, :], model._source.derivative(h, 0.3)[None, :])
+    whole = load_and_stiffness(tip, depth[None, :], bluntness, np.array([[150.0]]), table_pair)
+    assert whole[0].shape == (1, depth.size)
+    np.testing.assert_allclose(load, whole[0][0], rtol=1e-15, atol=0)
+    np.testing.assert_allclose(stiffness, whole[1][0], rtol=1e-15, atol=0)
+
+
+def test_blocked_curve_refuses_depths_beyond_the_table_before_any_block():
+    model = P0Model.create(BluntedBerkovich(), 0.2, method="table")
+    depth = np.linspace(0.5, 31.7 * 80.0, 20000)  # q = eps sqrt(h/d) beyond 0.75 at the end
+    with pytest.raises(ValueError, match="beyond the table"):
+        load_and_stiffness(BluntedBerkovich(), depth, 31.7, 100.0, model)
+    with pytest.raises(ValueError, match="depth_nm"):
+        load_and_stiffness(BluntedBerkovich(), np.array([1.0, np.nan]), 31.7, 100.0, model)

@@ -26,7 +26,7 @@ from ..validation import (
     check_n_points,
     check_poisson,
 )
-from .load import NM2_GPA_TO_MN, load_and_stiffness
+from .load import NM2_GPA_TO_MN, load_and_stiffness, load_stiffness_and_P0
 from .p0 import P0Evaluation, P0Model, evaluate_P0
 from .problem import ModelValidityWarning
 from .universal import formula_for
@@ -185,18 +185,24 @@ def load_curve_from_modulus(
     model = P0Model.create(tip, nu, tangential=tangential, method=method, tol=tol,
                            h_over_d_max=float(h_over_d.max()),
                            h_over_d_min=float(h_over_d.min()))
-    evaluation = model.evaluate(h_over_d, progress=progress)
-    load, stiffness = load_and_stiffness(tip, depth, bluntness_nm, reduced_modulus_GPa,
-                                         evaluation)
+    if model.method == "table":
+        # One check of the depths, then P0, its derivative and eq. 17 in blocks
+        load, stiffness, P0 = load_stiffness_and_P0(tip, depth, bluntness_nm,
+                                                    reduced_modulus_GPa, model)
+        method, error = model.method, model.error_estimate
+    else:
+        evaluation = model.evaluate(h_over_d, progress=progress)
+        load, stiffness, P0 = load_stiffness_and_P0(tip, depth, bluntness_nm,
+                                                    reduced_modulus_GPa, evaluation)
+        method, error = evaluation.method, evaluation.error_estimate
     for array in (depth, load, stiffness):
         array.setflags(write=False)
     return LoadCurve(
-        depth_nm=depth, load_mN=load, stiffness_mN_per_nm=stiffness, P0=evaluation.P0,
+        depth_nm=depth, load_mN=load, stiffness_mN_per_nm=stiffness, P0=P0,
         reduced_modulus_GPa=float(reduced_modulus_GPa), poisson=nu,
         bluntness_nm=None if bluntness_nm is None else float(bluntness_nm), tip=tip.label(),
-        tangential=bool(tangential), method=evaluation.method,
-        error_estimate=float(evaluation.error_estimate), material=material, indenter=indenter,
-        warnings=tuple(notes),
+        tangential=bool(tangential), method=method, error_estimate=float(error),
+        material=material, indenter=indenter, warnings=tuple(notes),
     )
 
 

@@ -17,9 +17,9 @@ import numpy as np
 
 from ..tips import Tip, as_tip
 from ..validation import MAX_MODULUS_GPA, check_length_nm, check_modulus_GPa
-from .p0 import P0Evaluation, P0Model
+from .p0 import BLOCK, P0Evaluation, P0Model
 
-__all__ = ["load_and_stiffness", "NM2_GPA_TO_MN"]
+__all__ = ["load_and_stiffness", "load_stiffness_and_P0", "NM2_GPA_TO_MN"]
 
 #: nm^2 * GPa in mN.
 NM2_GPA_TO_MN = 1e-6
@@ -50,60 +50,139 @@ def load_and_stiffness(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
     -------
     load_mN, stiffness_mN_per_nm : ndarray
     """
+    load, stiffness, _ = load_stiffness_and_P0(tip, depth_nm, bluntness_nm,
+                                               reduced_modulus_GPa, p0)
+    return load, stiffness
+
+
+def load_stiffness_and_P0(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
+                          reduced_modulus_GPa: Any,
+                          p0: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`load_and_stiffness` and the P0 it used, ``(load_mN, stiffness_mN_per_nm,
+    P0)`` (the parameters are the same).
+
+    One curve (1-D depths, one modulus) with a table model runs in blocks of
+    :data:`~.p0.BLOCK` depths: the depths checked once (from their extremes), then per
+    block ``h/d``, P0 and its derivative from one spline pass, and eq. 17 written into the
+    results; no whole-array temporaries (each is fresh, page-faulted memory on a long
+    curve) and the same numbers as the whole-array form.
+    """
     tip = as_tip(tip)
     depth = _numbers(depth_nm, "depth_nm")
-    if depth.size == 0 or not np.all(np.isfinite(depth)) or not np.all(depth > 0):
+    # min/max: NaN fails both comparisons; no whole-array temporaries
+    if depth.size == 0 or not (depth.min() > 0 and np.isfinite(depth.max())):
         raise ValueError(f"depth_nm must be positive, finite depths in nm, got {depth_nm!r}")
     bluntness_nm = check_length_nm(bluntness_nm, "bluntness_nm", allow_none=True)
     modulus = _numbers(reduced_modulus_GPa, "reduced_modulus_GPa")
     _check_moduli(modulus)
-    h_over_d = tip.h_over_d(depth, bluntness_nm)
+    one_curve = depth.ndim == 1 and modulus.size == 1 and modulus.ndim <= 1
     if isinstance(p0, P0Model):
         if p0.tip != tip:
             raise ValueError(f"p0 is the P0 model of tip {p0.tip.label()}, not of "
                              f"{tip.label()}; create it with P0Model.create(tip, poisson)")
-        p0 = p0.evaluate(h_over_d.ravel())
+        if one_curve and p0.method == "table":
+            p0.check_depths(tip.h_over_d(np.array([depth.min(), depth.max()]), bluntness_nm))
+            return _eq17_in_blocks(tip, depth, bluntness_nm, modulus, p0)
+        p0 = p0.value_and_derivative(tip.h_over_d(depth, bluntness_nm))
     if isinstance(p0, P0Evaluation):
         P0 = np.reshape(p0.P0, depth.shape)
         dP0 = None if p0.dP0_dh_over_d is None else np.reshape(p0.dP0_dh_over_d, depth.shape)
     else:
-        if not isinstance(p0, (tuple, list)) or len(p0) != 2:
-            raise ValueError("p0 must be a P0Model, a P0Evaluation or a pair of arrays "
-                             f"(P0, dP0/d(h/d)), got {type(p0).__name__}")
-        P0, dP0 = p0
-        P0 = _numbers(P0, "P0")
-        if dP0 is not None:
-            dP0 = _numbers(dP0, "dP0/d(h/d)")
-        for name, values in (("P0", P0), ("dP0/d(h/d)", dP0)):
-            if values is None:
-                continue
-            if not np.all(np.isfinite(values)):
-                raise ValueError(f"{name} must be finite, got {values.ravel()[:3]!r}...")
-            try:
-                np.broadcast_shapes(values.shape, depth.shape, modulus.shape)
-            except ValueError:
-                raise ValueError(
-                    f"{name} of shape {values.shape} does not match the depths "
-                    f"{depth.shape} and moduli {modulus.shape}") from None
+        P0, dP0 = _checked_pair(p0, depth, modulus)
+    if dP0 is not None and one_curve \
+            and np.broadcast_shapes(np.shape(P0), np.shape(dP0), depth.shape) == depth.shape:
+        return _eq17_in_blocks(tip, depth, bluntness_nm, modulus,
+                               (np.broadcast_to(P0, depth.shape),
+                                np.broadcast_to(np.asarray(dP0, dtype=float), depth.shape)))
+    h_over_d = tip.h_over_d(depth, bluntness_nm)
     length = depth / tip.depth_over_length(h_over_d)  # tip.length_scale_nm, h/d known
     # The products in place where the shapes allow (a large batch allocates less); the
     # order of the factors is that of P = ((((pi E*) h) L) P0) * 1e-6.
     load = _times(_times(_times(np.pi * modulus * depth, length), P0), NM2_GPA_TO_MN)
     if dP0 is None:
-        return load, np.gradient(load, depth, axis=-1)
-    if tip.length_exponent is not None:
-        d_hl = (1.0 + tip.length_exponent) * length  # L ~ h^k: d(h L)/dh = (1 + k) L
-    else:
-        # d/dh [h L(h)] by central differences of the tip's (vectorised) length scale.
-        step = 1e-6 * depth
-        upper, lower = depth + step, depth - step
-        d_hl = (upper * tip.length_scale_nm(upper, bluntness_nm)
-                - lower * tip.length_scale_nm(lower, bluntness_nm)) / (2 * step)
+        return load, np.gradient(load, depth, axis=-1), P0
+    d_hl = _length_derivative(tip, depth, length, bluntness_nm)
     # S = pi E* 1e-6 (d(h L)/dh P0 + h L dP0/d(h/d) (h/d)/h)
     dP0_dh = _times(h_over_d / depth, np.asarray(dP0, dtype=float))
     slope = _plus(_times(d_hl, P0), _times(depth * length, dP0_dh))
     stiffness = _times(slope, np.pi * modulus * NM2_GPA_TO_MN, left=False)
-    return load, stiffness
+    return load, stiffness, P0
+
+
+def _checked_pair(p0: Any, depth: np.ndarray,
+                  modulus: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(P0, dP0/d(h/d))`` given as two arrays: numbers, finite, broadcastable."""
+    if not isinstance(p0, (tuple, list)) or len(p0) != 2:
+        raise ValueError("p0 must be a P0Model, a P0Evaluation or a pair of arrays "
+                         f"(P0, dP0/d(h/d)), got {type(p0).__name__}")
+    P0, dP0 = p0
+    P0 = _numbers(P0, "P0")
+    if dP0 is not None:
+        dP0 = _numbers(dP0, "dP0/d(h/d)")
+    for name, values in (("P0", P0), ("dP0/d(h/d)", dP0)):
+        if values is None:
+            continue
+        if values.size and not (np.isfinite(values.min()) and np.isfinite(values.max())):
+            raise ValueError(f"{name} must be finite, got {values.ravel()[:3]!r}...")
+        try:
+            np.broadcast_shapes(values.shape, depth.shape, modulus.shape)
+        except ValueError:
+            raise ValueError(
+                f"{name} of shape {values.shape} does not match the depths "
+                f"{depth.shape} and moduli {modulus.shape}") from None
+    return P0, dP0
+
+
+def _eq17_in_blocks(tip: Tip, depth: np.ndarray, bluntness_nm: float | None,
+                    modulus: np.ndarray,
+                    p0: P0Model | tuple[np.ndarray, np.ndarray],
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. 17 and its derivative for 1-D depths and one modulus, :data:`~.p0.BLOCK`
+    depths at a time, with P0 from a checked model (:meth:`P0Model.check_depths` passed)
+    or from a pair of arrays of the depths' shape: the operations and their order of the
+    whole-array form (the same numbers), a block's temporaries in cache and reused."""
+    load, stiffness = np.empty(depth.shape), np.empty(depth.shape)
+    model = p0 if isinstance(p0, P0Model) else None
+    P0, dP0 = (np.empty(depth.shape), None) if model is not None else p0
+    pi_modulus = np.pi * modulus.reshape(())
+    stiffness_factor = pi_modulus * NM2_GPA_TO_MN
+    for start in range(0, depth.size, BLOCK):
+        part = slice(start, start + BLOCK)
+        h = depth[part]
+        h_over_d = tip.h_over_d(h, bluntness_nm)
+        if model is not None:
+            p0_part, dp0 = model.value_and_derivative_inside(h_over_d)
+            P0[part] = p0_part
+        else:
+            p0_part, dp0 = P0[part], dP0[part]
+        length = h / tip.depth_over_length(h_over_d)  # tip.length_scale_nm, h/d known
+        block_load = load[part]
+        np.multiply(pi_modulus, h, out=block_load)  # P = ((((pi E*) h) L) P0) * 1e-6
+        block_load *= length
+        block_load *= p0_part
+        block_load *= NM2_GPA_TO_MN
+        # S = pi E* 1e-6 (d(h L)/dh P0 + h L dP0/d(h/d) (h/d)/h)
+        slope = _length_derivative(tip, h, length, bluntness_nm)
+        slope *= p0_part
+        dP0_dh = h_over_d / h
+        dP0_dh *= dp0
+        td = h * length
+        td *= dP0_dh
+        slope += td
+        np.multiply(slope, stiffness_factor, out=stiffness[part])
+    return load, stiffness, P0
+
+
+def _length_derivative(tip: Tip, depth: np.ndarray, length: np.ndarray,
+                       bluntness_nm: float | None) -> np.ndarray:
+    """``d(h L)/dh``: ``(1 + k) L`` for ``L ~ h^k``, else central differences of the
+    tip's (vectorised) length scale. A new array."""
+    if tip.length_exponent is not None:
+        return (1.0 + tip.length_exponent) * length
+    step = 1e-6 * depth
+    upper, lower = depth + step, depth - step
+    return (upper * tip.length_scale_nm(upper, bluntness_nm)
+            - lower * tip.length_scale_nm(lower, bluntness_nm)) / (2 * step)
 
 
 def _numbers(values: Any, name: str) -> np.ndarray:

@@ -23,12 +23,16 @@ from .refinement import solve
 from .sweep import solve_sweep
 from .universal import coupling_strength, formula_for, table_for
 
-__all__ = ["P0Evaluation", "P0Model", "evaluate_P0", "P0_METHODS", "DEFAULT_SPLINE_H_OVER_D_MAX"]
+__all__ = ["P0Evaluation", "P0Model", "evaluate_P0", "P0_METHODS", "DEFAULT_SPLINE_H_OVER_D_MAX",
+           "BLOCK"]
 
 #: Every way of computing P0 (``auto`` resolves to one of the others).
 P0_METHODS = ("auto", "table", "formula", "bem", "paper", "spline")
 #: Largest h/d a BEM spline covers when ``h_over_d_max`` is not given (tungsten ~ 7).
 DEFAULT_SPLINE_H_OVER_D_MAX = 8.0
+#: Depths per block of a table evaluation (64 kB arrays: cached and reused by the
+#: allocator, where a 200 000-depth temporary is fresh, page-faulted memory).
+BLOCK = 8192
 
 
 @dataclass(frozen=True)
@@ -186,11 +190,14 @@ class P0Model:
 
     # -- evaluation -------------------------------------------------------------------
 
-    def _depths(self, h_over_d: Any) -> np.ndarray:
+    def _depths(self, h_over_d: Any, *, copy: bool = True) -> np.ndarray:
+        """``h_over_d`` as a float array (a copy unless ``copy=False``), checked once for
+        the whole array: numbers, positive, finite, within the tip's and the model's range
+        (from its extremes: no temporaries)."""
         values = np.asarray(h_over_d)
         if values.dtype.kind not in "iuf":
             raise ValueError(f"h_over_d must be numbers, got {h_over_d!r}")
-        h = np.atleast_1d(values.astype(float))
+        h = np.atleast_1d(values.astype(float, copy=copy))
         if h.size == 0:
             raise ValueError("h_over_d is empty: give at least one depth")
         low, high_h = float(h.min()), float(h.max())
@@ -214,11 +221,10 @@ class P0Model:
         nu, tangential = self.poisson, self.tangential
         if self.method in ("table", "formula"):
             source = self._source
-            both_at_once = getattr(source, "value_and_derivative", None)
-            if callable(both_at_once):
+            if self.method == "table":
                 # The table's value and the derivative of the same spline, from one pass
-                # of the table's checks.
-                values, derivative = both_at_once(h, nu, tangential=tangential)
+                # of the checks (on a copy of the depths, which the evaluation keeps).
+                values, derivative = self.value_and_derivative(h)
                 return P0Evaluation(h, values, self.method, self.error_estimate, derivative)
             # P0 and the central differences of its derivative (relative step 1e-5) in
             # one call: one pass of the source's checks for the three sets of points.
@@ -234,16 +240,51 @@ class P0Model:
         return _bem_evaluation(self.tip, h, nu, tangential, self.method, self.tol, progress)
 
     def value_and_derivative(self, h_over_d: Any) -> tuple[np.ndarray, np.ndarray]:
-        """``(P0, dP0/d(h/d))`` at ``h_over_d`` (1-D): one check of the whole array and,
-        for a table, both from the same spline evaluation (no per-point Python).
+        """``(P0, dP0/d(h/d))`` at ``h_over_d`` (any shape; new arrays of that shape).
 
-        Raises ValueError naming the first bad depth (not positive, not finite, beyond the
-        tip's or the model's range).
+        One check of the whole array (the depths, then the table's range from their
+        extremes); a table then evaluates both from the same spline coordinates in blocks
+        of :data:`BLOCK` depths (no per-point Python; a block's temporaries stay in cache
+        and are reused, where whole-array temporaries of a long curve are fresh memory).
+        The numbers are those of :meth:`evaluate`.
+
+        Raises ValueError naming the bad depth (not positive, not finite, beyond the tip's
+        or the model's range).
         """
+        if self.method == "table":
+            h = self.check_depths(h_over_d)
+            flat = h.reshape(-1)
+            value, slope = np.empty(flat.shape), np.empty(flat.shape)
+            for start in range(0, flat.size, BLOCK):
+                part = slice(start, start + BLOCK)
+                value[part], slope[part] = self.value_and_derivative_inside(flat[part])
+            return value.reshape(h.shape), slope.reshape(h.shape)
         evaluation = self.evaluate(h_over_d)
         derivative = evaluation.dP0_dh_over_d
         assert derivative is not None  # every method gives one
         return evaluation.P0, derivative
+
+    def check_depths(self, h_over_d: Any) -> np.ndarray:
+        """``h_over_d`` as a float array (not copied), after the one check
+        :meth:`value_and_derivative` runs: numbers, positive, finite, within the tip's
+        and the model's range (a table's from the extremes: its range is a box in h/d).
+
+        A caller that evaluates a long array in blocks checks it once here, or checks
+        the extremes of a range of depths, then calls :meth:`value_and_derivative_inside`.
+        """
+        h = self._depths(h_over_d, copy=False)
+        if self.method == "table":
+            self._source.check(np.array([h.min(), h.max()]), self.poisson, self.tangential)
+        return h
+
+    def value_and_derivative_inside(self, h_over_d: Any) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`value_and_derivative` of depths :meth:`check_depths` has passed: a table
+        evaluates them without checking again (other methods check and evaluate, as
+        :meth:`value_and_derivative`)."""
+        if self.method == "table":
+            return self._source.value_and_derivative_inside(h_over_d, self.poisson,
+                                                            self.tangential)
+        return self.value_and_derivative(h_over_d)
 
     def __call__(self, h_over_d: Any) -> np.ndarray:
         """P0 at ``h_over_d``."""

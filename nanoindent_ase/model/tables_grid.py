@@ -246,13 +246,25 @@ class DepthTable(_TableBase):
             return False
         return self._inside(np.log(h), eps)
 
+    def check(self, h_over_d, poisson, tangential: bool = True) -> None:
+        """Raise the ValueError :meth:`__call__` raises for ``(h/d, nu)`` outside the table
+        (or not positive and finite), else nothing (a box: a range of depths is checked
+        by its extremes)."""
+        h, nu, eps = self._coordinates(h_over_d, poisson, tangential)
+        if not self._inside(np.log(h), eps):
+            self._refuse(h, nu, tangential)
+
+    def _clipped(self, h, log_h, eps):
+        """``(h, ln h, eps)`` clipped to the nodes (JSON round-off at the ends)."""
+        return h, np.clip(log_h, self.log_h[0], self.log_h[-1]), np.minimum(eps, self.eps[-1])
+
     def _located(self, h_over_d, poisson, tangential):
-        """``(h, ln h clipped to the nodes, eps clipped)``, refused outside the table."""
+        """The spline coordinates of checked depths (refused outside the table)."""
         h, nu, eps = self._coordinates(h_over_d, poisson, tangential)
         log_h = np.log(h)
         if not self._inside(log_h, eps):
             self._refuse(h, nu, tangential)
-        return h, np.clip(log_h, self.log_h[0], self.log_h[-1]), np.minimum(eps, self.eps[-1])
+        return self._clipped(h, log_h, eps)
 
     def _evaluate(self, spline, scale, h_over_d, poisson, tangential, dx=0):
         h, log_h, eps = self._located(h_over_d, poisson, tangential)
@@ -262,15 +274,26 @@ class DepthTable(_TableBase):
             value = value * (slope / h + scale / (1.0 + h))
         return value
 
-    def value_and_derivative(self, h_over_d, poisson,
-                             tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """``(P0, dP0/d(h/d))`` as :meth:`__call__` and :meth:`derivative` give them, from
-        one pass of the checks and one set of spline coordinates."""
-        h, log_h, eps = self._located(h_over_d, poisson, tangential)
+    def _value_and_slope(self, h, log_h, eps):
         spline, scale = self._p0_spline, self.growth
         value = np.exp(spline.ev(log_h, eps) + scale * np.log1p(h)).reshape(h.shape)
         slope = spline.ev(log_h, eps, dx=1).reshape(h.shape)  # d/d ln(h/d)
         return value, value * (slope / h + scale / (1.0 + h))
+
+    def value_and_derivative(self, h_over_d, poisson,
+                             tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """``(P0, dP0/d(h/d))`` as :meth:`__call__` and :meth:`derivative` give them, from
+        one pass of the checks and one set of spline coordinates."""
+        return self._value_and_slope(*self._located(h_over_d, poisson, tangential))
+
+    def value_and_derivative_inside(self, h_over_d, poisson,
+                                    tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`value_and_derivative` without the checks, for depths :meth:`check` has
+        passed (a caller evaluating a checked array in blocks)."""
+        h, nu = np.broadcast_arrays(np.asarray(h_over_d, dtype=float),
+                                    np.asarray(poisson, dtype=float))
+        eps = td_eps(nu) if tangential else np.zeros(h.shape)
+        return self._value_and_slope(*self._clipped(h, np.log(h), eps))
 
     def __call__(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:
         """Interpolated ``P0`` (broadcast over ``h_over_d`` and ``poisson``).
@@ -402,6 +425,13 @@ class CouplingTable(_TableBase):
             return False
         return bool(np.all(k <= self.k[-1] * (1 + _SLACK)))
 
+    def check(self, h_over_d, poisson, tangential: bool = True) -> None:
+        """Raise the ValueError :meth:`__call__` raises for ``(h/d, nu)`` outside the table
+        (or not positive and finite), else nothing."""
+        h, nu, k = self._coupling(h_over_d, poisson, tangential)
+        if np.any(k > self.k[-1] * (1 + _SLACK)):
+            self._refuse(h, nu, tangential)
+
     def _evaluate(self, spline, h_over_d, poisson, tangential):
         h, nu, k = self._coupling(h_over_d, poisson, tangential)
         if np.any(k > self.k[-1] * (1 + _SLACK)):
@@ -420,6 +450,17 @@ class CouplingTable(_TableBase):
                              tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """``(P0, 0)``: P0 of the bound tip and its depth derivative, one check."""
         value = self(h_over_d, poisson, tangential)
+        return value, np.zeros_like(value)
+
+    def value_and_derivative_inside(self, h_over_d, poisson,
+                                    tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`value_and_derivative` without the checks, for depths :meth:`check` has
+        passed (a caller evaluating a checked array in blocks)."""
+        h, nu = np.broadcast_arrays(np.asarray(h_over_d, dtype=float),
+                                    np.asarray(poisson, dtype=float))
+        k = td_eps(nu) * self.cot_angle if tangential else np.zeros(h.shape)
+        value = np.asarray(self._p0_spline(np.minimum(k, self.k[-1])),
+                           dtype=float).reshape(h.shape)
         return value, np.zeros_like(value)
 
     def contact_area(self, h_over_d, poisson, tangential: bool = True) -> np.ndarray:

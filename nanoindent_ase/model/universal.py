@@ -158,19 +158,33 @@ class UniversalTable:
         q = self._q(h, nu)
         return self._spline()(q, 1) * td_eps(nu) / (2.0 * np.sqrt(h))
 
+    def check(self, h_over_d, poisson, tangential: bool = True) -> None:
+        """Raise the ValueError :meth:`__call__` raises for ``(h/d, nu)`` outside the table
+        (or not positive and finite), else nothing. ``q`` grows with ``h/d``: a range of
+        depths is checked by its extremes."""
+        h, nu = self._checked(h_over_d, poisson)
+        if tangential:
+            self._q(h, nu)
+
     def value_and_derivative(self, h_over_d, poisson,
                              tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """``(P0, dP0/d(h/d))`` as :meth:`__call__` and :meth:`derivative` give them, from
         one pass of the checks, one ``eps`` and one ``sqrt(h/d)``."""
-        h, nu = self._checked(h_over_d, poisson)
+        self.check(h_over_d, poisson, tangential)
+        return self.value_and_derivative_inside(h_over_d, poisson, tangential)
+
+    def value_and_derivative_inside(self, h_over_d, poisson,
+                                    tangential: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`value_and_derivative` without the checks, for depths :meth:`check` has
+        passed (a caller evaluating a checked array in blocks)."""
+        h = np.asarray(h_over_d, dtype=float)
+        nu = np.asarray(poisson, dtype=float)
         if not tangential:
             shape = np.broadcast(h, nu).shape
             return np.full(shape, self.P0_half), np.zeros(shape)
         eps = td_eps(nu)
         root = np.sqrt(h)
         q = eps * root  # coupling_strength(h, nu), its factors kept for the derivative
-        if np.any(q > self.q[-1] * (1 + 1e-12)):
-            self._q(h, nu)  # raises with the message naming q
         spline = self._spline()
         return spline(q), spline(q, 1) * eps / (2.0 * root)
 
