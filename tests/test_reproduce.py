@@ -170,3 +170,17 @@ def test_bad_output_folder_is_refused_before_the_work(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--out" in err and str(target) in err and len(err.strip().splitlines()) == 1
     assert target.read_text() == "keep"
+
+
+def test_figures_without_matplotlib_are_refused_before_the_work(tmp_path, capsys,
+                                                                 monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    out = tmp_path / "results"
+    assert main(["reproduce", "--out", str(out), "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert "matplotlib" in err and "pip install" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() or not any(out.iterdir())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -59,7 +60,18 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     -------
     ReproductionReport
         Every comparison with its source (table or BEM), the files written and the time.
+
+    Raises
+    ------
+    ModuleNotFoundError
+        ``figures`` and matplotlib is not installed (before any work).
     """
+    if figures and importlib.util.find_spec("matplotlib") is None:
+        # refused before any work (the figures are drawn late in the run)
+        raise ModuleNotFoundError(
+            "No module named 'matplotlib': the figures need it (pip install "
+            "'nanoindent_ase[plot]'), or pass figures=False (--no-figures)",
+            name="matplotlib")
     start, cpu_start = time.perf_counter(), time.process_time()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
