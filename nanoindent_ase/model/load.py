@@ -142,8 +142,11 @@ def _eq17_in_blocks(tip: Tip, depth: np.ndarray, bluntness_nm: float | None,
     or from a pair of arrays of the depths' shape: the operations and their order of the
     whole-array form (the same numbers), a block's temporaries in cache and reused."""
     load, stiffness = np.empty(depth.shape), np.empty(depth.shape)
-    model = p0 if isinstance(p0, P0Model) else None
-    P0, dP0 = (np.empty(depth.shape), None) if model is not None else p0
+    if isinstance(p0, P0Model):
+        model: P0Model | None = p0
+        P0, dP0 = np.empty(depth.shape), np.empty(0)  # dP0 unused: the model gives it
+    else:
+        model, (P0, dP0) = None, p0
     pi_modulus = np.pi * modulus.reshape(())
     stiffness_factor = pi_modulus * NM2_GPA_TO_MN
     for start in range(0, depth.size, BLOCK):
