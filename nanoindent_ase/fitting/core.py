@@ -16,6 +16,7 @@ from scipy.optimize import least_squares
 from ..model import NM2_GPA_TO_MN, P0Model, load_and_stiffness
 from ..tips import BluntedBerkovich, Tip
 from .p0 import P0Lookup, p0_and_slope, p0_lookup
+from .uncertainty import gauss_newton
 
 __all__ = ["Moduli", "resolve_moduli", "model_load", "model_load_and_stiffness", "HertzFit",
            "fit_hertz", "MODELS", "check_model", "FitModel"]
@@ -229,16 +230,23 @@ def fit_hertz(depth, load, reduced_modulus_GPa=None, *, h0, fit_contact=True,
     c0 = max(float(load @ z / (k * z @ z)) if z @ z > 0 else 1.0, 1e-6)
     start = [c0, h0] if fit_contact else [c0]
     hi = [np.inf, float(depth.max()) - 1e-3] if fit_contact else [np.inf]
+    lo = [0.0] + ([-np.inf] if fit_contact else [])
     x0 = np.minimum(start, np.array(hi) - 1e-6)
-    result = least_squares(residual, x0, jac=jacobian,
-                           bounds=([0.0] + ([-np.inf] if fit_contact else []), hi),
-                           x_scale="jac", xtol=1e-12, ftol=1e-12)
-    C = float(result.x[0])
-    dof = max(depth.size - result.x.size, 1)
-    cov = np.linalg.pinv(result.jac.T @ result.jac) * float(result.fun @ result.fun) / dof
+    # From the linear fit at the surface found the minimum is near: Gauss-Newton, or the
+    # trust region where it does not converge.
+    x, fun, _, converged = gauss_newton(residual, jacobian, x0, np.array(lo), np.array(hi),
+                                        decrease_tol=1e-16, polish=True)
+    jac = jacobian(x)
+    if not converged:
+        result = least_squares(residual, x0, jac=jacobian, bounds=(lo, hi), x_scale="jac",
+                               xtol=1e-12, ftol=1e-12)
+        x, fun, jac = result.x, result.fun, result.jac
+    C = float(x[0])
+    dof = max(depth.size - x.size, 1)
+    cov = np.linalg.pinv(jac.T @ jac) * float(fun @ fun) / dof
     C_err = float(np.sqrt(max(cov[0, 0], 0.0))) * scale / scale
-    contact = float(result.x[1]) if fit_contact else float(h0)
-    rms = float(np.sqrt(np.mean((result.fun * scale) ** 2)))
+    contact = float(x[1]) if fit_contact else float(h0)
+    rms = float(np.sqrt(np.mean((fun * scale) ** 2)))
     if radius_nm is not None:
         E = C / np.sqrt(radius_nm)
         return HertzFit(float(radius_nm), 0.0, C, C / np.sqrt(1e3), float(E), contact, rms)

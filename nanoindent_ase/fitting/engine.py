@@ -74,7 +74,7 @@ def window_points(prep: PreparedCurve, min_depth_nm, max_depth_nm):
 
 
 def _solve(depth, load, model: FitModel, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
-           profile):
+           profile, near_start: bool = False):
     names = [n for n, f in (("log_d", fit_d), ("h0", fit_contact), ("log_E", fit_modulus)) if f]
     if not names:
         raise ValueError("nothing to fit")
@@ -123,7 +123,8 @@ def _solve(depth, load, model: FitModel, *, d0, E0, h0, fit_d, fit_contact, fit_
              "log_E": np.log(E_BOUNDS_GPA[1])}
     fit = fit_with_profile(residual, names, [fixed[n] for n in names],
                            [lower[n] for n in names], [upper[n] for n in names],
-                           profile=[n for n in profile if n in index], jac=jacobian)
+                           profile=[n for n in profile if n in index], jac=jacobian,
+                           near_start=near_start)
     d, c, E = unpack(fit.x)
     return fit, names, (d, c, E), scale, unpack
 
@@ -170,7 +171,8 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
         # Drift rate one standard error higher: the depth moves by -err (t - t_ref).
         moved = depth - record.rate_err_nm_per_s * (time - record.reference_time_s)
         refit, *_ = _solve(moved, load, model, d0=d, E0=E, h0=c, fit_d=fit_d,
-                           fit_contact=fit_contact, fit_modulus=fit_modulus, profile=())
+                           fit_contact=fit_contact, fit_modulus=fit_modulus, profile=(),
+                           near_start=True)
         d_moved = float(np.exp(refit.x[names.index("log_d")]))
         drift_part = abs(d_moved - d)
         if d_err is not None:
@@ -184,7 +186,8 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
         # part and count the shift beyond what the statistics of the nested fits explain
         # (var(difference) = var(sub) - var(full) for nested least squares).
         shorter, *_ = _solve(depth[sub], load[sub], model, d0=d, E0=E, h0=c, fit_d=fit_d,
-                             fit_contact=fit_contact, fit_modulus=fit_modulus, profile=())
+                             fit_contact=fit_contact, fit_modulus=fit_modulus, profile=(),
+                           near_start=True)
         k = names.index("log_d")
         shift = float(np.exp(shorter.x[k])) - d
         expected = d * d * max(float(shorter.covariance[k, k] - fit.covariance[k, k]), 0.0)

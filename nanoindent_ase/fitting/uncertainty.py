@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-__all__ = ["ProfileFit", "fit_with_profile", "CHI2_95", "autocorrelation_inflation"]
+__all__ = ["ProfileFit", "fit_with_profile", "CHI2_95", "autocorrelation_inflation",
+           "gauss_newton"]
 
 #: chi^2 quantile for one parameter at 95 %.
 CHI2_95 = 3.841458820694124
@@ -149,50 +150,114 @@ def _crossing(excess, center: float, sign: float, bound: float, guess: float):
     return center + sign * t, False
 
 
-def _nuisance_minimum(residual, jac, x_start: np.ndarray, j: int, value: float, others,
-                      lower: np.ndarray, upper: np.ndarray, rss: float):
-    """``(sum of squares, x)``: the minimum over the parameters ``others`` with ``x[j]``
-    held at ``value``, from ``x_start``.
+def gauss_newton(residual, jac, x0, lower, upper, free=None, *, decrease_tol: float = 1e-12,
+                 polish: bool = False, max_iter: int = 50):
+    """Least squares from a start near the minimum: ``(x, r, cost, converged)``.
 
     Gauss-Newton with the exact Jacobian (one residual and one Jacobian at each point:
-    the caller's model evaluation serves both), each step halved until the sum of squares
-    falls and clipped into ``[lower, upper]``; it stops when the linearised decrease of
-    the next step is below ``1e-12 rss`` (the profile compares sums of squares with a
-    threshold of about ``4 rss / n``).
+    a caller that caches its model evaluation serves both from one) over the parameters
+    ``free`` (default all; the others stay at ``x0``), each step clipped into
+    ``[lower, upper]``. A step that does not lower the sum of squares is retried with
+    Levenberg-Marquardt damping (``J^T J + lambda diag(J^T J)``, lambda growing tenfold),
+    which keeps a nearly degenerate valley from costing many evaluations. It stops when
+    the linearised decrease of the next undamped step is below ``decrease_tol`` times the
+    sum of squares, or the residual is orthogonal to every Jacobian column to 1e-10
+    (MINPACK's ``gtol``); with ``polish`` that last step is taken too (its residual evaluated),
+    which puts the parameters at the minimum to about the square of that step.
+
+    For refits and profiles that start at or next to a converged fit; a fit from a rough
+    start is scipy's trust region (:func:`fit_with_profile`).
     """
-    full = np.array(x_start, dtype=float)
-    full[j] = value
-    r = residual(full)
+    x = np.array(x0, dtype=float)
+    free = np.arange(x.size) if free is None else np.asarray(free)
+    r = residual(x)
     cost = float(r @ r)
-    floor = 1e-12 * rss if rss > 0 else 1e-300
-    for _ in range(50):
-        J = jac(full)[:, others]
+    damping = 0.0
+    for _ in range(max_iter):
+        J = jac(x)[:, free]
         gradient = J.T @ r
-        try:
-            step = -np.linalg.solve(J.T @ J, gradient)
-        except np.linalg.LinAlgError:
-            step = -np.linalg.lstsq(J, r, rcond=None)[0]
+        normal = J.T @ J
+        step = _solve_normal(normal, gradient, J, r)
         predicted = float(-gradient @ step)  # |J step|^2 at the Gauss-Newton step
-        if not predicted > floor:
-            break
-        length = 1.0
-        for _ in range(30):
-            trial = full.copy()
-            trial[others] = np.clip(full[others] + length * step, lower[others],
-                                    upper[others])
+        # The largest cosine between the residual and a Jacobian column (MINPACK's gtol):
+        # at the minimum it is rounding, where a nearly singular J^T J can still predict
+        # a decrease.
+        column = np.sqrt(np.diag(normal)) * np.sqrt(cost)
+        cosine = float(np.max(np.abs(gradient) / np.where(column > 0, column, np.inf)))
+        if not (predicted > decrease_tol * cost and cosine > 1e-10):
+            if polish and np.isfinite(predicted) and predicted > 0:
+                trial = x.copy()
+                trial[free] = np.clip(x[free] + step, lower[free], upper[free])
+                r_trial = residual(trial)
+                cost_trial = float(r_trial @ r_trial)
+                if cost_trial <= cost:
+                    x, r, cost = trial, r_trial, cost_trial
+            return x, r, cost, True
+        lowered = False
+        for _ in range(8):
+            if damping > 0:
+                step = _solve_normal(normal + damping * np.diag(np.diag(normal)), gradient,
+                                     J, r)
+            trial = x.copy()
+            trial[free] = np.clip(x[free] + step, lower[free], upper[free])
             r_trial = residual(trial)
             cost_trial = float(r_trial @ r_trial)
             if cost_trial < cost:
+                lowered = True
+                damping *= 0.1 if damping > 1e-6 else 0.0
                 break
-            length *= 0.5
-        else:
-            break  # no step lowers the sum of squares: at the minimum to rounding
-        full, r, cost = trial, r_trial, cost_trial
-    return cost, full
+            damping = max(10.0 * damping, 1e-3)
+        if not lowered:
+            return x, r, cost, True  # no step lowers the sum of squares: at the minimum
+        x, r, cost = trial, r_trial, cost_trial
+    return x, r, cost, False
+
+
+def _solve_normal(normal: np.ndarray, gradient: np.ndarray, J: np.ndarray,
+                  r: np.ndarray) -> np.ndarray:
+    """The step ``-normal^-1 gradient`` (least squares of ``J step = -r`` if singular)."""
+    try:
+        return -np.linalg.solve(normal, gradient)
+    except np.linalg.LinAlgError:
+        return -np.linalg.lstsq(J, r, rcond=None)[0]
+
+
+def _nuisance_minimum(residual, jac, x_start: np.ndarray, j: int, value: float, others,
+                      lower: np.ndarray, upper: np.ndarray):
+    """``(sum of squares, x)``: the minimum over the parameters ``others`` with ``x[j]``
+    held at ``value``, from ``x_start``, by :func:`gauss_newton` (to a linearised
+    decrease below ``1e-12`` of the sum of squares: the profile compares sums of squares
+    with a threshold of about ``4 rss / n``)."""
+    full = np.array(x_start, dtype=float)
+    full[j] = value
+    x, _, cost, converged = gauss_newton(residual, jac, full, lower, upper, others,
+                                         decrease_tol=1e-12, max_iter=15)
+    if converged:
+        return cost, x
+    # Far from the start (a profile running along a degenerate valley or to a bound):
+    # the trust region with bounds from where Gauss-Newton stopped.
+
+    def sub(y):
+        trial = x.copy()
+        trial[others] = y
+        return residual(trial)
+
+    def sub_jac(y):
+        trial = x.copy()
+        trial[others] = y
+        return jac(trial)[:, others]
+
+    inner = least_squares(sub, x[others], jac=sub_jac, bounds=(lower[others], upper[others]),
+                          method="trf", x_scale="jac", xtol=1e-10, ftol=1e-12, gtol=1e-10)
+    if 2.0 * inner.cost < cost:
+        x = x.copy()
+        x[others] = inner.x
+        cost = 2.0 * float(inner.cost)
+    return cost, x
 
 
 def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=None,
-                     tol: float = 1e-10, jac=None) -> ProfileFit:
+                     tol: float = 1e-10, jac=None, near_start: bool = False) -> ProfileFit:
     """Fit ``residual(x)`` and profile the parameters named in `profile`.
 
     Parameters
@@ -206,21 +271,32 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
         Parameters to give a 95 % profile interval.
     jac : callable, optional
         ``x -> Jacobian`` of the residual (default finite differences).
+    near_start : bool
+        ``x0`` is next to the minimum (a refit from a converged fit on a shifted or
+        shortened curve): :func:`gauss_newton` with ``jac``, polished, in place of the
+        trust region (which it falls back on if Gauss-Newton does not converge).
     """
     names = tuple(names)
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
     margin = 1e-9 * np.where(np.isfinite(hi - lo), hi - lo, 1.0)
     x0 = np.clip(np.asarray(x0, dtype=float), lo + margin, hi - margin)
-    options = dict(method="trf", xtol=tol, ftol=tol, gtol=tol, max_nfev=500)
-    result = least_squares(residual, x0, bounds=(lo, hi), jac="2-point" if jac is None else jac,
-                           x_scale="jac" if x_scale is None else x_scale, **options)
-    x = result.x
-    r = result.fun
+    converged = False
+    if near_start and jac is not None:
+        x, r, _, converged = gauss_newton(residual, jac, x0, lo + margin, hi - margin,
+                                          decrease_tol=1e-14, polish=True)
+        J = jac(x)
+        success, message = converged, "Gauss-Newton from a converged neighbour"
+    if not converged:
+        options = dict(method="trf", xtol=tol, ftol=tol, gtol=tol, max_nfev=500)
+        result = least_squares(residual, x0, bounds=(lo, hi),
+                               jac="2-point" if jac is None else jac,
+                               x_scale="jac" if x_scale is None else x_scale, **options)
+        x, r, J = result.x, result.fun, result.jac
+        success, message = bool(result.success), str(result.message)
     n, p = r.size, x.size
     rss = float(r @ r)
     s2 = rss / max(n - p, 1)
-    J = result.jac
     cov, tau, bandwidth = autocorrelation_inflation(J, r)
     sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
     corr = cov / np.outer(sd, sd)
@@ -243,7 +319,7 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
                 return (float(res @ res) - rss) / threshold - 1.0
             if jac is not None:
                 cost, start["x"] = _nuisance_minimum(residual, jac, start["x"], j, v, others,
-                                                     lo + margin, hi - margin, rss)
+                                                     lo + margin, hi - margin)
                 return (cost - rss) / threshold - 1.0
 
             def sub(y):
@@ -269,4 +345,4 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
         intervals[name] = (min(ends), max(ends))
         open_ends[name] = flags
     return ProfileFit(names, x, cov, corr, tau, intervals, open_ends, at_bound, r, rss, s2,
-                      bandwidth, bool(result.success), str(result.message))
+                      bandwidth, success, message)
