@@ -42,6 +42,7 @@ def read(shared_data):
             warnings.simplefilter("error")  # no test of a real file may be skipped
             return tuple(read_curves(shared_data / "instruments" / name))
 
+    curves.shared = shared_data
     return curves
 
 
@@ -278,3 +279,28 @@ def test_tungsten_info_and_surface_override(tungsten_curves):
         rise = load[loading.start + (len(loading) // 10)] - load[loading.start]
         assert rise > 10 * np.ptp(load[approach.slice]), curve.name
     assert not tungsten_curves[0].notes
+
+
+@pytest.mark.parametrize("name", ["agilent/Example.xls", "agilent/Popin.xls"])
+def test_xls_sheets_read_column_wise_as_row_by_row(read, name, monkeypatch):
+    # the column-wise .xls path against the row-by-row path it replaced (kept as
+    # workbook.sheet_curve): the same curves to the last bit
+    from nanoindent_ase.io.formats import xls
+
+    fast = read(name)
+    original = xls.read_kla_workbook
+    monkeypatch.setattr(xls, "read_kla_workbook",
+                        lambda *args, curve_of=None, **kwargs: original(*args, **kwargs))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        slow = read_curves(read.shared / "instruments" / name)
+    assert [c.source for c in fast] == [c.source for c in slow]
+    for one, other in zip(fast, slow):
+        for field in ("depth_nm", "load_mN", "time_s"):
+            assert np.array_equal(getattr(one, field), getattr(other, field))
+        assert one.markers == other.markers and one.segments == other.segments
+        assert one.metadata == other.metadata and one.info == other.info
+        assert one.channels.keys() == other.channels.keys()
+        for key, values in one.channels.items():
+            assert np.array_equal(values, other.channels[key],
+                                  equal_nan=values.dtype.kind == "f"), key

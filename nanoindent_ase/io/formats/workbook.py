@@ -12,12 +12,12 @@ from pathlib import Path
 
 from ..curves import CurveReadError, MeasuredCurve
 from ..registry import ReaderOptions, ReadResult
-from ..tables import curve_from_rows, resolve_columns
+from ..tables import curve_from_columns, curve_from_rows, resolve_columns
 from ..xlsx import column_index_to_letters
 from .base import collect_tests
 from .kla import SUMMARY_SHEETS, TEST_SHEET, info_for_test, metadata_for_test, per_test_table
 
-__all__ = ["read_kla_workbook", "sheet_curve"]
+__all__ = ["curve_from_table", "read_kla_workbook", "sheet_curve"]
 
 Rows = Mapping[int, Mapping[int, object]]
 
@@ -51,6 +51,17 @@ def sheet_curve(
     data = ((number, dense(rows[number])) for number in row_numbers[data_start:])
     return curve_from_rows(
         columns, data, source=source, name=name, metadata=metadata,
+        locate=lambda row, column: f"sheet {sheet!r} cell {column_index_to_letters(column)}{row}",
+        **curve_options,
+    )
+
+
+def curve_from_table(table, *, source: str, name: str, sheet: str,
+                     metadata: Mapping[str, object], **curve_options) -> MeasuredCurve:
+    """The curve of one sheet's ``(columns, numbers, texts, row_ids)`` (column-wise)."""
+    columns, numbers, texts, row_ids = table
+    return curve_from_columns(
+        columns, numbers, texts, row_ids, source=source, name=name, metadata=metadata,
         locate=lambda row, column: f"sheet {sheet!r} cell {column_index_to_letters(column)}{row}",
         **curve_options,
     )

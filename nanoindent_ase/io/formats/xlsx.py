@@ -15,11 +15,11 @@ import numpy as np
 
 from ..curves import CurveReadError, MeasuredCurve
 from ..registry import ReaderOptions, ReadResult
-from ..tables import curve_from_columns, resolve_columns
+from ..tables import resolve_columns
 from ..xlsx import XlsxWorkbook, column_index_to_letters
 from ..xlsx_scan import SheetCells
 from .base import EMPTY_ZIP_MAGIC, ZIP_MAGIC
-from .workbook import read_kla_workbook
+from .workbook import curve_from_table, read_kla_workbook
 
 __all__ = ["read_xlsx", "sheet_curve_from_cells", "sniff_xlsx"]
 
@@ -34,18 +34,8 @@ def sheet_curve_from_cells(
     metadata: Mapping[str, object], **curve_options,
 ) -> MeasuredCurve:
     """One sheet: names in the first row, units in the second if it holds only text."""
-    return _curve(_sheet_table(cells, source=source, sheet=sheet, options=options),
+    return curve_from_table(_sheet_table(cells, source=source, sheet=sheet, options=options),
                   source=source, name=name, sheet=sheet, metadata=metadata, **curve_options)
-
-
-def _curve(table, *, source: str, name: str, sheet: str, metadata: Mapping[str, object],
-           **curve_options) -> MeasuredCurve:
-    columns, numbers, texts, row_ids = table
-    return curve_from_columns(
-        columns, numbers, texts, row_ids, source=source, name=name, metadata=metadata,
-        locate=lambda row, column: f"sheet {sheet!r} cell {column_index_to_letters(column)}{row}",
-        **curve_options,
-    )
 
 
 def _sheet_table(cells: SheetCells, *, source: str, sheet: str, options: ReaderOptions):
@@ -110,7 +100,7 @@ def read_xlsx(path: Path, options: ReaderOptions) -> ReadResult:
             fmt="kla-xlsx",
             # The sheet's cells are freed once its columns are taken out, before the
             # curve is built (a 1e6-row sheet: 48 MB less at the peak).
-            curve_of=lambda sheet, *, source, options, **kw: _curve(
+            curve_of=lambda sheet, *, source, options, **kw: curve_from_table(
                 _sheet_table(workbook.read_cells(sheet), source=source, sheet=sheet,
                              options=options),
                 source=source, sheet=sheet, **kw),
