@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import datetime
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +42,7 @@ def _is_empty(value: object) -> bool:
     return value is None or (isinstance(value, str) and not value.strip())
 
 
-def _column(data: list[list[object]], column: int) -> tuple[np.ndarray, dict[int, str]]:
+def _column(data: Sequence[Sequence[object]], column: int) -> tuple[np.ndarray, dict[int, str]]:
     """One column of the data rows: floats (NaN for empty) and its text cells by position.
 
     Cells are taken as :func:`~nanoindent_ase.io.tables.curve_from_rows` takes them:
@@ -66,7 +67,7 @@ def _column(data: list[list[object]], column: int) -> tuple[np.ndarray, dict[int
     return numbers, texts
 
 
-def _sheet_table(table: list[list[object]], *, source: str, sheet: str,
+def _sheet_table(table: Sequence[Sequence[object]], *, source: str, sheet: str,
                  options: ReaderOptions):
     """``(columns, numbers, texts, row_ids)`` of a sheet given as calamine's rows.
 
@@ -113,7 +114,7 @@ def read_xls(path: Path, options: ReaderOptions) -> ReadResult:
     except Exception as exc:  # calamine raises its own error types for broken files
         raise CurveReadError(f"{path}: not a readable .xls workbook ({exc})") from None
 
-    def table_of(sheet: str) -> list[list[object]]:
+    def table_of(sheet: str) -> Sequence[Sequence[object]]:
         try:
             return book.get_sheet_by_name(sheet).to_python(skip_empty_area=False)
         except Exception as exc:
