@@ -67,7 +67,7 @@ def paper_setting():
               f"(method {curve.method}, error {curve.error_estimate:.1e})")
         print(f"    P(25 nm) with TD {pair[True]:.4f} mN, without TD {pair[False]:.4f} mN, "
               f"dev = {100 * dev:.2f} %")
-        print(f"    E_TD/E_noTD at h_max/d = {bias.hmax_over_d:.3f}: eq. 11 "
+        print(f"    E_TD/E_noTD at h_max/d = {bias.max_depth_over_d:.3f}: eq. 11 "
               f"{bias.ratio_eq11:.4f}, stiffness of the curves {bias.ratio_bem:.4f}; "
               f"eq. 12 {bias.ratio_eq12:.4f} -> the no-TD model overestimates E by "
               f"{bias.overestimate_percent:.2f} %")

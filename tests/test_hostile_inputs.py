@@ -196,11 +196,11 @@ def test_load_curve_takes_a_tip_name():
 @pytest.mark.parametrize("args, fragment", [
     ((0.7, 2.0), "poisson must be in (-1, 0.5]"),
     (("0.3", 2.0), "poisson must be a number, got '0.3'"),
-    ((0.3, 0.0), "hmax_over_d (0.0) must exceed hf_over_d (0.0)"),
-    ((0.3, -1.0), "hmax_over_d must be non-negative, got -1.0"),
-    ((0.3, 2.0, 3.0), "hmax_over_d (2.0) must exceed hf_over_d (3.0)"),
-    ((0.3, 2.0, -1.0), "hf_over_d must be non-negative"),
-    ((0.3, NAN), "hmax_over_d must be finite"),
+    ((0.3, 0.0), "max_depth_over_d (0.0) must exceed final_depth_over_d (0.0)"),
+    ((0.3, -1.0), "max_depth_over_d must be non-negative, got -1.0"),
+    ((0.3, 2.0, 3.0), "max_depth_over_d (2.0) must exceed final_depth_over_d (3.0)"),
+    ((0.3, 2.0, -1.0), "final_depth_over_d must be non-negative"),
+    ((0.3, NAN), "max_depth_over_d must be finite"),
 ])
 def test_modulus_bias_refuses_bad_values(args, fragment):
     _raises(lambda: modulus_bias(*args), fragment)

@@ -201,6 +201,16 @@ def test_bias_with_residual_depth_uses_hmax_minus_hf():
         modulus_bias(0.2, 0.5, 0.5)
 
 
+def test_bias_names_its_depths_as_the_rest_of_the_api():
+    # One spelling per concept: the maximum and the final (residual) depth over d.
+    bias = modulus_bias(poisson=0.2, max_depth_over_d=1.0, final_depth_over_d=0.5)
+    assert (bias.max_depth_over_d, bias.final_depth_over_d) == (1.0, 0.5)
+    assert bias.ratio_eq11 == pytest.approx(modulus_bias(0.2, 0.5).ratio_eq11)
+    assert {"max_depth_over_d", "final_depth_over_d"} <= set(bias.to_dict())
+    with pytest.raises(TypeError):
+        modulus_bias(poisson=0.2, hmax_over_d=1.0)  # the old spelling is gone
+
+
 # -- known problems (reported; not fixed here because these files belong to others) ----
 
 def test_modulus_bias_with_bem():

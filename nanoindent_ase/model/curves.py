@@ -238,6 +238,10 @@ class ModulusBias:
 
     Attributes
     ----------
+    poisson : float
+    max_depth_over_d, final_depth_over_d : float
+        ``h_max/d`` and ``h_f/d``: the maximum and the final (residual) depth over the
+        bluntness.
     ratio_eq11 : float
         ``1 - b sqrt((h_max - h_f)/d)``, eq. 11.
     ratio_eq11_unexpanded : float
@@ -251,8 +255,8 @@ class ModulusBias:
     """
 
     poisson: float
-    hmax_over_d: float
-    hf_over_d: float
+    max_depth_over_d: float
+    final_depth_over_d: float
     ratio_eq11: float
     ratio_eq11_unexpanded: float
     ratio_eq12: float
@@ -289,21 +293,30 @@ def eq11_bias(b, x):
     return 1.0 - b * np.sqrt(np.asarray(x, dtype=float))
 
 
-def modulus_bias(poisson: float, hmax_over_d: float, hf_over_d: float = 0.0, *,
+def modulus_bias(poisson: float, max_depth_over_d: float, final_depth_over_d: float = 0.0, *,
                  method: str = "auto", tol: float = 1e-4) -> ModulusBias:
     """E_TD/E_noTD by eqs. 11 and 12 and from the curves' stiffness directly.
+
+    Parameters
+    ----------
+    poisson : float
+    max_depth_over_d, final_depth_over_d : float
+        The maximum depth ``h_max`` and the final (residual) depth ``h_f`` after
+        unloading, over the bluntness ``d``.
 
     The stiffness is compared at ``h = h_max - h_f`` as in the paper. Since both models
     share ``E*``, a measured stiffness gives ``E*_TD / E*_noTD = S_noTD / S_TD`` per unit
     modulus.
     """
     nu = check_poisson(poisson)
-    for name, value in (("hmax_over_d", hmax_over_d), ("hf_over_d", hf_over_d)):
+    for name, value in (("max_depth_over_d", max_depth_over_d),
+                        ("final_depth_over_d", final_depth_over_d)):
         if as_float(value, name) < 0:
             raise ValueError(f"{name} must be non-negative, got {value!r}")
-    x = float(hmax_over_d) - float(hf_over_d)
+    x = float(max_depth_over_d) - float(final_depth_over_d)
     if x <= 0:
-        raise ValueError(f"hmax_over_d ({hmax_over_d}) must exceed hf_over_d ({hf_over_d})")
+        raise ValueError(f"max_depth_over_d ({max_depth_over_d}) must exceed "
+                         f"final_depth_over_d ({final_depth_over_d})")
     b, _, P0_half = _table1_b(nu)
     unexpanded = (1.5 * P0_half * np.sqrt(x)) / (1.5 * P0_half * np.sqrt(x) + 2.0 * b * x)
     tip = BluntedBerkovich()
@@ -319,9 +332,9 @@ def modulus_bias(poisson: float, hmax_over_d: float, hf_over_d: float = 0.0, *,
         stiffness[tangential] = load_and_stiffness(tip, np.array([x]), 1.0, 1.0, evaluation)[1]
         methods[tangential] = evaluation.method
     ratio_bem = float(stiffness[False][0] / stiffness[True][0])
-    return ModulusBias(nu, float(hmax_over_d), float(hf_over_d), float(eq11_bias(b, x)),
-                       float(unexpanded), float(eq11_bias(b, 1.0)), ratio_bem, b,
-                       methods[True])
+    return ModulusBias(nu, float(max_depth_over_d), float(final_depth_over_d),
+                       float(eq11_bias(b, x)), float(unexpanded), float(eq11_bias(b, 1.0)),
+                       ratio_bem, b, methods[True])
 
 
 @dataclass(frozen=True)
