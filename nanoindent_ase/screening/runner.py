@@ -185,7 +185,10 @@ class _Run:
         elif self.executor is None:
             self.write(run_chunk(chunk, self.settings, self.batch)[0] + bad, meta)
         else:
-            future = self.executor.submit(run_chunk, chunk, self.settings, self.batch)
+            try:
+                future = self.executor.submit(run_chunk, chunk, self.settings, self.batch)
+            except BrokenProcessPool as error:  # a worker died before this submit
+                raise self._died() from error
             self.pending[future] = (chunk, meta, bad)
             self.drain(self.limit)
 
@@ -197,16 +200,19 @@ class _Run:
                 chunk, meta, bad = self.pending.pop(future)
                 error = future.exception()
                 if isinstance(error, BrokenProcessPool):
-                    raise WorkerDiedError(
-                        f"a worker process died (killed or out of memory) while screening "
-                        f"into {self.store.path}; the {self.counts['done']} rows written so "
-                        "far are kept: rerun to resume") from error
+                    raise self._died() from error
                 if error is not None:
                     results = [(c[0], f"{type(error).__name__}: {_message(error)}")
                                for c in chunk]
                 else:
                     results = future.result()[0]
                 self.write(results + bad, meta)
+
+    def _died(self) -> WorkerDiedError:
+        return WorkerDiedError(
+            f"a worker process died (killed or out of memory) while screening into "
+            f"{self.store.path}; the {self.counts['done']} rows written so far are kept: "
+            "rerun to resume")
 
     def write(self, results: list, meta: dict) -> None:
         settings, rows = self.settings, []
