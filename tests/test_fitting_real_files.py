@@ -28,16 +28,17 @@ def tungsten_fits():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for drift in (False, True):
-            for model in ("td", "no-td"):
-                out[drift, model] = [fit_bluntness(c, reduced_modulus_GPa=ER, poisson=NU,
-                                                   model=model, drift=drift) for c in curves]
+            for tangential in (True, False):
+                out[drift, tangential] = [fit_bluntness(c, reduced_modulus_GPa=ER, poisson=NU,
+                                                        tangential=tangential, drift=drift)
+                                          for c in curves]
     return out
 
 
 @pytest.mark.slow
 def test_tungsten_hertz_radius_with_and_without_drift(tungsten_fits):
-    off = [f for f in tungsten_fits[False, "td"] if f.reliable]
-    on = [f for f in tungsten_fits[True, "td"] if f.reliable]
+    off = [f for f in tungsten_fits[False, True] if f.reliable]
+    on = [f for f in tungsten_fits[True, True] if f.reliable]
     assert len(off) >= 12
     radius_off = np.mean([f.hertz.radius_nm for f in off])
     radius_on = np.mean([f.hertz.radius_nm for f in on])
@@ -54,8 +55,8 @@ def test_tungsten_hertz_radius_with_and_without_drift(tungsten_fits):
 
 @pytest.mark.slow
 def test_tungsten_d_with_and_without_td_and_honest_errors(tungsten_fits):
-    td = [f for f in tungsten_fits[False, "td"] if f.reliable]
-    no_td = [f for f in tungsten_fits[False, "no-td"] if f.reliable]
+    td = [f for f in tungsten_fits[False, True] if f.reliable]
+    no_td = [f for f in tungsten_fits[False, False] if f.reliable]
     d_td = np.array([f.d_nm for f in td])
     d_no = np.array([f.d_nm for f in no_td])
     # The README's figures (paper's cap): 8.5 +- 0.4 nm with TD, 9.7 +- 0.4 without.
@@ -66,7 +67,7 @@ def test_tungsten_d_with_and_without_td_and_honest_errors(tungsten_fits):
     # of the size of the test-to-test spread, not 40x below it.
     assert np.sqrt(np.mean(errors ** 2)) > 0.5 * d_td.std(ddof=1)
     assert all(f.d_ci95_nm[0] < f.d_nm < f.d_ci95_nm[1] for f in td)
-    flagged = {f.curve for f in tungsten_fits[False, "td"] if not f.reliable}
+    flagged = {f.curve for f in tungsten_fits[False, True] if not f.reliable}
     assert "Test 10" in flagged  # no pop-in, unloading far from the loading: not elastic
 
 
@@ -173,7 +174,7 @@ def test_fused_silica_is_flagged_not_elastic():
 @needs_shared
 @pytest.mark.slow
 def test_instrument_folder_batch_every_test_is_a_row(tmp_path):
-    result = fit_batch(INSTRUMENTS, reduced_modulus_GPa=100.0, poisson=0.3, models=("td",),
+    result = fit_batch(INSTRUMENTS, reduced_modulus_GPa=100.0, poisson=0.3, tangential=(True,),
                        out=tmp_path, figures=False, progress=False)
     rows = result.rows
     assert len(rows) >= 80
