@@ -8,6 +8,9 @@ Variants:
 - ``read_curves``: the whole read (cells, columns, 14 curves with segments and cycles).
 - ``cells only``: this package's column-wise xlsx scan of the 14 test sheets, no curves.
 - ``segments only``: segment detection of the 14 curves already read.
+- ``read via calamine``: the same whole read with python-calamine in place of the
+  xlsx scan (``read_curves(path, format="xls")``: the column-wise ``.xls`` reader, which
+  calamine lets read ``.xlsx`` too; the same curves, bit for bit).
 - ``python-calamine``: the Rust reader (the ``xls`` extra), every sheet to Python
   lists: the baseline, cells only, without curves or segments.
 
@@ -57,6 +60,7 @@ def main(argv=None) -> None:
             book = python_calamine.CalamineWorkbook.from_path(str(TUNGSTEN))
             return [book.get_sheet_by_name(name).to_python() for name in book.sheet_names]
 
+        variants["read via calamine"] = lambda: read_curves(TUNGSTEN, format="xls")
         variants["python-calamine"] = calamine
     except ImportError:
         print("python-calamine is not installed (pip install '.[xls]'): no baseline")
@@ -72,7 +76,7 @@ def main(argv=None) -> None:
     base = best.get("python-calamine")
     for name, seconds in best.items():
         ratio = f"  ({seconds / base:.2f} x python-calamine cells only)" if base else ""
-        print(f"  {name:16s} {seconds:.3f} s{ratio}")
+        print(f"  {name:18s} {seconds:.3f} s{ratio}")
 
 
 if __name__ == "__main__":

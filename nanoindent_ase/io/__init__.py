@@ -1,17 +1,18 @@
 """Reading instrument files into :class:`MeasuredCurve` and preparing them for fitting.
 
 Public units: depth in nm, load in mN, time in s.
+
+The preparation names (surface, pop-ins, drift, elastic window; they need scipy) are
+imported on first use, so reading files loads neither scipy.signal nor scipy.ndimage.
 """
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from .curves import CurveReadError, MeasuredCurve
 from .info import InstrumentInfo
-from .prepare import (
-    PopIn,
-    correct_thermal_drift,
-    elastic_window,
-    estimate_contact_point,
-    find_pop_in,
-)
 from .readers import (
     ReaderOptions,
     ReadFailure,
@@ -23,6 +24,15 @@ from .readers import (
     unregister_reader,
 )
 from .segments import SEGMENT_KINDS, Cycle, Segment, detect_segments
+
+# Public name -> module that defines it (relative to this package), imported on first use.
+_LAZY: dict[str, str] = {
+    "PopIn": ".prepare",
+    "correct_thermal_drift": ".prepare",
+    "elastic_window": ".prepare",
+    "estimate_contact_point": ".prepare",
+    "find_pop_in": ".prepare",
+}
 
 __all__ = [
     "SEGMENT_KINDS",
@@ -46,3 +56,27 @@ __all__ = [
     "registered_readers",
     "unregister_reader",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import a preparation name's module on first use (PEP 562)."""
+    module_name = _LAZY.get(name)
+    if module_name is None:
+        raise AttributeError(f"module 'nanoindent_ase.io' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module_name, __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
+
+
+if TYPE_CHECKING:  # static type checkers and IDEs see the real objects
+    from .prepare import (
+        PopIn,
+        correct_thermal_drift,
+        elastic_window,
+        estimate_contact_point,
+        find_pop_in,
+    )
