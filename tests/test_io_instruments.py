@@ -7,6 +7,7 @@ parameters written in the exports), held here; the files are never edited.
 from __future__ import annotations
 
 import functools
+import re
 import warnings
 
 import numpy as np
@@ -174,12 +175,19 @@ def test_agilent_segment_channel_and_info(read):
 
 def test_agilent_multi_cycle_tests(read):
     for curve in read("agilent/FQ.xls"):
-        # Required Inputs: "Number Of Times To Load" = 5, peak hold 5 s
-        assert len(curve.cycles) == 5, curve.source
+        # the protocol the file states: the number of loadings, the peak hold time and
+        # the maximum load
+        protocol = curve.metadata["Required Inputs"]
+        assert len(curve.cycles) == int(protocol["Number Of Times To Load"]), curve.source
         assert all(cycle.hold is not None for cycle in curve.cycles)
+        for cycle in curve.cycles:
+            held = curve.time_s[cycle.hold.stop - 1] - curve.time_s[cycle.hold.start]
+            assert held == pytest.approx(protocol["Peak Hold Time [s]"], rel=0.15)
         peaks = [curve.load_mN[c.loading.slice].max() for c in curve.cycles]
         assert peaks == sorted(peaks)  # the cycles go to ever higher loads
-        assert curve.info.frame_stiffness_mN_per_nm == pytest.approx(3.6)  # 3.6e6 N/m
+        assert peaks[-1] == pytest.approx(protocol["Maximum Load [mN]"], rel=0.01)
+        frame = curve.metadata["Inputs Editable Post Test"]["Frame Stiffness Correction [N/m]"]
+        assert curve.info.frame_stiffness_mN_per_nm == pytest.approx(frame * 1e-6)
 
 
 def test_hysitron_header_segments_and_area_function(read):
@@ -216,10 +224,14 @@ def test_triboscan_liftoff_and_reapproach(read):
         kinds = [s.kind for s in curve.segments]
         assert kinds[:3] == ["liftoff", "approach", "loading"], name
         liftoff, approach = curve.segments[0], curve.segments[1]
-        # the tip starts under a preload (about 2 mN) and lifts off to near zero load
-        assert curve.load_mN[0] > 1.0
-        assert curve.depth_nm[liftoff.stop - 1] < curve.depth_nm[0] - 100
-        assert np.median(curve.load_mN[approach.slice]) < 0.005 * curve.load_mN.max()
+        # the tip starts under a preload, well above the noise, and lifts off (its depth
+        # falls) to the zero-load level it re-approaches at
+        level = np.median(curve.load_mN[approach.slice])
+        noise = np.std(np.diff(curve.load_mN[approach.slice])) / np.sqrt(2)
+        assert curve.load_mN[0] - level > 10 * noise
+        assert curve.depth_nm[liftoff.stop - 1] < curve.depth_nm[0] - 10 * _depth_noise(
+            curve.depth_nm)
+        assert abs(level) < 0.005 * curve.load_mN.max()
         assert len(curve.cycles) == 1
 
 
@@ -227,10 +239,20 @@ def test_fischerscope_cycles_and_results(read):
     curves = read("fischerscope/FS1.txt")
     first = curves[0]
     assert first.name == "Block 1 Value 1"
-    # "F = ESP n 300.000mN", "R = 10% 8 Cycles"; hmax 1.535 µm in the block's results
-    assert first.load_mN.max() == pytest.approx(300.0, rel=1e-3)
-    assert first.depth_nm.max() == pytest.approx(1535.0, rel=0.01)
-    assert all(len(curve.cycles) == 8 for curve in curves)
+    # the block's protocol ("F = ESP n 300.000mN/...", "R = 10% 8 Cycles") and results
+    # (hmax in µm), read from the file and compared with the curves
+    for curve in curves:
+        parameters, results = curve.metadata["parameters"], curve.metadata["results"]
+        target_mN = float(re.search(r"([\d.]+)\s*mN", parameters["F"]).group(1))
+        cycles = int(re.search(r"(\d+)\s*Cycles", parameters["R"]).group(1))
+        assert curve.load_mN.max() == pytest.approx(target_mN, rel=1e-3), curve.source
+        assert curve.depth_nm.max() == pytest.approx(1e3 * results["hmax [µm]"], rel=0.01)
+        assert len(curve.cycles) == cycles, curve.source
+        # "R = 10%": each cycle unloads to that fraction of its peak load
+        fraction = float(re.search(r"([\d.]+)\s*%", parameters["R"]).group(1)) / 100
+        for cycle in curve.cycles:
+            load = curve.load_mN[cycle.unloading.slice]
+            assert load[-1] / load[0] == pytest.approx(fraction, abs=0.03), (curve.source, cycle)
     assert first.info.instrument_modulus_GPa == 83.7
     assert first.info.instrument_hardness_GPa == pytest.approx(8.5536)  # 8553.6 N/mm²
     assert first.metadata["parameters"]["R"] == "10% 8 Cycles"
