@@ -54,6 +54,9 @@ class EngineResult:
     er_sqrt_d: float | None
     er_sqrt_d_rel_err: float | None
     success: bool
+    #: The model the fit evaluated (its P0 lookup built once): pass it to
+    #: :func:`~.pointwise.pointwise_bluntness` as ``p0`` to reuse the lookup.
+    fit_model: FitModel | None = None
 
 
 def window_points(prep: PreparedCurve, min_depth_nm, max_depth_nm):
@@ -223,7 +226,7 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
                    f"{WINDOW_CHECK_FRACTION:g} of the window's load)")
     return EngineResult(float(d), d_err, d_ci, float(c), c_err, float(E), E_err, E_ci,
                         residuals, correlation, inflation, tuple(flags), tuple(warns), method,
-                        drift_part, window_part, degenerate, er_sqrt_d, rel, fit.success)
+                        drift_part, window_part, degenerate, er_sqrt_d, rel, fit.success, model)
 
 
 def _widen(end: float, center: float, drift_part: float) -> float:

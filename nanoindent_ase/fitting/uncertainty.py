@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.fft import irfft, next_fast_len, rfft
 from scipy.optimize import least_squares
 
 __all__ = ["ProfileFit", "fit_with_profile", "CHI2_95", "autocorrelation_inflation",
@@ -86,8 +87,9 @@ class ProfileFit:
 def _autocorrelation(r: np.ndarray, max_lag: int) -> np.ndarray:
     r = r - r.mean()
     n = r.size
-    f = np.fft.rfft(r, 2 * n)
-    acov = np.fft.irfft(f * np.conj(f))[: max_lag + 1] / n
+    size = next_fast_len(n + max_lag + 1, real=True)  # no wrap-around up to max_lag
+    f = rfft(r, size)
+    acov = irfft(f * np.conj(f), size)[: max_lag + 1] / n
     return acov
 
 
@@ -112,11 +114,11 @@ def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray,
     lags = np.arange(1, bandwidth + 1)
     kernel = np.zeros(bandwidth + 1)
     kernel[1:] = (1.0 - lags / (bandwidth + 1.0)) * acov[1:bandwidth + 1]
-    padded = np.zeros(n + bandwidth)
-    Y = np.empty_like(A)
-    for i in range(p):
-        padded[:n] = A[i]
-        Y[i] = np.correlate(padded, kernel, "valid")  # Y_i(t) = sum_k g_k A_i(t + k)
+    # Y_i(t) = sum_k g_k A_i(t + k): a correlation, by FFT on n + bandwidth points (no
+    # wrap-around).
+    size = next_fast_len(n + bandwidth + 1, real=True)
+    spectrum = rfft(A, size, axis=1) * np.conj(rfft(kernel, size))
+    Y = irfft(spectrum, size, axis=1)[:, :n]
     cross = A @ Y.T
     middle = acov[0] * (A @ A.T) + cross + cross.T
     dof_scale = n / max(n - p, 1)
@@ -284,7 +286,7 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
     converged = False
     if near_start and jac is not None:
         x, r, _, converged = gauss_newton(residual, jac, x0, lo + margin, hi - margin,
-                                          decrease_tol=1e-14, polish=True)
+                                          decrease_tol=1e-14, polish=True, max_iter=8)
         J = jac(x)
         success, message = converged, "Gauss-Newton from a converged neighbour"
     if not converged:
@@ -305,21 +307,30 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
     at_bound = tuple(nm for nm, v, a, b in zip(names, x, lo, hi)
                      if v - a <= near[names.index(nm)] or b - v <= near[names.index(nm)])
     intervals, open_ends = {}, {}
+    naive_inverse = np.linalg.pinv(J.T @ J) if profile else None
     for name in profile:
         j = names.index(name)
         others = [k for k in range(p) if k != j]
         threshold = CHI2_95 * s2 * tau[j]
-        start = {"x": x.copy()}
+        start = {"x": x.copy(), "v": x[j]}
+        # Along the profile the nuisances follow their regression on x_j (exact for a
+        # linear model): the inner fits start there, from the previous point.
+        follow = naive_inverse[others, j] / naive_inverse[j, j] if others else None
 
-        def excess(v, j=j, others=others, threshold=threshold, start=start):
+        def excess(v, j=j, others=others, threshold=threshold, start=start, follow=follow):
             if not others:
                 full = x.copy()
                 full[j] = v
                 res = residual(full)
                 return (float(res @ res) - rss) / threshold - 1.0
             if jac is not None:
-                cost, start["x"] = _nuisance_minimum(residual, jac, start["x"], j, v, others,
+                guess = start["x"].copy()
+                guess[others] = np.clip(guess[others] + follow * (v - start["v"]),
+                                        lo[others] + margin[others],
+                                        hi[others] - margin[others])
+                cost, start["x"] = _nuisance_minimum(residual, jac, guess, j, v, others,
                                                      lo + margin, hi - margin)
+                start["v"] = v
                 return (cost - rss) / threshold - 1.0
 
             def sub(y):
@@ -337,7 +348,7 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
 
         ends, flags = [], []
         for sign, bound, label in ((-1.0, lo[j], "lower"), (1.0, hi[j], "upper")):
-            start["x"] = x.copy()
+            start["x"], start["v"] = x.copy(), x[j]
             value, is_open = _crossing(excess, x[j], sign, bound, max(1.96 * sd[j], 1e-9))
             if is_open:
                 flags.append(label)
