@@ -130,7 +130,15 @@ def test_reproduce_quick(tmp_path, capsys):
     assert again.comparison("Table 1 b, nu = 0.0").paper == 0.0617
 
 
-def test_reproduce_without_figures_gives_the_same_numbers(tmp_path, capsys):
+def test_reproduce_without_figures_gives_the_same_numbers(tmp_path, capsys, monkeypatch):
+    import importlib.util
+    import sys
+
+    # runs without matplotlib: any import of it fails, and it is reported missing
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "matplotlib" else real(name, *a))
     tables = tuple(name for name in FILES if not name.endswith(".png"))
     out, report, by_name = _run(tmp_path, capsys, "--quick", "--no-figures", files=tables)
     _check_against_references(by_name)
