@@ -350,3 +350,16 @@ def test_elastic_window_ends_at_the_hertz_limit_and_says_why():
     assert given.metadata["hertz_limit"] is None
     with pytest.raises(ValueError, match="elastic_limit"):
         elastic_window(curve, elastic_limit="yield")
+
+
+@pytest.mark.parametrize("n, window", [(50, 5), (200, 21), (31, 29), (1000, 101), (7, 5)])
+def test_savgol_slope_is_scipys_quadratic_derivative(n, window):
+    """The numpy slope filter against scipy.signal's (the peer it replaces, mode interp)."""
+    from scipy.signal import savgol_filter
+
+    from nanoindent_ase.io.prepare_surface import savgol_slope
+
+    rng = np.random.default_rng(n)
+    y = np.cumsum(rng.normal(size=n)) + 0.01 * np.arange(n) ** 2
+    expected = savgol_filter(y, window, 2, deriv=1)
+    assert np.allclose(savgol_slope(y, window), expected, rtol=0, atol=1e-10 * np.ptp(y))

@@ -24,7 +24,6 @@ from dataclasses import asdict, dataclass, field
 from typing import TypedDict
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from .curves import MIN_POINTS, MeasuredCurve
 
@@ -92,6 +91,28 @@ class Surface:
         values["notes"] = tuple(values.get("notes", ()))
         return cls(**values)
 
+
+
+def savgol_slope(values: np.ndarray, window: int) -> np.ndarray:
+    """Slope per row of a Savitzky-Golay quadratic over ``window`` rows (odd, >= 3).
+
+    The same numbers as ``scipy.signal.savgol_filter(values, window, 2, deriv=1)`` (mode
+    "interp"), written with numpy because scipy.signal costs 0.5 s of import (it loads
+    scipy.stats) for this one filter: inside, a quadratic's least-squares slope at the
+    centre is the linear one, ``sum(k y[i+k]) / sum(k^2)``; the first and last ``window // 2``
+    rows take the slope of the quadratic fitted to the first and last ``window`` rows.
+    """
+    y = np.asarray(values, dtype=float)
+    half = window // 2
+    k = np.arange(-half, half + 1, dtype=float)
+    slope = np.empty_like(y)
+    slope[half:y.size - half] = np.correlate(y, k / (k @ k), mode="valid")
+    x = np.arange(window, dtype=float)
+    a, b, _ = np.polyfit(x, y[:window], 2)
+    slope[:half] = 2.0 * a * x[:half] + b
+    a, b, _ = np.polyfit(x, y[-window:], 2)
+    slope[y.size - half:] = 2.0 * a * x[window - half:] + b
+    return slope
 
 def _segments(curve: MeasuredCurve, kind: str) -> list:
     return [s for s in getattr(curve, "segments", ()) or () if getattr(s, "kind", None) == kind]
@@ -164,8 +185,8 @@ def _gradient_index(depth, load, approach, threshold_index) -> int | None:
     window = min(window, (len(depth) - 1) | 1 if len(depth) % 2 == 0 else len(depth))
     if window < 5 or window >= len(depth):
         return None
-    dP = savgol_filter(load, window, 2, deriv=1)
-    dh = savgol_filter(depth, window, 2, deriv=1)
+    dP = savgol_slope(load, window)
+    dh = savgol_slope(depth, window)
     with np.errstate(divide="ignore", invalid="ignore"):
         stiffness = np.where(np.abs(dh) > 0, dP / dh, 0.0)
     before = np.flatnonzero(approach[:threshold_index])
