@@ -123,14 +123,25 @@ class FitModel:
                            E_GPa: float) -> tuple[np.ndarray, np.ndarray]:
         """``(load_mN, stiffness_mN_per_nm)`` at depths ``h_rel`` past the contact (zero
         where ``h <= 0``), bluntness ``d_nm`` and reduced modulus ``E_GPa``."""
+        load, stiffness = self._eq17(h_rel, d_nm, E_GPa, True)
+        assert stiffness is not None
+        return load, stiffness
+
+    def load(self, h_rel: np.ndarray, d_nm: float, E_GPa: float) -> np.ndarray:
+        """The load alone (mN), as :meth:`load_and_stiffness` gives it."""
+        return self._eq17(h_rel, d_nm, E_GPa, False)[0]
+
+    def _eq17(self, h_rel, d_nm: float, E_GPa: float,
+              with_stiffness: bool) -> tuple[np.ndarray, np.ndarray | None]:
         h = np.asarray(h_rel, dtype=float)
         positive = h > 0
         whole = bool(positive.all())
         if not whole and not positive.any():
-            return np.zeros(h.shape), np.zeros(h.shape)
+            return np.zeros(h.shape), np.zeros(h.shape) if with_stiffness else None
         depth = h if whole else h[positive]
         tip = self.tip
         exponent = tip.length_exponent
+        stiffness: np.ndarray | None = None
         if exponent is None:
             # A tip whose length scale is no power of the depth: the model layer's own
             # finite differences (and checks).
@@ -140,30 +151,33 @@ class FitModel:
         else:
             length_nm = tip.characteristic_length_nm(d_nm)
             x = depth / length_nm if tip.has_length_parameter else np.ones(depth.shape)
-            P0, dP0 = self.p0.value_and_slope(x)
+            if with_stiffness:
+                P0, dP0 = self.p0.value_and_slope(x)
+            else:
+                P0 = self.p0.value(x)
             length = depth / tip.depth_over_length(x)  # L (eq. 17)
             modulus = np.pi * E_GPa
             load = modulus * depth
             load *= length
             load *= P0
             load *= NM2_GPA_TO_MN
-            # S = pi E* 1e-6 ((1 + k) L P0 + h L dP0/d(h/d) (h/d)/h), L ~ h^k
-            slope = (1.0 + exponent) * length
-            slope *= P0
-            dP0 *= x / depth
-            dP0 *= depth * length
-            slope += dP0
-            stiffness = slope
-            stiffness *= modulus * NM2_GPA_TO_MN
+            if with_stiffness:
+                # S = pi E* 1e-6 ((1 + k) L P0 + h L dP0/d(h/d) (h/d)/h), L ~ h^k
+                stiffness = (1.0 + exponent) * length
+                stiffness *= P0
+                dP0 *= x / depth
+                dP0 *= depth * length
+                stiffness += dP0
+                stiffness *= modulus * NM2_GPA_TO_MN
         if whole:
             return load, stiffness
-        full_load, full_stiffness = np.zeros(h.shape), np.zeros(h.shape)
-        full_load[positive], full_stiffness[positive] = load, stiffness
+        full_load = np.zeros(h.shape)
+        full_load[positive] = load
+        if stiffness is None:
+            return full_load, None
+        full_stiffness = np.zeros(h.shape)
+        full_stiffness[positive] = stiffness
         return full_load, full_stiffness
-
-    def load(self, h_rel: np.ndarray, d_nm: float, E_GPa: float) -> np.ndarray:
-        """The load alone (mN)."""
-        return self.load_and_stiffness(h_rel, d_nm, E_GPa)[0]
 
 
 @dataclass(frozen=True)

@@ -110,6 +110,15 @@ class P0Lookup:
     def value_and_slope(self, h_over_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(P0, dP0/d(h/d))`` at ``h_over_d`` (a float array, any shape), clipped into
         ``[low, high]`` with a zero slope where clipped, as :func:`p0_and_slope`."""
+        value, slope = self._lookup(h_over_d, True)
+        assert slope is not None
+        return value, slope
+
+    def value(self, h_over_d: np.ndarray) -> np.ndarray:
+        """P0 alone at ``h_over_d`` (clipped as :meth:`value_and_slope`)."""
+        return self._lookup(h_over_d, False)[0]
+
+    def _lookup(self, h_over_d, with_slope: bool) -> tuple[np.ndarray, np.ndarray | None]:
         if self.direct:
             return p0_and_slope(self.model, h_over_d)
         x = np.asarray(h_over_d, dtype=float)
@@ -131,18 +140,23 @@ class P0Lookup:
         value += b
         value *= s
         value += a
-        slope = 3.0 * e  # dP0/ds, then dP0/d(h/d) = dP0/ds / (step h/d)
-        slope *= s
-        slope += 2.0 * c
-        slope *= s
-        slope += b
-        slope /= clipped
-        slope *= 1.0 / self.step
+        slope = None
+        if with_slope:
+            slope = 3.0 * e  # dP0/ds, then dP0/d(h/d) = dP0/ds / (step h/d)
+            slope *= s
+            slope += 2.0 * c
+            slope *= s
+            slope += b
+            slope /= clipped
+            slope *= 1.0 / self.step
         if high > self.high and self.clip_high > self.high:
             beyond = clipped > self.high  # past the table: the model itself
             if beyond.any():
-                value[beyond], slope[beyond] = p0_and_slope(self.model, clipped[beyond])
-        if not inside:
+                P0, dP0 = p0_and_slope(self.model, clipped[beyond])
+                value[beyond] = P0
+                if slope is not None:
+                    slope[beyond] = dP0
+        if slope is not None and not inside:
             slope[clipped != x] = 0.0
         return value, slope
 
