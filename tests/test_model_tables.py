@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from nanoindent_ase.model import solve
-from nanoindent_ase.model.tables_grid import CouplingTable, DepthTable, td_eps
+from nanoindent_ase.model.tables_coupling import CouplingTable
+from nanoindent_ase.model.tables_depth import DepthTable
+from nanoindent_ase.model.tables_grid import td_eps
 from nanoindent_ase.model.universal import (
     TABLE_FILES,
     UniversalTable,

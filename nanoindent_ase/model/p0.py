@@ -9,18 +9,14 @@ it covers. The load curve, the fits and screening all evaluate P0 through it.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..tips import Tip, as_tip
 from ..validation import as_bool, as_float, as_int, check_method, check_poisson, check_tol
-from .problem import ModelValidityWarning
-from .refinement import solve
-from .sweep import solve_sweep
+from .p0_bem import bem_spline, bem_values
 from .universal import coupling_strength, formula_for, table_for
 
 __all__ = ["P0Evaluation", "P0Model", "evaluate_P0", "P0_METHODS", "DEFAULT_SPLINE_H_OVER_D_MAX",
@@ -182,11 +178,15 @@ class P0Model:
                 span = (0.0, float("inf"))
             return cls(tip, nu, tangential, method, float(source.error_estimate), span,
                        tol, _source=source)
-        high = _depth_limit(tip)
+        limit = _depth_limit(tip)
         if method == "spline":
-            return _spline_model(cls, tip, nu, tangential, tol, h_max, nodes, high)
+            high = DEFAULT_SPLINE_H_OVER_D_MAX if h_max is None else h_max
+            high = min(high, 0.99 * limit) if np.isfinite(limit) else high
+            fit = bem_spline(tip, nu, tangential, tol, high, nodes)
+            return cls(tip, nu, tangential, "spline", fit.error_estimate, (0.0, high), tol,
+                       fit.nodes_h_over_d, fit.nodes_P0, fit.evaluate)
         error = tol if method == "bem" else float("nan")
-        return cls(tip, nu, tangential, method, error, (0.0, high), tol)
+        return cls(tip, nu, tangential, method, error, (0.0, limit), tol)
 
     # -- evaluation -------------------------------------------------------------------
 
@@ -237,7 +237,9 @@ class P0Model:
         if self.method == "spline":
             values, derivative = self._source(h)
             return P0Evaluation(h, values, "spline", self.error_estimate, derivative)
-        return _bem_evaluation(self.tip, h, nu, tangential, self.method, self.tol, progress)
+        values, error, derivative = bem_values(self.tip, h, nu, tangential, self.method,
+                                               self.tol, progress)
+        return P0Evaluation(h, values, self.method, error, derivative)
 
     def value_and_derivative(self, h_over_d: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(P0, dP0/d(h/d))`` at ``h_over_d`` (any shape; new arrays of that shape).
@@ -307,88 +309,6 @@ class P0Model:
 def _depth_limit(tip: Tip) -> float:
     """Deepest h/d a tip admits (1 for a sphere, inf for the others)."""
     return 1.0 if tip.depth_limit_error(1.0) else float("inf")
-
-
-def _depth_free(tip: Tip, nu: float, tangential: bool) -> bool:
-    """P0 is one number at every depth: no TD (or nu = 0.5, or a self-similar tip) and a
-    gap that does not change with depth."""
-    return (not tangential or nu == 0.5 or not tip.has_length_parameter) \
-        and not tip.gap_depends_on_depth
-
-
-def _bem_evaluation(tip: Tip, h: np.ndarray, nu: float, tangential: bool, method: str,
-                    tol: float, progress: bool) -> P0Evaluation:
-    grid = "paper" if method == "paper" else "auto"
-    if _depth_free(tip, nu, tangential):
-        single = solve(tip, float(h[0]), nu, tangential=tangential, grid=grid, tol=tol)
-        return P0Evaluation(h, np.full(h.shape, single.P0), method, single.error_estimate,
-                            np.zeros_like(h))
-    if method == "paper":
-        iterator: Any = h
-        if progress:
-            from tqdm.auto import tqdm
-
-            iterator = tqdm(h, desc="BEM load curve (paper grid)", unit="depth")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ModelValidityWarning)  # warned once by the caller
-            solutions = [solve(tip, float(x), nu, tangential=tangential, grid=grid, tol=tol)
-                         for x in iterator]
-        values = np.array([s.P0 for s in solutions])
-        error = max(s.error_estimate for s in solutions)
-    else:
-        sweep = solve_sweep(tip, h, nu, tangential=tangential, tol=tol)
-        values, error = sweep.P0, float(np.max(sweep.error_estimate))
-    if not tip.has_length_parameter:
-        derivative = np.zeros_like(values)  # self-similar: P0 does not change with depth
-    elif h.size > 2 and (np.all(np.diff(h) > 0) or np.all(np.diff(h) < 0)):
-        derivative = np.gradient(values, h, edge_order=2)
-    else:
-        # Too few depths for a gradient: central differences on the same grids, where the
-        # discretisation error is nearly the same at both ends and cancels.
-        step = 0.02 * h
-        ends = solve_sweep(tip, np.concatenate([h - step, h + step]), nu,
-                           tangential=tangential, tol=tol).P0
-        derivative = (ends[h.size:] - ends[:h.size]) / (2 * step)
-    return P0Evaluation(h, values, method, error, derivative)
-
-
-def _spline_model(cls, tip: Tip, nu: float, tangential: bool, tol: float,
-                  h_max: float | None, nodes: int, limit: float) -> P0Model:
-    """A cubic spline in ``sqrt(h/d)`` through BEM nodes solved in one sweep; its error is
-    the BEM estimate plus the spline's largest error at BEM points between the nodes."""
-    high = DEFAULT_SPLINE_H_OVER_D_MAX if h_max is None else h_max
-    high = min(high, 0.99 * limit) if np.isfinite(limit) else high
-    if _depth_free(tip, nu, tangential):
-        solution = solve(tip, high, nu, tangential=tangential, tol=tol)
-        value = float(solution.P0)
-
-        def constant(x):
-            return np.full(x.shape, value), np.zeros(x.shape)
-
-        return cls(tip, nu, tangential, "spline", float(solution.error_estimate), (0.0, high),
-                   tol, np.array([high]), np.array([value]), constant)
-    t_nodes = np.linspace(0.0, np.sqrt(high), nodes)
-    t_nodes[0] = 1e-3 * t_nodes[1]  # h/d -> 0: the sweep needs a positive depth
-    t_mid = 0.5 * (t_nodes[1:] + t_nodes[:-1])[1::3]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ModelValidityWarning)
-        sweep = solve_sweep(tip, np.concatenate([t_nodes, t_mid]) ** 2, nu,
-                            tangential=tangential, tol=tol)
-    P0 = sweep.P0[:nodes]
-    spline = CubicSpline(t_nodes, P0)
-    slope = spline.derivative()
-    mid = sweep.P0[nodes:]
-    interpolation = float(np.max(np.abs(spline(t_mid) - mid) / mid)) if mid.size else 0.0
-    error = float(np.max(sweep.error_estimate)) + interpolation
-
-    def evaluate(x):
-        t = np.sqrt(x)
-        return spline(t), slope(t) / (2.0 * t)
-
-    x_nodes = t_nodes ** 2
-    for array in (x_nodes, P0):
-        array.setflags(write=False)
-    return cls(tip, nu, tangential, "spline", error, (0.0, high), tol, x_nodes, P0, evaluate)
 
 
 def evaluate_P0(tip: Tip, h_over_d, poisson, *, tangential=True, method="auto", tol=1e-4,
