@@ -3,10 +3,12 @@
 ``python -m benchmarks.tables_accuracy [--n 40] [--tables berkovich-exact,sphere,...]``
 
 For each table: ``n`` random ``(h/d, nu)`` points (log-uniform in ``h/d``, uniform in
-``nu``, over the table's range; seeded, so never on the nodes), each solved afresh by
-``solve(tip, h/d, nu, tol=<the table's check tol>)``; prints every point's relative error
-and whether it is below the table's stored error, and the CPU time of the table
-evaluation against the BEM solves in the same run (ratio).
+``nu``, over the table's range; seeded, so never on the nodes: the distance to the
+nearest node is printed), each solved afresh to the table's check tol as the build solves
+its checks (``tables_build.converged_solve``: where the refinement cannot meet it, the
+largest grid); prints every point's relative error and whether it is below the table's
+stored error, and the CPU time of the table evaluation against the BEM solves in the same
+run (ratio).
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ import warnings
 
 import numpy as np
 
-from nanoindent_ase.model import solve
+from nanoindent_ase.model.tables_build import converged_solve
+from nanoindent_ase.model.tables_grid import td_eps
 from nanoindent_ase.model.universal import table_for
 from nanoindent_ase.tips import BluntedBerkovich, Cone, Pyramid, Sphere
 
@@ -41,6 +44,25 @@ def points(table, n: int, seed: int):
     return h, nu
 
 
+def _spacing_fraction(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Distance of each ``x`` to its nearest node, in units of the local node spacing
+    (0: on a node, 0.5: midway)."""
+    i = np.clip(np.searchsorted(nodes, x) - 1, 0, nodes.size - 2)
+    width = nodes[i + 1] - nodes[i]
+    return np.minimum(x - nodes[i], nodes[i + 1] - x).clip(0) / width
+
+
+def node_distance(table, h, nu) -> float:
+    """The smallest distance of a point to a node of the table, over all points: for a
+    depth table the larger of its fractions in ``ln h/d`` and ``eps``, for a family its
+    fraction in ``k``."""
+    eps = td_eps(nu)
+    if hasattr(table, "log_h"):
+        return float(np.min(np.maximum(_spacing_fraction(table.log_h, np.log(h)),
+                                       _spacing_fraction(table.eps, eps))))
+    return float(np.min(_spacing_fraction(table.k, eps * table.cot_angle)))
+
+
 def check(name: str, n: int, seed: int) -> dict:
     tip = TIPS[name]
     table = table_for(tip)
@@ -54,6 +76,8 @@ def check(name: str, n: int, seed: int) -> dict:
           f"{table.h_over_d_range[0]:.3g}..{table.h_over_d_range[1]:.3g}, nu "
           f"{table.poisson_range[0]:.3g}..{table.poisson_range[1]:.3g}; fresh BEM to "
           f"tol={table.errors.check_tol:g}")
+    print(f"points not on the nodes: nearest {node_distance(table, h, nu):.3f} of the node "
+          "spacing")
     print(f"{'h/d':>9} {'nu':>7} {'table':>10} {'BEM':>10} {'rel. error':>10} {'BEM est.':>9}"
           "  below stored")
     errors, bem_seconds = [], 0.0
@@ -61,12 +85,13 @@ def check(name: str, n: int, seed: int) -> dict:
         start = time.process_time()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            bem = solve(tip, float(x), float(p), tol=table.errors.check_tol)
+            bem, _, estimate, *_ = converged_solve(tip, float(x), float(p),
+                                                   table.errors.check_tol)
         bem_seconds += time.process_time() - start
-        error = abs(value - bem.P0) / bem.P0
+        error = abs(value - bem) / bem
         errors.append(error)
-        print(f"{x:9.4g} {p:7.3f} {value:10.6f} {bem.P0:10.6f} {error:10.2e} "
-              f"{bem.error_estimate:9.1e}  {'yes' if error <= stored else 'NO'}")
+        print(f"{x:9.4g} {p:7.3f} {value:10.6f} {bem:10.6f} {error:10.2e} "
+              f"{estimate:9.1e}  {'yes' if error <= stored else 'NO'}")
     errors = np.array(errors)
     below = int(np.count_nonzero(errors <= stored))
     print(f"{name}: {below}/{n} below the stored error {stored:.2e}; largest "

@@ -78,3 +78,52 @@ def test_bound_tables_keep_the_family_nodes():
     family = load_table("pyramid3")
     np.testing.assert_array_equal(cube.k, family.k)
     assert cube.errors == family.errors
+
+
+class _FakeSolution:
+    """What converged_solve reads of a ContactSolution."""
+
+    def __init__(self, estimate, cells):
+        self.P0, self.contact_area, self.error_estimate = 1.0, 2.0, estimate
+        self.cells, self.half_width = cells, 1.5
+        self.contact = np.ones((4, 4), dtype=bool)
+
+
+def _fake_bem(floor_estimate):
+    """A BEM whose refinement cannot meet tol below 2e-5 and whose largest grid reaches
+    ``floor_estimate``; records the calls."""
+    from nanoindent_ase.bem import ConvergenceError
+
+    calls = []
+
+    def solve(tip, h_over_d, poisson, *, tangential, tol, grid):
+        calls.append((grid, tol))
+        if grid == "auto":
+            if tol < 2e-5:
+                raise ConvergenceError(f"tol={tol:g} not met")
+            return _FakeSolution(0.9 * tol, 256)
+        return _FakeSolution(floor_estimate, grid)
+
+    return solve, calls
+
+
+def test_converged_solve_takes_the_largest_grid_where_tol_is_out_of_reach(monkeypatch):
+    import nanoindent_ase.model as model
+    from nanoindent_ase.model.refinement import AUTO_GRID_SEQUENCE
+    from nanoindent_ase.model.tables_build import converged_solve
+
+    fake, calls = _fake_bem(floor_estimate=1.3e-5)
+    monkeypatch.setattr(model, "solve", fake)
+    P0, area, estimate, grid, _ = converged_solve(Pyramid(3), 1.0, 0.2, 1e-5)
+    assert calls == [("auto", 1e-5), (AUTO_GRID_SEQUENCE[-1], 1e-5)]
+    assert estimate == 1.3e-5 and grid.cells == AUTO_GRID_SEQUENCE[-1]
+    # beyond 2x tol on the largest grid: the refinement to 2x tol (the old retry)
+    fake, calls = _fake_bem(floor_estimate=3e-5)
+    monkeypatch.setattr(model, "solve", fake)
+    estimate = converged_solve(Pyramid(3), 1.0, 0.2, 1e-5)[2]
+    assert calls[-1] == ("auto", 2e-5) and estimate == pytest.approx(1.8e-5)
+    # a fixed grid is never loosened
+    fake, calls = _fake_bem(floor_estimate=3e-5)
+    monkeypatch.setattr(model, "solve", fake)
+    assert converged_solve(Pyramid(3), 1.0, 0.2, 1e-5, grid=128)[2] == 3e-5
+    assert calls == [(128, 1e-5)]

@@ -4,8 +4,9 @@ their errors against fresh BEM solves between the nodes.
 What each build does (``nanoindent build-table NAME``):
 
 - solve :func:`~nanoindent_ase.model.solve` with ``grid="auto"`` to ``tol`` at every node
-  (a node whose refinement cannot meet ``tol`` on the largest grid is retried at 2x and
-  4x the tolerance, and its own estimate is what counts);
+  (a node whose refinement cannot meet ``tol`` takes the largest grid on its fitted
+  domain if that is within 2x ``tol``, else is retried at 2x and 4x the tolerance; its
+  own estimate is what counts);
 - solve again at check points between the nodes (cell centres of the node grid in a
   checkerboard for the 2-D tables, every midpoint for the 1-D ones) to ``check_tol``;
 - store ``P0`` error = largest relative deviation table - check + largest error estimate
@@ -29,10 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..tips import BluntedBerkovich, Cone, Pyramid, Sphere, Tip
-from .tables_grid import CouplingTable, DepthTable, TableErrors, poisson_of_eps
+from .tables_coupling import CouplingTable
+from .tables_depth import DepthTable
+from .tables_grid import TableErrors, poisson_of_eps
 
 __all__ = ["DepthSpec", "CouplingSpec", "DEPTH_SPECS", "COUPLING_SPECS", "build_depth_table",
-           "build_coupling_table", "DERIVATIVE_STEP"]
+           "build_coupling_table", "DERIVATIVE_STEP", "converged_solve"]
 
 #: Half-step in ln(h/d) of the central differences that check the derivative.
 DERIVATIVE_STEP = 0.2
@@ -98,8 +101,9 @@ COUPLING_SPECS = {
     # cone:70.3 needs k <= 0.24 at nu = -0.5; k_max = 1 covers half-angles >= 33.7 deg there
     "cone": CouplingSpec(0, 1.0, 21, tol=2e-5),
     # cube corner (35.26 deg) needs k <= 0.943 at nu = -0.5, ideal Berkovich 0.31
-    # (at k = 1 the refinement cannot meet 2e-5 on 384 cells: 5e-5)
-    "pyramid3": CouplingSpec(3, 1.0, 15, tol=5e-5),
+    # (the 384-cell grid reaches 4-5e-5 at k = 0.5-1, so tol = 5e-5 with the largest grid
+    # as the fallback; 15 nodes erred by 5e-5 between them)
+    "pyramid3": CouplingSpec(3, 1.0, 29, tol=5e-5),
     # Vickers (68 deg) needs k <= 0.27 at nu = -0.5 (0.30 at nu -> -1)
     "pyramid4": CouplingSpec(4, 0.5, 11, tol=5e-5),
 }
@@ -121,25 +125,39 @@ def _area_uncertainty(contact: np.ndarray, half_width: float) -> float:
     return 0.5 * int(np.count_nonzero(edge)) / count if count else math.inf
 
 
-def _solve(tip, h_over_d, poisson, tol, grid="auto"):
+def converged_solve(tip, h_over_d, poisson, tol, grid="auto"):
     """``(P0, area, error_estimate, grid, area_uncertainty)`` of one converged solve
-    (see the module doc)."""
+    (see the module doc).
+
+    Where ``grid="auto"`` cannot meet ``tol`` (near the floor of the largest grid), the
+    largest grid on the fitted domain is taken if its estimate is within 2x ``tol``
+    (a loosened refinement would stop on a coarser grid, with a larger error), else the
+    refinement to 2x and 4x ``tol``."""
     from ..bem import ConvergenceError, Grid
     from . import solve
+    from .refinement import AUTO_GRID_SEQUENCE
 
-    last = None
-    for factor in (1.0, 2.0, 4.0):
+    attempts = [(grid, tol, False)]
+    if grid == "auto":
+        attempts += [(AUTO_GRID_SEQUENCE[-1], tol, True), ("auto", 2.0 * tol, False),
+                     ("auto", 4.0 * tol, False)]
+    last: Exception | None = None
+    for where, target, fallback in attempts:
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # validity warnings: the range is chosen
                 s = solve(tip, float(h_over_d), float(poisson), tangential=True,
-                          tol=tol * factor, grid=grid)
-            return (s.P0, s.contact_area, s.error_estimate, Grid(s.cells, s.half_width),
-                    _area_uncertainty(s.contact, s.half_width))
+                          tol=target, grid=where)
         except ConvergenceError as error:
             if grid != "auto":
                 raise
             last = error
+            continue
+        if fallback and not s.error_estimate <= 2.0 * tol:
+            continue
+        return (s.P0, s.contact_area, s.error_estimate, Grid(s.cells, s.half_width),
+                _area_uncertainty(s.contact, s.half_width))
+    assert last is not None
     raise last
 
 
@@ -153,16 +171,16 @@ def _progress(jobs, desc, progress):
 
 def _solve_all(tip, points, tol, *, workers: int = 1, progress=False, desc="",
                grids=None) -> list:
-    """:func:`_solve` at every ``(h_over_d, poisson)`` of ``points``, in order; with
+    """:func:`converged_solve` at every ``(h_over_d, poisson)`` of ``points``, in order; with
     ``workers > 1`` in that many processes (the solves are independent)."""
     grids = grids if grids is not None else ["auto"] * len(points)
     if workers <= 1:
-        return [_solve(tip, h, nu, tol, grid)
+        return [converged_solve(tip, h, nu, tol, grid)
                 for (h, nu), grid in _progress(list(zip(points, grids)), desc, progress)]
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(workers) as pool:
-        futures = [pool.submit(_solve, tip, h, nu, tol, grid)
+        futures = [pool.submit(converged_solve, tip, h, nu, tol, grid)
                    for (h, nu), grid in zip(points, grids)]
         return [future.result() for future in _progress(futures, desc, progress)]
 
