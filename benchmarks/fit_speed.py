@@ -108,6 +108,7 @@ def main(argv=None) -> None:
         "unzip (baseline)": lambda: _unzip(TUNGSTEN),
         "fit 14, paper tip, TD": lambda: fit_all(curves, "berkovich"),
         "fit 14, exact tip, TD": lambda: fit_all(curves, "berkovich-exact"),
+        "read + fit 14, paper tip, TD": lambda: fit_all(read_curves(TUNGSTEN), "berkovich"),
         "plain Hertz 14 (baseline)": lambda: _plain_hertz(windows),
         "100 evaluations, FitModel": lambda: [fast.load_and_stiffness(h, 8.0, ER)
                                               for _ in range(100)],
@@ -128,8 +129,8 @@ def main(argv=None) -> None:
     print(f"reading: {read / unzip:.1f}x the bare unzip")
     print(f"fitting 14 tests: paper tip {paper / hertz:.1f}x, exact tip {exact / hertz:.1f}x "
           "a plain scipy Hertz fit of the same windows")
-    print(f"read + fit (paper tip, TD): {read + paper:.2f} s (target 1.5 s); exact tip "
-          f"after reading: {exact:.2f} s (target 0.2 s)")
+    print(f"read + fit (paper tip, TD): {best['read + fit 14, paper tip, TD']:.2f} s "
+          f"(target 1.5 s); exact tip after reading: {exact:.2f} s (target 0.2 s)")
     print("one model evaluation: FitModel "
           f"{best['100 evaluations, checked (baseline)'] / best['100 evaluations, FitModel']:.1f}x"
           " faster than the checked path")
@@ -164,12 +165,13 @@ def _batch() -> None:
 
     start_cpu, start_wall = time.process_time(), time.perf_counter()
     result = fit_batch(INSTRUMENTS, reduced_modulus_GPa=100.0, poisson=0.3,
-                       models=("td",), progress=False)
+                       tangential=(True,), figures=False, progress=False)
     cpu, wall = time.process_time() - start_cpu, time.perf_counter() - start_wall
     s = result.summary
-    tests = s["tests"] if isinstance(s, dict) else len(result.rows)
-    print(f"instrument folder batch: {s} in {cpu:.2f} s CPU ({wall:.2f} s wall), "
-          f"{cpu / max(tests, 1):.3f} s per row")
+    print(f"instrument folder batch (d with TD, E* = 100 GPa, nu = 0.3, no figures): "
+          f"{s['tests']} rows ({s['reliable']} reliable, {s['flagged']} flagged, "
+          f"{s['failed']} failed) in {cpu:.2f} s CPU ({wall:.2f} s wall), "
+          f"{cpu / max(s['tests'], 1):.3f} s per row")
 
 
 if __name__ == "__main__":
