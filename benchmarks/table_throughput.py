@@ -15,12 +15,17 @@ Run: ``python -m benchmarks.table_throughput [--points 200000] [--repeats 7]``.
 - the bare table lookup (``table(h, nu)`` on the same depths) in the same run: the ratio
   ``load_curve / lookup`` is the figure machine load cancels from.
 
-CPU time (``time.process_time``), the variants interleaved, best of ``--repeats``.
+CPU time (``time.process_time``), the variants interleaved, best of ``--repeats``, in two
+patterns of use: each result kept until the next call returns (``curve = load_curve(...)``
+in a loop: the allocator reuses the previous call's memory) and each result dropped
+before the next call (the memory of a call is fresh, page-faulted pages: the new path
+allocates half the baseline's); the minor page faults per call are printed for both.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 import warnings
 
@@ -99,9 +104,12 @@ def baseline_load_curve(material, *, bluntness_nm, depth_nm, indenter, tol=1e-4)
 
 
 def cpu(fn, *args):
+    """``(CPU seconds, minor page faults, result)`` of one call."""
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     start = time.process_time()
     out = fn(*args)
-    return time.process_time() - start, out
+    seconds = time.process_time() - start
+    return seconds, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults, out
 
 
 def main(argv=None):
@@ -128,25 +136,34 @@ def main(argv=None):
     def lookup():
         return table(h, nu)
 
-    best = {"new": np.inf, "old": np.inf, "lookup": np.inf}
+    variants = (("new", new), ("old", old), ("lookup", lookup))
+    best = {(name, kept): np.inf for name, _ in variants for kept in (True, False)}
+    faults = {}
     curves = {}
-    for _ in range(args.repeats):  # interleaved: the machine's load hits all three alike
-        for name, fn in (("new", new), ("old", old), ("lookup", lookup)):
-            t, out = cpu(fn)
-            best[name] = min(best[name], t)
-            curves[name] = out
+    for _ in range(args.repeats):  # interleaved: the machine's load hits all alike
+        for kept in (True, False):
+            for name, fn in variants:
+                if not kept:
+                    curves.clear()  # nothing held: this call's memory is fresh
+                t, count, out = cpu(fn)
+                best[name, kept] = min(best[name, kept], t)
+                faults[name, kept] = faults.get((name, kept), 0) + count / args.repeats
+                curves[name] = out
+    curves = {"new": new(), "old": old()}
     ratio = {key: float(np.max(np.abs(getattr(curves["new"], key) / getattr(curves["old"], key)
                                       - 1.0)))
              for key in ("load_mN", "stiffness_mN_per_nm", "P0")}
 
-    rate_new, rate_old = n / best["new"], n / best["old"]
-    print(f"load_curve(method='table'), {n} depths: {rate_new:10.3e} points/s "
-          f"(target >= 1e7)")
-    print(f"baseline (previous per-call sequence):  {rate_old:10.3e} points/s")
-    print(f"ratio new / baseline:                   {rate_new / rate_old:10.2f}")
-    print(f"load_curve costs {best['new'] / best['lookup']:.2f} bare table lookups of the same "
-          f"depths (baseline {best['old'] / best['lookup']:.2f}; lookup "
-          f"{n / best['lookup']:.3e}/s in this run)")
+    for kept, pattern in ((True, "results kept"), (False, "results dropped")):
+        rate_new, rate_old = n / best["new", kept], n / best["old", kept]
+        print(f"{pattern}: load_curve(method='table'), {n} depths: {rate_new:10.3e} points/s "
+              f"(target >= 1e7), {faults['new', kept]:.0f} page faults a call (mean)")
+        print(f"{pattern}: baseline (previous per-call sequence): {rate_old:10.3e} points/s, "
+              f"{faults['old', kept]:.0f} page faults a call")
+        print(f"{pattern}: ratio new / baseline {rate_new / rate_old:.2f}; load_curve costs "
+              f"{best['new', kept] / best['lookup', kept]:.2f} bare table lookups of the "
+              f"same depths (baseline {best['old', kept] / best['lookup', kept]:.2f}; "
+              f"lookup {n / best['lookup', kept]:.3e}/s)")
     print("same numbers: max relative difference new/baseline "
           + ", ".join(f"{key} {value:.1e}" for key, value in ratio.items()))
 
