@@ -307,7 +307,7 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
     at_bound = tuple(nm for nm, v, a, b in zip(names, x, lo, hi)
                      if v - a <= near[names.index(nm)] or b - v <= near[names.index(nm)])
     intervals, open_ends = {}, {}
-    naive_inverse = np.linalg.pinv(J.T @ J) if profile else None
+    naive_inverse = np.linalg.pinv(J.T @ J)  # the unscaled (J^T J)^-1
     for name in profile:
         j = names.index(name)
         others = [k for k in range(p) if k != j]
