@@ -480,10 +480,10 @@ SCREEN = dict(bluntness_nm=30.0, depth_nm=20.0, progress=False, workers=0)
     (dict(workers=2.5), "workers must be a whole number, got 2.5"),
     (dict(n_points=1), "n_points must be at least 3, got 1"),
     (dict(method="x"), "unknown method 'x'"),
-    (dict(hf_nm=50), "hf_nm must be in [0, hmax) = [0, 20) nm, got 50"),
+    (dict(final_depth_nm=50), "final_depth_nm must be in [0, hmax) = [0, 20) nm, got 50"),
     (dict(chunk_size=0), "chunk_size must be at least 1, got 0"),
     (dict(tip="nonsense"), "unknown tip 'nonsense'"),
-    (dict(indenter=("x", 1e12, 0.07)), "indenter must be an Indenter or a preset name"),
+    (dict(indenter=("x", 1e12, 0.07)), "indenter must be an Indenter, a preset name"),
 ])
 def test_screen_checks_its_settings_before_the_work(tmp_path, kwargs, fragment):
     db = tmp_path / "screen.db"
