@@ -125,7 +125,11 @@ def read_curves(
         ``"text"`` or a registered one).
     units : dict, optional
         Units to assume for columns whose header has none, e.g.
-        ``{"depth": "nm", "load": "mN"}``. Units written in the file take precedence.
+        ``{"depth": "nm", "load": "mN"}``. Keys are column roles (``"depth"``,
+        ``"load"``, ``"time"``, ``"stiffness"``, ``"modulus"``, ``"hardness"``, or a name a
+        role goes by, such as ``"force"``) or the file's own column names (any case, with
+        or without the unit; a column name wins over its role). Units written in the
+        file take precedence.
     errors : {"warn", "raise", "collect"}
         What to do with a bad test inside a multi-test file: ``"warn"`` skips it with a
         warning, ``"raise"`` re-raises, ``"collect"`` also skips (with a warning) and
@@ -147,6 +151,9 @@ def read_curves(
         The file is unreadable, truncated, too large or a zip bomb, lacks depth/load
         columns, has unit-less headers, or has non-numeric cells (single-test formats);
         the message names the file and the place.
+    ValueError
+        For bad arguments, among them a ``units`` key that is neither a role nor a
+        column of the file (the message names the key, the roles and the columns).
     ImportError
         For ``.xls`` when the optional ``xls`` extra (python-calamine) is missing.
     """
