@@ -13,6 +13,7 @@ booleans: ``tol=True`` is a mistake, not ``1.0``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from numbers import Integral, Real
 from typing import Any
@@ -36,6 +37,8 @@ __all__ = [
     "check_grid_cells",
     "check_n_points",
     "check_vector3",
+    "refuse_unknown",
+    "resolve_options",
 ]
 
 #: Ways of computing P0, cheapest first; ``auto`` picks the cheapest that meets ``tol``.
@@ -224,3 +227,50 @@ def check_vector3(value: Any, name: str) -> np.ndarray:
     if vector.size != 3 or not np.all(np.isfinite(vector)) or not np.any(vector):
         raise ValueError(f"{name} must be a non-zero 3-vector, got {value!r}")
     return vector
+
+
+# ------------------------------------------------------------------ option objects
+def refuse_unknown(names: Any, valid: Any, where: str, also: tuple[str, ...] = ()) -> None:
+    """One-line TypeError naming the keywords in ``names`` that are neither in ``valid``
+    nor in ``also``, listing every valid name (what an option object's keyword overrides,
+    ``replace`` and ``from_dict`` say about a misspelt name)."""
+    valid = tuple(valid)
+    unknown = sorted(set(names) - set(valid) - set(also))
+    if unknown:
+        listed = ", ".join(sorted((*also, *valid)))
+        raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "
+                        f"valid names: {listed}")
+
+
+def resolve_options(cls: type, options: Any, overrides: dict, where: str,
+                    own: tuple[str, ...] = ()) -> Any:
+    """``options`` (default ``cls()``) with the keyword ``overrides`` applied.
+
+    The one merge of a frozen option dataclass with a function's keyword overrides, shared
+    by the fits' ``CurveOptions`` and Oliver-Pharr's ``OliverPharrOptions``.
+
+    Parameters
+    ----------
+    cls : type
+        The frozen option dataclass (its ``__post_init__`` checks the merged values).
+    options : cls or None
+    overrides : dict
+        Keywords the function received beyond its own; each must be a field of ``cls``.
+    where : str
+        The function's name, for the errors.
+    own : tuple of str
+        The function's own keywords, listed with the option names in the error.
+
+    Raises
+    ------
+    TypeError
+        An unknown keyword (one line listing the valid names), or ``options`` that is not
+        a ``cls``.
+    """
+    if options is None:
+        options = cls()
+    elif not isinstance(options, cls):
+        article = "an" if cls.__name__[0] in "AEIOU" else "a"
+        raise TypeError(f"{where}() options must be {article} {cls.__name__}, got {options!r}")
+    refuse_unknown(overrides, (f.name for f in dataclasses.fields(cls)), where, own)
+    return dataclasses.replace(options, **overrides) if overrides else options

@@ -24,11 +24,17 @@ import numpy as np
 
 from ..io.prepare import SURFACE_METHODS
 from ..io.prepare_hertz import HERTZ_TOLERANCE
-from ..validation import as_bool, as_float, as_int, check_length_nm
+from ..validation import (
+    as_bool,
+    as_float,
+    as_int,
+    check_length_nm,
+    refuse_unknown,
+    resolve_options,
+)
 from .core import check_model
 
-__all__ = ["CurveOptions", "resolve_curve_options", "check_tangential", "resolve_options",
-           "refuse_unknown"]
+__all__ = ["CurveOptions", "resolve_curve_options", "check_tangential"]
 
 @dataclass(frozen=True)
 class CurveOptions:
@@ -99,7 +105,7 @@ class CurveOptions:
 
     def replace(self, **overrides: Any) -> CurveOptions:
         """A copy with some fields changed (checked like the constructor's)."""
-        refuse_unknown(CurveOptions, overrides, "CurveOptions.replace")
+        refuse_unknown(overrides, self.field_names(), "CurveOptions.replace")
         return replace(self, **overrides)
 
     def elastic_limit_for(self, tip: Any = None) -> str:
@@ -126,7 +132,7 @@ class CurveOptions:
     @classmethod
     def from_dict(cls, data: dict) -> CurveOptions:
         """Inverse of :meth:`to_dict`; missing fields take their defaults."""
-        refuse_unknown(CurveOptions, data, "CurveOptions.from_dict")
+        refuse_unknown(data, cls.field_names(), "CurveOptions.from_dict")
         return cls(**data)
 
 
@@ -211,50 +217,6 @@ def _tolerance(value):
         raise ValueError(f"hertz_tolerance must be in (0, 0.5) (a fraction of the load), "
                          f"got {value!r}")
     return number
-
-
-def refuse_unknown(cls, names, where: str, also: tuple[str, ...] = ()) -> None:
-    """One-line TypeError naming the keywords in ``names`` that are not fields of the
-    dataclass ``cls`` (nor in ``also``), listing the valid names.
-
-    Generic over the option class (nothing here is about curves): a candidate for
-    :mod:`nanoindent_ase.validation`, which every option object could then share.
-    """
-    valid_fields = tuple(f.name for f in fields(cls))
-    unknown = sorted(set(names) - set(valid_fields) - set(also))
-    if unknown:
-        valid = ", ".join(sorted(also + valid_fields))
-        raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "
-                        f"valid names: {valid}")
-
-
-def resolve_options(cls, options, overrides: dict, where: str, own: tuple[str, ...] = ()):
-    """``options`` (default ``cls()``) with the keyword ``overrides`` applied.
-
-    Parameters
-    ----------
-    cls : type
-        The frozen option dataclass.
-    options : cls or None
-    overrides : dict
-        Keywords a function received beyond its own; each must be a field of ``cls``.
-    where : str
-        The function's name, for the error.
-    own : tuple of str
-        The function's own keywords, listed in the error with the option names.
-
-    Raises
-    ------
-    TypeError
-        An unknown keyword (one line listing the valid names), or ``options`` that is not
-        a ``cls``.
-    """
-    if options is None:
-        options = cls()
-    elif not isinstance(options, cls):
-        raise TypeError(f"{where}() options must be a {cls.__name__}, got {options!r}")
-    refuse_unknown(cls, overrides, where, own)
-    return replace(options, **overrides) if overrides else options
 
 
 def resolve_curve_options(options: CurveOptions | None, overrides: dict, where: str,

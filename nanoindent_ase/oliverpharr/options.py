@@ -22,11 +22,12 @@ from typing import Any
 
 from ..materials import Indenter
 from ..tips import Tip, as_tip
-from ..validation import as_float, check_length_nm
+from ..validation import as_float, check_length_nm, refuse_unknown
+from ..validation import resolve_options as merge_options
 from .gamma import check_gamma
 from .unloading import DEFAULT_FIT_RANGE, check_fit_range
 
-__all__ = ["OliverPharrOptions", "check_beta", "check_epsilon", "refuse_unknown", "resolve_options"]
+__all__ = ["OliverPharrOptions", "check_beta", "check_epsilon", "resolve_options"]
 
 #: King's beta is refused outside this range (it is 1 to 1.07 for real tips).
 BETA_RANGE = (0.8, 1.3)
@@ -128,7 +129,7 @@ class OliverPharrOptions:
 
     def replace(self, **overrides: Any) -> OliverPharrOptions:
         """A copy with some fields changed (checked like the constructor's)."""
-        refuse_unknown(overrides, "OliverPharrOptions.replace")
+        refuse_unknown(overrides, self.field_names(), "OliverPharrOptions.replace")
         return replace(self, **overrides)
 
     def to_dict(self) -> dict:
@@ -150,43 +151,13 @@ class OliverPharrOptions:
         if not isinstance(data, dict):
             raise ValueError(f"Oliver-Pharr options must be a dict of their fields, got "
                              f"{type(data).__name__}")
-        refuse_unknown(data, "OliverPharrOptions.from_dict")
+        refuse_unknown(data, cls.field_names(), "OliverPharrOptions.from_dict")
         return cls(**data)
-
-
-def refuse_unknown(names, where: str, also: tuple[str, ...] = ()) -> None:
-    """One-line TypeError naming the keywords in ``names`` that are not option fields
-    (nor in ``also``) and listing the valid names."""
-    unknown = sorted(set(names) - set(OliverPharrOptions.field_names()) - set(also))
-    if unknown:
-        valid = ", ".join(sorted(also + OliverPharrOptions.field_names()))
-        raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "
-                        f"valid names: {valid}")
 
 
 def resolve_options(options: OliverPharrOptions | None, overrides: dict, where: str,
                     own: tuple[str, ...] = ()) -> OliverPharrOptions:
-    """``options`` (default ``OliverPharrOptions()``) with the keyword ``overrides`` applied.
-
-    Parameters
-    ----------
-    options : OliverPharrOptions or None
-    overrides : dict
-        Keywords the function received beyond its own; each must be an option field.
-    where : str
-        The function's name, for the error.
-    own : tuple of str
-        The function's own keywords, listed in the error with the option names.
-
-    Raises
-    ------
-    TypeError
-        An unknown keyword (one line listing the valid names), or ``options`` that is not
-        an OliverPharrOptions.
-    """
-    if options is None:
-        options = OliverPharrOptions()
-    elif not isinstance(options, OliverPharrOptions):
-        raise TypeError(f"{where}() options must be an OliverPharrOptions, got {options!r}")
-    refuse_unknown(overrides, where, own)
-    return replace(options, **overrides) if overrides else options
+    """``options`` (default ``OliverPharrOptions()``) with the keyword ``overrides`` applied
+    (:func:`nanoindent_ase.validation.resolve_options`; an unknown name is a one-line
+    TypeError listing the valid ones)."""
+    return merge_options(OliverPharrOptions, options, overrides, where, own)

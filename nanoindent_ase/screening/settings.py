@@ -32,6 +32,7 @@ from ..validation import (
     check_n_points,
     check_tol,
     check_vector3,
+    refuse_unknown,
 )
 
 __all__ = ["SCHEMA_VERSION", "SETTING_NAMES", "ScreenSettings", "make_settings",
@@ -297,10 +298,7 @@ def resolve_settings(settings: ScreenSettings | None, overrides: dict, where: st
     ValueError
         A bad value (see :func:`make_settings`).
     """
-    unknown = sorted(set(overrides) - set(SETTING_NAMES) - {"hf_nm"})
-    if unknown:
-        raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "
-                        f"valid names: {', '.join(sorted(own + SETTING_NAMES))}")
+    refuse_unknown({n for n in overrides if n != "hf_nm"}, SETTING_NAMES, where, own)
     if settings is None:
         missing = [n for n in ("bluntness_nm", "depth_nm") if n not in overrides]
         if missing:
