@@ -153,3 +153,13 @@ def test_the_tungsten_sheets_agree_with_python_calamine(tungsten_curves):
                             ("TIME", curve.time_s)):
             column = np.array([row[names.index(name)] for row in table], dtype=float)
             assert np.array_equal(column, array), (curve.name, name)
+
+
+def test_an_inline_string_the_typed_expression_misses_is_not_dropped():
+    # attributes in another order: not matched as a typed cell, and without a <v> it
+    # breaks the one-value-per-cell alignment, so the XML parser reads the chunk
+    body = (b'<row r="1"><c t="inlineStr" r="A1"><is><t>Depth</t></is></c>'
+            b'<c r="B1"><v>2</v></c></row><row r="2"><c r="A2"><v>1.5</v></c>'
+            b'<c r="B2"><v>3</v></c></row>')
+    with pytest.raises(ScanFallback):
+        scan(body)

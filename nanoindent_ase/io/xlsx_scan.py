@@ -220,7 +220,10 @@ def _values(chars: np.ndarray, rows: np.ndarray, columns: np.ndarray) -> np.ndar
 
 def _scan_chunk(text: bytes, rows, columns, values, typed) -> None:
     typed_cells = _typed_cells(text)
-    aligned = _aligned(text) if b"<is>" not in text else None
+    # Inline strings hold no <v>: such a chunk takes the general path. (A cell with <is>
+    # that the typed expression misses fails the aligned path's one-<v>-per-cell check.)
+    inline = any(kind == b"inlineStr" for _, _, kind, _ in typed_cells)
+    aligned = None if inline else _aligned(text)
     if aligned is not None:
         row_numbers, column_numbers, chars = aligned
         if typed_cells:
