@@ -70,8 +70,11 @@ _LAZY: dict[str, str] = {
     "calibrate": ".oliverpharr",
     "Calibration": ".oliverpharr",
     "OliverPharrResult": ".oliverpharr",
+    "OliverPharrOptions": ".oliverpharr",
     # Screening.
     "screen": ".screening",
+    "ScreenSettings": ".screening",
+    "make_settings": ".screening",
 }
 
 __all__ = sorted([*_LAZY, "__version__"])
@@ -108,6 +111,12 @@ if TYPE_CHECKING:  # static type checkers and IDEs see the real objects
     )
     from .model.curves import LoadCurve, ModulusBias, modulus_bias, relative_deviation
     from .model.table1 import table1
-    from .oliverpharr import Calibration, OliverPharrResult, calibrate, oliver_pharr
-    from .screening import screen
+    from .oliverpharr import (
+        Calibration,
+        OliverPharrOptions,
+        OliverPharrResult,
+        calibrate,
+        oliver_pharr,
+    )
+    from .screening import ScreenSettings, make_settings, screen
     from .tips import BluntedBerkovich, Cone, Paraboloid, Pyramid, Sphere, Tip, tip_from_name

@@ -85,7 +85,8 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
         Explicit E* and nu (override the material's; enough on their own).
     tip : Tip or str, optional
         Default the paper's tip (paraboloid cap, valid for h < d); ``"berkovich-exact"``
-        is valid at any depth (BEM spline, a few seconds per model).
+        is valid at any depth (its shipped table; a BEM spline only where the table does
+        not meet the tolerance).
     contact_nm : float, optional
         Known contact depth h0 (fixed unless ``fit_contact=True``); default the surface
         found, then fitted.
@@ -160,7 +161,9 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
         warns.append("least squares did not converge")
     h_rel = depth - fit.contact_nm
     try:
-        pw = pointwise_bluntness(h_rel, load, fit.reduced_modulus_GPa, p0,
+        # The fit's own model (its P0 lookup is already built) serves the pointwise d too.
+        pw = pointwise_bluntness(h_rel, load, fit.reduced_modulus_GPa,
+                                 fit.fit_model if fit.fit_model is not None else p0,
                                  depths_nm=pointwise_depths_nm, step_nm=step_nm,
                                  plateau_tolerance=plateau_tolerance,
                                  max_h_over_d=p0.h_over_d_range[1], tip=tip_obj,
