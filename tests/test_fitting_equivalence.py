@@ -29,6 +29,10 @@ W = dict(reduced_modulus_GPa=309.1, poisson=0.28)
 #: determined): there d moved 6e-7 and the E* error 6 %.
 VALUE, ERROR = 1e-8, 1e-6
 DEGENERATE_VALUE, DEGENERATE_ERROR = 1e-5, 0.1
+#: The free Hertz exponent is a quality statistic (compared with 1.5 +- 0.15) from a
+#: least squares stopped at scipy's default tolerance; with its analytic Jacobian it stops
+#: 5e-8 from where the finite-difference one did (Test 7).
+EXPONENT = 1e-6
 
 
 def synthetic_bluntness():
@@ -311,6 +315,8 @@ def _check(fit, reference):
             continue
         if "_err_" in key:
             rel = DEGENERATE_ERROR if degenerate else ERROR
+        elif key == "hertz_exponent":
+            rel = EXPONENT
         else:
             rel = DEGENERATE_VALUE if degenerate else VALUE
         assert got == pytest.approx(expected, rel=rel), key

@@ -45,11 +45,22 @@ def free_exponent(depth, load, h0) -> tuple[float, float]:
         h = np.clip(depth - x[2], 0.0, None)
         return (np.exp(x[0]) * (h / span) ** x[1] - load / scale)
 
+    def jacobian(x):
+        # Analytic: d/d ln C = f, d/dn = f ln u, d/dh0 = -n f / (u span), zero where u = 0
+        # (three finite differences per step were two thirds of a curve's preparation).
+        u = np.clip(depth - x[2], 0.0, None) / span
+        inside = u > 0
+        f = np.exp(x[0]) * u ** x[1]
+        safe = np.where(inside, u, 1.0)
+        return np.column_stack([f, np.where(inside, f * np.log(safe), 0.0),
+                                np.where(inside, -x[1] * f / (safe * span), 0.0)])
+
     x0 = [0.0, 1.5, float(h0)]
     hi_h0 = float(depth.min()) + 0.5 * span
     x0[2] = min(x0[2], hi_h0 - 1e-6)
-    result = least_squares(residual, x0, bounds=([-50, 0.5, float(depth.min()) - span],
-                                                 [50, 4.0, hi_h0]), x_scale="jac")
+    result = least_squares(residual, x0, jac=jacobian,
+                           bounds=([-50, 0.5, float(depth.min()) - span], [50, 4.0, hi_h0]),
+                           x_scale="jac")
     return float(result.x[1]), float(result.x[2])
 
 
