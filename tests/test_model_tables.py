@@ -175,12 +175,15 @@ def _random_points(table, n, seed):
 
 @pytest.mark.slow
 def test_exact_table_within_its_stored_error_at_40_random_points():
+    from nanoindent_ase.model.tables_build import converged_solve
+
     table = table_for(EXACT)
     h, nu = _random_points(table, 40, seed=15)
     values = table(h, nu)
     for x, p, value in zip(h, nu, values):
-        bem = solve(EXACT, float(x), float(p), tol=table.errors.check_tol)
-        assert abs(value - bem.P0) / bem.P0 <= table.error_estimate, (x, p)
+        # solved as the build solves its checks (the 384-cell floor where tol is beyond it)
+        bem = converged_solve(EXACT, float(x), float(p), table.errors.check_tol)[0]
+        assert abs(value - bem) / bem <= table.error_estimate, (x, p)
 
 
 @pytest.mark.slow
@@ -271,7 +274,17 @@ def test_stored_errors_are_measured_and_small():
     for name in ("berkovich-exact", "sphere", "cone", "pyramid3", "pyramid4"):
         errors = load_table(name).errors
         assert errors.checks >= 10
-        assert 0 < errors.interpolation < errors.P0 < 3e-4
+        # below the default tol 1e-4, so method="auto" takes every table (issue 15)
+        assert 0 < errors.interpolation < errors.P0 < 1e-4
         assert errors.P0 >= errors.interpolation + 0.1 * errors.check_tol
         assert errors.contact_area < 0.08  # a bound for areas counted in cells
     assert load_table("berkovich-exact").errors.derivative < 5e-3
+
+
+def test_auto_takes_the_exact_tip_and_cube_corner_tables_at_the_default_tol():
+    from nanoindent_ase.model import P0Model
+
+    for tip, deepest in ((EXACT, 7.0), (Pyramid.cube_corner(), 1.0)):
+        model = P0Model.create(tip, 0.3, h_over_d_max=deepest)  # tol = 1e-4
+        assert model.method == "table", tip.label()
+        assert model.error_estimate < 1e-4

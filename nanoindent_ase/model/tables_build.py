@@ -89,10 +89,13 @@ class CouplingSpec:
 
 
 DEPTH_SPECS = {
-    # P0's curvature in ln(h/d) turns where the contact reaches the faces (h/d ~ 0.5-3):
-    # three times denser nodes there (an 18-node uniform build erred by 6.8e-4 there)
-    "berkovich-exact": DepthSpec(BluntedBerkovich(shape="exact"), (0.01, 50.0), (31, 5), 0.5,
-                                 dense=(0.3, 5.0), density=3.0),
+    # P0's curvature in ln(h/d) turns where the contact reaches the faces (h/d ~ 0.5-3)
+    # and keeps changing on the way to the pyramid (an 18-node uniform build erred by
+    # 6.8e-4 at the faces; 31 nodes, three times denser in 0.3-5 only, by 6.7e-5 between
+    # the sparse nodes beyond): 2.5 times denser from 0.3 to the end, nodes and checks
+    # solved to 4e-5 (about the floor of the 384-cell grid at h/d = 10-50)
+    "berkovich-exact": DepthSpec(BluntedBerkovich(shape="exact"), (0.01, 50.0), (55, 5), 0.5,
+                                 dense=(0.3, 50.0), density=2.5, tol=4e-5),
     # h/R = 0.36 is where Sphere warns (a/R ~ 0.6); at nu = -0.5 the refinement there
     # does not converge (the TD contact nears the equator), so the table stops at 0.25
     "sphere": DepthSpec(Sphere(), (0.01, 0.25), (10, 7), 0.0),
