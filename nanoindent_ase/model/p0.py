@@ -219,19 +219,18 @@ class P0Model:
         """P0 and ``dP0/d(h/d)`` at ``h_over_d`` (1-D), with the error estimate reached."""
         h = self._depths(h_over_d)
         nu, tangential = self.poisson, self.tangential
-        if self.method in ("table", "formula"):
-            source = self._source
-            if self.method == "table":
-                # The table's value and the derivative of the same spline, from one pass
-                # of the checks (on a copy of the depths, which the evaluation keeps).
-                values, derivative = self.value_and_derivative(h)
-                return P0Evaluation(h, values, self.method, self.error_estimate, derivative)
+        if self.method == "table":
+            # The table's value and the derivative of the same spline, from one pass of
+            # the checks (on a copy of the depths, which the evaluation keeps).
+            values, derivative = self.value_and_derivative(h)
+            return P0Evaluation(h, values, self.method, self.error_estimate, derivative)
+        if self.method == "formula":
             # P0 and the central differences of its derivative (relative step 1e-5) in
-            # one call: one pass of the source's checks for the three sets of points.
+            # one call: one pass of the formula's checks for the three sets of points.
             step = 1e-5 * h
             n = h.size
             points = np.concatenate([h, h + step, h - step])
-            both = np.asarray(source(points, nu, tangential=tangential), dtype=float)
+            both = np.asarray(self._source(points, nu, tangential=tangential), dtype=float)
             derivative = (both[n:2 * n] - both[2 * n:]) / (2 * step)
             return P0Evaluation(h, both[:n], self.method, self.error_estimate, derivative)
         if self.method == "spline":
