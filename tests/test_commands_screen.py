@@ -112,3 +112,14 @@ def test_final_depth_flag_and_its_hidden_old_spelling_give_one_row(tmp_path, cap
         pass
     text = capsys.readouterr().out
     assert "--final-depth-nm" in text and "--hf-nm" not in text
+
+
+def test_final_depth_flag_and_its_old_spelling_together_are_refused(tmp_path, capsys):
+    # Before, both flags shared one dest and the last one silently won.
+    (tmp_path / "names.txt").write_text("Cu\n")
+    db = tmp_path / "s.db"
+    code = main(["screen", str(tmp_path / "names.txt"), "--db", str(db), "--depth-nm", "20",
+                 "--final-depth-nm", "5", "--hf-nm", "3"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--final-depth-nm and --hf-nm" in err and err.count("\n") == 1
+    assert not db.exists()

@@ -126,3 +126,13 @@ def test_depths_beyond_a_table_fail_per_item_with_table_and_run_the_bem_with_aut
                              method="table")  # h/R = 0.4: beyond the sphere table's 0.25
     out = compute_table_batch([get_material("Cu").voigt_GPa], ["Cu"], settings)
     assert isinstance(out[0], str) and "beyond the sphere table" in out[0]
+
+
+def test_final_depth_and_its_old_name_hf_nm_together_are_refused():
+    # Before: hf_nm silently won (3.0) with only a DeprecationWarning.
+    with pytest.raises(TypeError, match=r"final_depth_nm=5 and its old name hf_nm=3") as info:
+        make_settings(bluntness_nm=D, depth_nm=DEPTH, final_depth_nm=5, hf_nm=3)
+    assert "\n" not in str(info.value)
+    with pytest.warns(DeprecationWarning):
+        assert make_settings(bluntness_nm=D, depth_nm=DEPTH, hf_nm=3).final_depth_nm == 3.0
+    assert make_settings(bluntness_nm=D, depth_nm=DEPTH).final_depth_nm == 0.0

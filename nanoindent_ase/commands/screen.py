@@ -27,13 +27,19 @@ def run(args) -> None:
 
     if args.input.strip().lower() != "all" and not Path(args.input).exists():
         raise FileNotFoundError(f"no such input: {args.input} (give a file, a folder or 'all')")
+    final_depth_nm = args.final_depth_nm
+    if args.hf_nm is not None:
+        if final_depth_nm is not None:
+            raise ValueError("--final-depth-nm and --hf-nm (its old name) were both given; "
+                             "give --final-depth-nm only")
+        final_depth_nm = args.hf_nm
     db = check_output_path(args.db, "--db")
     csv = check_output_path(args.csv, "--csv") if args.csv else None
     # Every setting is checked before a scheduler or pool starts.
     settings = make_settings(bluntness_nm=args.bluntness_nm, depth_nm=args.depth_nm,
                              tip=args.tip, indenter=args.indenter, method=args.method,
                              tol=args.tol, n_points=args.n_points,
-                             final_depth_nm=args.final_depth_nm,
+                             final_depth_nm=final_depth_nm,
                              surface_normal=surface_normal(args.normal))
     store = ScreenStore(db, lock_timeout_s=args.lock_timeout_s).open()
     client = executor = None
@@ -76,11 +82,12 @@ def register(subparsers) -> None:
                    help="tip bluntness d (nm)")
     p.add_argument("--depth-nm", type=options.length_nm("--depth-nm"), nargs="+",
                    default=[50.0], help="depths (nm); the largest is h_max")
-    p.add_argument("--final-depth-nm", dest="final_depth_nm", default=0.0,
+    p.add_argument("--final-depth-nm", dest="final_depth_nm", default=None,
                    type=options.number("--final-depth-nm", minimum=0.0),
-                   help="final (residual) depth of the unloading (nm) for the modulus bias")
+                   help="final (residual) depth of the unloading (nm) for the modulus bias "
+                        "(default 0)")
     # The flag's name before issue 14, kept working and out of --help.
-    p.add_argument("--hf-nm", dest="final_depth_nm", help=argparse.SUPPRESS,
+    p.add_argument("--hf-nm", dest="hf_nm", default=None, help=argparse.SUPPRESS,
                    type=options.number("--hf-nm", minimum=0.0))
     p.add_argument("--n-points", type=options.n_points("--n-points", minimum=3), default=12,
                    help="depths of the stored curves")

@@ -194,7 +194,7 @@ def _tip(tip: Any) -> Tip:
 
 
 def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="auto",
-                  tol=1e-4, n_points=12, final_depth_nm=0.0, surface_normal=None,
+                  tol=1e-4, n_points=12, final_depth_nm=None, surface_normal=None,
                   anisotropic=False, tip_azimuth_deg=0.0, hf_nm=None) -> ScreenSettings:
     """Validate and normalise the screening settings.
 
@@ -212,9 +212,9 @@ def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="au
         As for ``load_curve``.
     n_points : int
         Equally spaced depths up to ``hmax`` in the stored curves.
-    final_depth_nm : float
+    final_depth_nm : float, optional
         Final (residual) depth of the unloading (nm), ``0 <= final_depth_nm < hmax``; the
-        modulus bias is evaluated at ``hmax - final_depth_nm``.
+        modulus bias is evaluated at ``hmax - final_depth_nm``. Default 0.
     surface_normal : 3 floats, optional
         Surface normal for the Vlassak-Nix indentation modulus.
     anisotropic : bool
@@ -223,7 +223,7 @@ def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="au
         The tip's azimuth on the face (anisotropic only).
     hf_nm : float, optional
         The name of ``final_depth_nm`` before issue 14; accepted with a
-        DeprecationWarning.
+        DeprecationWarning. Giving both is a TypeError.
 
     Returns
     -------
@@ -233,8 +233,15 @@ def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="au
     ------
     ValueError
         For any bad value, naming the parameter and the value.
+    TypeError
+        Both ``final_depth_nm`` and its old name ``hf_nm``.
     """
     final_name = "final_depth_nm"
+    if hf_nm is not None and final_depth_nm is not None:
+        raise TypeError(f"make_settings() got final_depth_nm={final_depth_nm!r} and its old "
+                        f"name hf_nm={hf_nm!r}; give final_depth_nm only")
+    if final_depth_nm is None:
+        final_depth_nm = 0.0
     if hf_nm is not None:
         warnings.warn("hf_nm is now final_depth_nm", DeprecationWarning, stacklevel=2)
         final_depth_nm, final_name = hf_nm, "hf_nm"
