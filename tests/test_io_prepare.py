@@ -344,10 +344,16 @@ def test_elastic_window_ends_at_the_hertz_limit_and_says_why():
     assert 30.0 / 1.15 ** 2 <= info["end_load_mN"] <= 30.0 * 1.15
     assert info["hertz_limit"]["reason"] == "departure" and info["hertz_limit"]["steps"]
     assert any("Hertzian range ends" in note for note in info["notes"])
-    # An explicit max_load_mN wins: no Hertz test.
+    # With max_load_mN as well the window ends at whichever limit comes first: the load
+    # below the yield ...
     given = elastic_window(curve, elastic_limit="hertz", max_load_mN=10.0)
     assert given.metadata["window"]["end_reason"] == "max_load_mN"
-    assert given.metadata["hertz_limit"] is None
+    assert given.metadata["window"]["end_load_mN"] <= 10.0
+    assert given.metadata["hertz_limit"].reason == "departure"
+    # ... or the Hertz limit below max_load_mN (before, max_load_mN switched the test off).
+    beyond = elastic_window(curve, elastic_limit="hertz", max_load_mN=60.0)
+    assert beyond.metadata["window"]["end_reason"] == "hertz departure"
+    assert beyond.metadata["window"]["end_load_mN"] == pytest.approx(info["end_load_mN"])
     with pytest.raises(ValueError, match="elastic_limit"):
         elastic_window(curve, elastic_limit="yield")
 

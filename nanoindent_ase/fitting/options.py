@@ -52,7 +52,7 @@ class CurveOptions:
     min_depth_nm, max_depth_nm : float, optional
         Window in depth past the contact point.
     max_load_mN : float, optional
-        End the window at this load.
+        End the window at this load, or earlier where ``elastic_limit`` ends it.
     start_depth_nm : float, optional
         Start the window this far past the surface.
     end_fraction_before_pop_in : float

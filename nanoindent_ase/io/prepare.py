@@ -88,7 +88,8 @@ def elastic_window(curve: MeasuredCurve, *, end_fraction_before_pop_in: float = 
     min_load_mN : float
         Drop leading points below this load.
     max_load_mN : float, optional
-        Also end the window at this load (curves without pop-in that turn plastic).
+        Also end the window at this load (curves without pop-in that turn plastic); the
+        window ends at whichever of the limits comes first.
     start_depth_nm : float, optional
         Start the window this far past the surface (nm).
     surface : Surface, optional
@@ -144,7 +145,7 @@ def elastic_window(curve: MeasuredCurve, *, end_fraction_before_pop_in: float = 
     else:
         notes.append("no pop-in found: whole loading segment kept")
     hertz = None
-    if elastic_limit == "hertz" and max_load_mN is None:
+    if elastic_limit == "hertz":
         # Test the law up to the first pop-in itself (the cut before it is kept as is).
         hertz = find_hertz_limit(curve, surface=surface, tolerance=hertz_tolerance,
                                  stop=pop_ins[0].index + 1 if pop_ins else stop)
