@@ -156,3 +156,16 @@ def test_fit_batch_refuses_an_unknown_keyword_before_any_work(tmp_path):
     with pytest.raises(ValueError, match="tangential must be True or False"):
         fit_batch(tmp_path / "nothing here", reduced_modulus_GPa=100.0, poisson=0.3,
                   tangential=("td",))
+    with pytest.raises(ValueError, match="unknown method 'globle'") as info:
+        fit_batch(tmp_path / "nothing here", reduced_modulus_GPa=100.0, poisson=0.3,
+                  method="globle")
+    assert "\n" not in str(info.value)
+
+
+def test_fit_batch_refuses_a_bad_method_not_one_failed_row_per_test(tmp_path):
+    # Before, each test's fit_bluntness raised and the batch returned a failed row.
+    from nanoindent_ase.fitting.batch import fit_batch
+
+    with pytest.raises(ValueError, match="unknown method 'best'; choose pointwise or global"):
+        fit_batch(_csv(tmp_path), reduced_modulus_GPa=100.0, poisson=0.3, method="best",
+                  progress=False)

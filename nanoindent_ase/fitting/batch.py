@@ -244,8 +244,9 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
     """Fit every test of every file in `inputs` (paths, folders, globs).
 
     With a tip that carries its radius (``"sphere:5323"``) and ``fit_modulus`` the modulus
-    is fitted at that radius (:func:`fit_modulus`); otherwise the bluntness
-    (:func:`fit_bluntness` by ``method``, ``fit_modulus`` joint). ``poisson`` defaults to
+    is fitted at that radius (:func:`fit_modulus`, which has no ``method``: there
+    ``method`` is checked but not used); otherwise the bluntness (:func:`fit_bluntness`
+    by ``method``, ``"global"`` or ``"pointwise"``, ``fit_modulus`` joint). ``poisson`` defaults to
     the file's sample Poisson ratio. ``tangential`` is True, False or both ``(True,
     False)`` (the default: the rows' ``d_td_nm`` and ``d_no_td_nm``). ``options`` (a
     :class:`CurveOptions`) and keyword overrides of its fields prepare every test the same
@@ -253,12 +254,13 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
     """
     from ..io import read_curves
     from ..model import ModelValidityWarning
-    from .bluntness import fit_bluntness
+    from .bluntness import check_fit_method, fit_bluntness
     from .modulus import fit_modulus as fit_modulus_at
     from .p0 import resolve_tip
 
     models = _tangential_values(tangential, curve_options.pop("models", None))
     opts = resolve_curve_options(options, curve_options, "fit_batch", _OWN)
+    method = check_fit_method(method)  # before any file is read: not one failed row per test
     tip_obj = resolve_tip(tip)
     radius_nm = getattr(tip_obj, "radius_nm", None)
     sphere = radius_nm is not None

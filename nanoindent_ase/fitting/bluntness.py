@@ -32,11 +32,19 @@ from .quality import FitQualityWarning, check_indentation_curve, quality_flags
 from .results import BluntnessFit, PreparationRecord
 
 __all__ = ["BluntnessFit", "PointwiseBluntness", "fit_bluntness", "pointwise_bluntness",
-           "limit_displacement", "METHODS", "MATCH_TOLERANCE", "prepare_for_fit"]
+           "limit_displacement", "METHODS", "MATCH_TOLERANCE", "prepare_for_fit",
+           "check_fit_method"]
 
 METHODS = ("pointwise", "global")
 #: The paper's pointwise criterion: model and measured load agree better than 0.5 %.
 MATCH_TOLERANCE = 0.005
+
+
+def check_fit_method(method) -> str:
+    """``method`` if it is one of :data:`METHODS`, else a one-line ValueError."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose {' or '.join(METHODS)}")
+    return method
 
 
 def prepare_for_fit(curve, options: CurveOptions, contact_nm: float | None, tip=None):
@@ -124,8 +132,7 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
     tangential = check_tangential(tangential, curve_options.pop("model", None), "fit_bluntness")
     opts = resolve_curve_options(options, curve_options, "fit_bluntness", _OWN)
     check_fit_options(curve, p0_model=p0_model)
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose pointwise or global")
+    method = check_fit_method(method)
     if d_guess_nm is not None:
         d_guess_nm = as_float(d_guess_nm, "d_guess_nm")
         if not d_guess_nm > 0:
