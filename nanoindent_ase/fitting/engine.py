@@ -190,7 +190,7 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
         # (var(difference) = var(sub) - var(full) for nested least squares).
         shorter, *_ = _solve(depth[sub], load[sub], model, d0=d, E0=E, h0=c, fit_d=fit_d,
                              fit_contact=fit_contact, fit_modulus=fit_modulus, profile=(),
-                           near_start=True)
+                             near_start=True)
         k = names.index("log_d")
         shift = float(np.exp(shorter.x[k])) - d
         expected = d * d * max(float(shorter.covariance[k, k] - fit.covariance[k, k]), 0.0)

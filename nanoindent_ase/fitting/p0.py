@@ -129,9 +129,9 @@ class P0Lookup:
         u -= self.log_low
         u *= 1.0 / self.step
         index = u.astype(np.intp)
-        last = self.coefficients.shape[1] - 1
-        if not inside or high >= self.high:
-            np.clip(index, 0, last, out=index)
+        # Always clipped: an h/d within rounding below the top node can give u equal to
+        # the number of intervals (u >= 0 as clipped >= low, log_low = log(low)).
+        np.minimum(index, self.coefficients.shape[1] - 1, out=index)
         s = u - index
         a, b, c, e = (row.take(index) for row in self.coefficients)
         value = e * s

@@ -11,11 +11,16 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..tips import BluntedBerkovich
+from ..tips import BluntedBerkovich, as_tip
 from .core import FitModel
 from .p0 import DEFAULT_MAX_H_OVER_D
 
 __all__ = ["PointwiseBluntness", "pointwise_bluntness", "limit_displacement"]
+
+#: Largest condition number of a window's 3 x 3 normal matrix (depths scaled to [-1, 1])
+#: solved for its quadratic; beyond it the window is degenerate (fewer than three
+#: distinct depths) and the load is interpolated.
+MAX_NORMAL_CONDITION = 1e10
 
 
 @dataclass(frozen=True)
@@ -73,7 +78,8 @@ class PointwiseBluntness:
 
 def _local_load(depth, load, at, half_width):
     """Measured load at ``at``: quadratic least squares within ``half_width`` (at least 7
-    points; else linear interpolation), every depth at once.
+    points at three or more distinct depths; else linear interpolation), every depth at
+    once.
 
     The points of each window, centred on its depth and scaled by ``half_width``, are
     gathered into one padded array; the 3 x 3 normal equations of all windows are solved
@@ -110,7 +116,13 @@ def _local_load(depth, load, at, half_width):
     moments = np.stack([p.sum(axis=1) for p in powers], axis=1)  # sum w u^k, k = 0..4
     normal = np.stack([moments[:, k:k + 3] for k in range(3)], axis=1)
     rhs = np.stack([(y * powers[k]).sum(axis=1) for k in range(3)], axis=1)
-    out[fitted] = np.linalg.solve(normal, rhs[..., None])[:, 0, 0]  # the value at u = 0
+    # A window with fewer than three distinct depths (a plateau, quantised depths) has a
+    # singular or ill-conditioned normal matrix: it keeps the interpolated load.
+    solvable = np.linalg.cond(normal) < MAX_NORMAL_CONDITION
+    rows = np.flatnonzero(fitted)[solvable]
+    if rows.size:
+        # the value at u = 0
+        out[rows] = np.linalg.solve(normal[solvable], rhs[solvable, :, None])[:, 0, 0]
     return out
 
 
@@ -170,7 +182,13 @@ def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm
     valid = P > 0
     hv, Pv = h[valid], P[valid]
 
-    tip = tip or BluntedBerkovich()
+    if isinstance(p0, FitModel):
+        if tip is None:
+            tip = p0.tip
+        elif as_tip(tip, "tip") != p0.tip:
+            raise ValueError(f"tip {as_tip(tip, 'tip').label()} differs from the tip "
+                             f"{p0.tip.label()} of the FitModel passed as p0")
+    tip = as_tip(tip, "tip", default=BluntedBerkovich())
     if tip.characteristic_length_nm(1.0) != 1.0:
         raise ValueError(f"tip {tip.label()} carries its own length: no bluntness to match")
     model = p0 if isinstance(p0, FitModel) else FitModel.create(p0, tip)

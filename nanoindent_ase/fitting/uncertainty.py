@@ -258,8 +258,8 @@ def _nuisance_minimum(residual, jac, x_start: np.ndarray, j: int, value: float, 
     return cost, x
 
 
-def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=None,
-                     tol: float = 1e-10, jac=None, near_start: bool = False) -> ProfileFit:
+def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_scale=None,
+                     tol: float = 1e-10, near_start: bool = False) -> ProfileFit:
     """Fit ``residual(x)`` and profile the parameters named in `profile`.
 
     Parameters
@@ -271,8 +271,9 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
         Start and bounds, one per name.
     profile : sequence of str
         Parameters to give a 95 % profile interval.
-    jac : callable, optional
-        ``x -> Jacobian`` of the residual (default finite differences).
+    jac : callable
+        ``x -> Jacobian`` of the residual (required: the profiles' inner minima are
+        bounded Gauss-Newton and trust-region fits on it, :func:`_nuisance_minimum`).
     near_start : bool
         ``x0`` is next to the minimum (a refit from a converged fit on a shifted or
         shortened curve): :func:`gauss_newton` with ``jac``, polished, in place of the
@@ -284,7 +285,7 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
     margin = 1e-9 * np.where(np.isfinite(hi - lo), hi - lo, 1.0)
     x0 = np.clip(np.asarray(x0, dtype=float), lo + margin, hi - margin)
     converged = False
-    if near_start and jac is not None:
+    if near_start:
         x, r, _, converged = gauss_newton(residual, jac, x0, lo + margin, hi - margin,
                                           decrease_tol=1e-14, polish=True, max_iter=8)
         J = jac(x)
@@ -292,7 +293,7 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
     if not converged:
         options = dict(method="trf", xtol=tol, ftol=tol, gtol=tol, max_nfev=500)
         result = least_squares(residual, x0, bounds=(lo, hi),
-                               jac="2-point" if jac is None else jac,
+                               jac=jac,
                                x_scale="jac" if x_scale is None else x_scale, **options)
         x, r, J = result.x, result.fun, result.jac
         success, message = bool(result.success), str(result.message)
@@ -323,28 +324,14 @@ def fit_with_profile(residual, names, x0, lower, upper, *, profile=(), x_scale=N
                 full[j] = v
                 res = residual(full)
                 return (float(res @ res) - rss) / threshold - 1.0
-            if jac is not None:
-                guess = start["x"].copy()
-                guess[others] = np.clip(guess[others] + follow * (v - start["v"]),
-                                        lo[others] + margin[others],
-                                        hi[others] - margin[others])
-                cost, start["x"] = _nuisance_minimum(residual, jac, guess, j, v, others,
-                                                     lo + margin, hi - margin)
-                start["v"] = v
-                return (cost - rss) / threshold - 1.0
-
-            def sub(y):
-                full = start["x"].copy()
-                full[others] = y
-                full[j] = v
-                return residual(full)
-
-            y0 = np.clip(start["x"][others], lo[others] + margin[others],
-                         hi[others] - margin[others])
-            inner = least_squares(sub, y0, jac="2-point", method="lm", x_scale="jac",
-                                  xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=200)
-            start["x"][others] = inner.x
-            return (2.0 * inner.cost - rss) / threshold - 1.0
+            guess = start["x"].copy()
+            guess[others] = np.clip(guess[others] + follow * (v - start["v"]),
+                                    lo[others] + margin[others],
+                                    hi[others] - margin[others])
+            cost, start["x"] = _nuisance_minimum(residual, jac, guess, j, v, others,
+                                                 lo + margin, hi - margin)
+            start["v"] = v
+            return (cost - rss) / threshold - 1.0
 
         ends, flags = [], []
         for sign, bound, label in ((-1.0, lo[j], "lower"), (1.0, hi[j], "upper")):
