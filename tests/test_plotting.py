@@ -230,8 +230,13 @@ def test_measured_fits_draw_what_the_fits_hold(tmp_path):
              _fake_fit(2.1e-3, limit=5.0, tangential=False)]
     fig = plotting.plot_measured_fits(no_td[:1] + td + no_td[1:], points_per_test=100)
     assert plotting.save_figure(fig, tmp_path / "w.png").stat().st_size > 10_000
-    ax_load, ax_d = fig.axes
-    assert _has_unit(ax_load.get_xlabel()) and _has_unit(ax_load.get_ylabel())
+    ax_load, ax_d, ax_residual = fig.axes
+    assert _has_unit(ax_residual.get_xlabel()) and _has_unit(ax_load.get_ylabel())
+    assert _has_unit(ax_residual.get_ylabel())
+    residuals = [line for line in ax_residual.lines if line.get_marker() == "."]
+    assert len(residuals) == 4  # a residual series per fit, the stored residuals
+    assert np.allclose(residuals[0].get_ydata(),
+                       0.01 * np.sin(residuals[0].get_xdata()), atol=1e-12)
     assert _has_unit(ax_d.get_xlabel()) and _has_unit(ax_d.get_ylabel())
     measured = [line for line in ax_load.lines if line.get_marker() == "."]
     models = [line for line in ax_load.lines if line.get_linestyle() == "-"]
@@ -250,7 +255,8 @@ def test_measured_fits_draw_what_the_fits_hold(tmp_path):
     limits = sorted(line.get_xdata()[0] for line in ax_d.lines if line.get_linestyle() == ":")
     assert limits == [5.0, 5.0, 7.5]  # one line per distinct limit of each model
     legend = [t.get_text() for t in ax_load.get_legend().get_texts()]
-    assert legend == ["measured", "fit with TD", "fit without TD"]
+    # plain mappings carry no preparation: no surface/window/pop-in markers, h0 at zero
+    assert legend == ["measured", "fit with TD", "fit without TD", "h0 (contact)"]
     with pytest.raises(ValueError, match="nothing to plot"):
         plotting.plot_measured_fits([])
 

@@ -1,8 +1,10 @@
-"""Figures of fits (``matplotlib.figure.Figure``, no pyplot state): saving is the caller's.
+"""Figures of fits (``matplotlib.figure.Figure``, no pyplot state), drawn from what the
+fits hold (their window, loads and residuals): no model is evaluated again.
 
-- :func:`plot_fits`: measured loads with the global fits, and the pointwise ``d_i`` (Fig. 5);
-- :func:`plot_test`: one test: data, fit, residual panel, markers for the surface, ``h0``,
-  the window and the pop-ins.
+- :func:`plot_fits`: the fits of several tests, with and without TD, and the pointwise
+  ``d_i`` (Fig. 5): :func:`nanoindent_ase.plotting.plot_measured_fits`, optionally saved;
+- :func:`plot_test`: one test: the whole loading, the fits over their window, a residual
+  panel, markers for the surface, ``h0``, the window and the pop-ins.
 """
 
 from __future__ import annotations
@@ -11,64 +13,25 @@ import numpy as np
 
 __all__ = ["plot_fits", "plot_test"]
 
-_STYLE = {True: dict(marker="o", color="k", label="with TD"),
-          False: dict(marker="o", mfc="none", color="tab:red", label="without TD")}
-
-
-def _tangential_key(key):
-    """A key of ``fits_by_model`` as ``tangential``: a bool, or the label "td"/"no-td"."""
-    from .core import check_model
-
-    return bool(key) if isinstance(key, (bool, np.bool_)) else check_model(key)
-
-
-def _model_curve(fit, h):
-    from ..tips import as_tip
-    from .core import model_load
-    from .p0 import fit_p0_model
-
-    tip = as_tip(fit.tip)
-    d = getattr(fit, "global_d_nm", None) or fit.bluntness_nm
-    p0 = fit_p0_model(tip, fit.poisson, tangential=fit.tangential,
-                      h_over_d_max=max(float(np.max(h)) / d * 1.05, 1e-3)
-                      if getattr(tip, "radius_nm", None) else None)
-    return model_load(h, d, fit.reduced_modulus_GPa, p0, tip=tip)
-
 
 def plot_fits(fits_by_model: dict, path=None):
-    """Left: measured loads and the global fits; right: pointwise ``d_i`` (Fig. 5).
+    """Loads, fits and residuals of every test; right: pointwise ``d_i`` (Fig. 5).
 
-    ``fits_by_model`` maps ``tangential`` (True/False; the labels ``"td"``/``"no-td"``
-    are read too) to lists of BluntnessFit. Returns a Figure (also written to ``path``
-    when given).
+    ``fits_by_model`` maps ``tangential`` (True/False) to lists of BluntnessFit; each
+    fit's own ``tangential`` picks its style. The figure is
+    :func:`~nanoindent_ase.plotting.plot_measured_fits` of all of them (data, fit,
+    residual panel, markers for the surface, ``h0``, the window and the first pop-in).
+    Returns the Figure, also written whole to ``path`` when given (format from the
+    suffix; fixed margins, so it is drawn once).
     """
-    from matplotlib.figure import Figure
+    from ..plotting import plot_measured_fits, save_figure
 
-    fig = Figure(figsize=(10, 4))
-    ax1, ax2 = fig.subplots(1, 2)
-    for model, fits in fits_by_model.items():
-        style = _STYLE[_tangential_key(model)]
-        for k, fit in enumerate(fits):
-            if model == next(iter(fits_by_model)):
-                ax1.plot(fit.depth_nm, fit.load_mN, ".", ms=1, color="0.6",
-                         label="measured" if k == 0 else None)
-            h = np.linspace(0, float(np.max(fit.depth_nm)), 200)
-            ax1.plot(h, _model_curve(fit, h), "-", color=style.get("color"), lw=0.8,
-                     label=f"fit {style.get('label', model)}" if k == 0 else None)
-            pw = fit.pointwise
-            ax2.plot(pw.depth_nm, pw.d_nm, ls="none", ms=4, **{**style, "label": style.get(
-                "label") if k == 0 else None})
-            if np.isfinite(pw.limit_displacement_nm):
-                ax2.axvline(pw.limit_displacement_nm, color=style.get("color"), lw=0.5, ls=":")
-    ax1.set_xlabel("depth h - h0 (nm)")
-    ax1.set_ylabel("load (mN)")
-    ax1.legend(fontsize=8)
-    ax2.set_xlabel("depth h_i (nm)")
-    ax2.set_ylabel("pointwise bluntness d_i (nm)")
-    ax2.legend(fontsize=8)
-    fig.tight_layout()
+    for key in fits_by_model:
+        if not isinstance(key, (bool, np.bool_)):
+            raise TypeError(f"fits_by_model keys are tangential (True/False), got {key!r}")
+    fig = plot_measured_fits([fit for fits in fits_by_model.values() for fit in fits])
     if path is not None:
-        fig.savefig(path, dpi=120)
+        save_figure(fig, path, dpi=120, bbox_inches=None)
     return fig
 
 
@@ -76,12 +39,16 @@ def plot_test(curve, fits: dict, *, title: str = ""):
     """One test: the whole loading, the fits over their window, residuals below.
 
     ``curve`` is the MeasuredCurve; ``fits`` maps labels ("td", "no-td", "modulus") to
-    BluntnessFit/ModulusFit of that curve (failed ones omitted). Returns a Figure.
+    BluntnessFit/ModulusFit of that curve (failed ones omitted). Depths are the file's;
+    each fit is drawn as its measured load minus its residual, over its window. Returns
+    a Figure with fixed margins (drawn once when saved).
     """
-    from matplotlib.figure import Figure
+    from ..plotting import new_figure
 
-    fig = Figure(figsize=(7, 6))
-    ax, axr = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    fig, (ax, axr) = new_figure(
+        (7, 6), margins={"left": 0.12, "right": 0.97, "bottom": 0.09, "top": 0.94,
+                         "hspace": 0.08},
+        nrows=2, ncols=1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     first = next(iter(fits.values()), None)
     depth, load = np.asarray(curve.depth_nm), np.asarray(curve.load_mN)
     if first is not None:
@@ -101,17 +68,17 @@ def plot_test(curve, fits: dict, *, title: str = ""):
         ax.plot(depth, load, ".", ms=1.5, color="0.6", label="measured")
     colors = {"td": "k", "no-td": "tab:red", "modulus": "tab:purple"}
     for label, fit in fits.items():
-        h = np.linspace(0.0, float(np.max(fit.depth_nm)), 200)
         color = colors.get(label, None)
-        ax.plot(h + fit.contact_nm, _model_curve(fit, h), "-", lw=1.0, color=color,
-                label=f"fit {label}")
+        shifted = np.asarray(fit.depth_nm) + fit.contact_nm
+        order = np.argsort(shifted, kind="stable")
+        model = np.asarray(fit.load_mN) - np.asarray(fit.residuals_mN)
+        ax.plot(shifted[order], model[order], "-", lw=1.0, color=color, label=f"fit {label}")
         ax.axvline(fit.contact_nm, color=color, lw=0.5, ls=":")
-        axr.plot(fit.depth_nm + fit.contact_nm, fit.residuals_mN, ".", ms=1.5, color=color)
+        axr.plot(shifted, fit.residuals_mN, ".", ms=1.5, color=color)
     axr.axhline(0.0, color="0.3", lw=0.5)
     ax.set_ylabel("load (mN)")
     axr.set_ylabel("residual (mN)")
     axr.set_xlabel("depth (nm, file's zero; dotted: fitted h0)")
     ax.legend(fontsize=7)
     ax.set_title(title or getattr(curve, "source", "") or getattr(curve, "name", ""), fontsize=9)
-    fig.tight_layout()
     return fig
