@@ -69,10 +69,14 @@ class ScreenSummary:
     merged: tuple = field(default=())
 
     def summary(self) -> dict:
-        """The counts, time and throughput as a flat dict (no failure or merge lists)."""
-        return {"n_done": self.n_done, "n_skipped": self.n_skipped, "n_failed": self.n_failed,
-                "n_merged": len(self.merged), "seconds": self.seconds,
-                "throughput_per_s": self.throughput, "db": self.db}
+        """The counts, time and throughput as a flat dict: :meth:`to_dict` with the failure
+        and merge lists left out (the merges counted in ``n_merged``) and the throughput's
+        unit in its key (``throughput_per_s``)."""
+        flat = self.to_dict()
+        del flat["failures"]
+        flat["n_merged"] = len(flat.pop("merged"))
+        flat["throughput_per_s"] = flat.pop("throughput")
+        return flat
 
     def report(self, max_lines: int = 20) -> str:
         """The run as lines of text: counts, then up to ``max_lines`` failures and merges
