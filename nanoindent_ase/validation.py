@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from numbers import Integral, Real
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -37,8 +37,10 @@ __all__ = [
     "check_grid_cells",
     "check_n_points",
     "check_vector3",
+    "check_drift",
     "refuse_unknown",
     "resolve_options",
+    "OptionsMixin",
 ]
 
 #: Ways of computing P0, cheapest first; ``auto`` picks the cheapest that meets ``tol``.
@@ -229,6 +231,21 @@ def check_vector3(value: Any, name: str) -> np.ndarray:
     return vector
 
 
+def check_drift(value: Any, name: str = "drift") -> bool | str:
+    """A thermal-drift choice: ``"auto"``, True or False (numpy booleans too).
+
+    The one check of ``drift`` for the fits' ``CurveOptions``, ``prepare_curve``,
+    ``correct_thermal_drift`` and ``OliverPharrOptions``. The CLI's ``--drift on|off`` is
+    mapped to True/False by the CLI; the strings ``"on"``/``"off"`` are refused here like any
+    other string, so that every Python entry point takes the same three values.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, str) and value == "auto":
+        return "auto"
+    raise ValueError(f"{name} must be 'auto', True or False, got {value!r}")
+
+
 # ------------------------------------------------------------------ option objects
 def refuse_unknown(names: Any, valid: Any, where: str, also: tuple[str, ...] = ()) -> None:
     """One-line TypeError naming the keywords in ``names`` that are neither in ``valid``
@@ -274,3 +291,37 @@ def resolve_options(cls: type, options: Any, overrides: dict, where: str,
         raise TypeError(f"{where}() options must be {article} {cls.__name__}, got {options!r}")
     refuse_unknown(overrides, (f.name for f in dataclasses.fields(cls)), where, own)
     return dataclasses.replace(options, **overrides) if overrides else options
+
+
+_Options = TypeVar("_Options", bound="OptionsMixin")
+
+
+class OptionsMixin:
+    """``field_names``, ``replace`` and ``from_dict`` of a frozen option dataclass.
+
+    Shared by the fits' ``CurveOptions`` and Oliver-Pharr's ``OliverPharrOptions``: the
+    dataclass's ``__post_init__`` checks the values, so ``replace`` and ``from_dict`` check
+    them too; a misspelt name is a one-line TypeError listing the valid ones
+    (:func:`refuse_unknown`).
+    """
+
+    __slots__ = ()
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The option names, in their order (also the keywords the functions accept)."""
+        return tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
+
+    def replace(self: _Options, **overrides: Any) -> _Options:
+        """A copy with some fields changed (checked like the constructor's)."""
+        refuse_unknown(overrides, self.field_names(), f"{type(self).__name__}.replace")
+        return dataclasses.replace(self, **overrides)  # type: ignore[type-var]
+
+    @classmethod
+    def from_dict(cls: type[_Options], data: Any) -> _Options:
+        """Inverse of ``to_dict``; missing fields take their defaults."""
+        if not isinstance(data, dict):
+            raise ValueError(f"{cls.__name__}.from_dict needs a dict of its fields, got "
+                             f"{type(data).__name__}")
+        refuse_unknown(data, cls.field_names(), f"{cls.__name__}.from_dict")
+        return cls(**data)

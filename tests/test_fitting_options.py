@@ -122,3 +122,28 @@ def test_tangential_and_the_deprecated_model_label():
         assert check_tangential(True, "TD") is True
         raises_one_line(lambda: check_tangential(True, "x"), "unknown model 'x'")
         raises_one_line(lambda: check_tangential(False, "td"), "contradicts tangential=False")
+
+
+def test_the_fits_check_their_curve_options_once_through_curve_options():
+    # check_fit_options had its own drift, depth, load and max_h_over_d checks that no
+    # caller used (CurveOptions makes them): it keeps only the fits' own arguments.
+    import inspect
+
+    from nanoindent_ase.fitting import fit_bluntness, fit_modulus
+    from nanoindent_ase.fitting.prepare import check_fit_options
+
+    assert list(inspect.signature(check_fit_options).parameters) == [
+        "curve", "p0_model", "modulus_guess_GPa"]
+    depth = np.linspace(0.0, 40.0, 100)
+    arrays = (depth, 1e-3 * depth ** 1.5)
+    for kwargs, fragment in [
+            (dict(drift="on"), "drift must be 'auto', True or False, got 'on'"),
+            (dict(max_h_over_d=-2), "max_h_over_d must be positive, got -2"),
+            (dict(start_depth_nm=-1.0), "start_depth_nm must be a positive length in nm"),
+            (dict(max_load_mN=0), "max_load_mN must be positive, got 0 (a load in mN)")]:
+        raises_one_line(lambda kw=kwargs: fit_bluntness(
+            arrays, reduced_modulus_GPa=100.0, poisson=0.3, **kw), fragment)
+        raises_one_line(lambda kw=kwargs: fit_modulus(
+            arrays, 100.0, tip="paraboloid", poisson=0.3, **kw), fragment)
+    raises_one_line(lambda: fit_modulus(arrays, 100.0, tip="paraboloid", poisson=0.3,
+                                        modulus_guess_GPa=2e11), "modulus_guess_GPa")

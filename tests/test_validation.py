@@ -106,3 +106,82 @@ def test_method_tol_grid_points():
 def test_vectors(bad):
     with pytest.raises(ValueError, match="surface_normal must be a non-zero 3-vector"):
         v.check_vector3(bad, "surface_normal")
+
+
+@pytest.mark.parametrize("value, expected", [("auto", "auto"), (True, True), (False, False),
+                                             (np.True_, True), (np.bool_(False), False)])
+def test_check_drift_accepts_auto_and_booleans_as_plain_values(value, expected):
+    checked = v.check_drift(value)
+    assert checked == expected and type(checked) is type(expected)
+
+
+@pytest.mark.parametrize("value", ["on", "off", "yes", "AUTO", 1, 0, None, 1.0])
+def test_check_drift_refuses_strings_numbers_and_none_by_name(value):
+    # "on"/"off" are the CLI's spellings, mapped there: no Python entry point takes them.
+    with pytest.raises(ValueError, match=r"^drift must be 'auto', True or False, got ") as info:
+        v.check_drift(value)
+    assert repr(value) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_every_drift_entry_point_agrees():
+    # Before: OliverPharrOptions refused np.True_ (CurveOptions took it) and
+    # correct_thermal_drift took "on"/"off" (CurveOptions and OliverPharrOptions did not).
+    from nanoindent_ase.fitting import CurveOptions
+    from nanoindent_ase.fitting.prepare import prepare_curve
+    from nanoindent_ase.io import MeasuredCurve
+    from nanoindent_ase.io.prepare import correct_thermal_drift
+    from nanoindent_ase.oliverpharr import OliverPharrOptions
+
+    depth = np.linspace(0.0, 50.0, 200)
+    timed = MeasuredCurve(depth, 1e-3 * depth ** 1.5, time_s=np.linspace(0.0, 20.0, 200))
+    untimed = MeasuredCurve(depth, 1e-3 * depth ** 1.5)
+    accept = [lambda d: CurveOptions(drift=d).drift,
+              lambda d: OliverPharrOptions(drift=d).drift,
+              lambda d: correct_thermal_drift(timed, d).metadata["drift"].requested]
+    for value, plain, record in ((np.True_, True, "on"), (np.False_, False, "off"),
+                                 ("auto", "auto", "auto")):
+        assert [f(value) for f in accept] == [plain, plain, record]
+    refuse = accept + [lambda d: prepare_curve(untimed, drift=d),
+                       lambda d: prepare_curve(timed, drift=d)]
+    for value in ("on", "off"):
+        for entry in refuse:
+            with pytest.raises(ValueError, match="drift must be 'auto', True or False"):
+                entry(value)
+
+
+def test_options_mixin_gives_field_names_replace_and_from_dict():
+    import dataclasses
+
+    @dataclasses.dataclass(frozen=True)
+    class Knobs(v.OptionsMixin):
+        width_nm: float = 1.0
+        count: int = 2
+
+        def __post_init__(self):
+            object.__setattr__(self, "width_nm", v.check_length_nm(self.width_nm, "width_nm"))
+
+    assert Knobs.field_names() == ("width_nm", "count")
+    knobs = Knobs().replace(width_nm=3)
+    assert knobs == Knobs(3.0, 2) and type(knobs.width_nm) is float
+    assert Knobs.from_dict({"count": 5}) == Knobs(1.0, 5)
+    with pytest.raises(TypeError, match=r"^Knobs.replace\(\) got unexpected keyword "
+                                        r"argument\(s\) widht_nm; valid names: count, width_nm$"):
+        knobs.replace(widht_nm=2)
+    with pytest.raises(TypeError, match=r"^Knobs.from_dict\(\) got unexpected keyword "):
+        Knobs.from_dict({"size": 1})
+    with pytest.raises(ValueError, match="^Knobs.from_dict needs a dict of its fields, got list"):
+        Knobs.from_dict([1.0, 2])
+    with pytest.raises(ValueError, match="width_nm must be a positive length"):
+        knobs.replace(width_nm=-1)
+
+
+def test_both_option_objects_use_the_mixin():
+    from nanoindent_ase.fitting import CurveOptions
+    from nanoindent_ase.oliverpharr import OliverPharrOptions
+
+    for cls in (CurveOptions, OliverPharrOptions):
+        assert issubclass(cls, v.OptionsMixin)
+        assert "replace" not in vars(cls) and "field_names" not in vars(cls)
+        assert "from_dict" not in vars(cls)
+    with pytest.raises(ValueError, match="^CurveOptions.from_dict needs a dict of its fields"):
+        CurveOptions.from_dict("drift=False")

@@ -17,27 +17,29 @@ and refuses an unknown name with a one-line TypeError listing the valid ones.
 from __future__ import annotations
 
 import warnings
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
-from ..io.prepare import SURFACE_METHODS
+from ..io.prepare import ELASTIC_LIMITS, SURFACE_METHODS
 from ..io.prepare_hertz import HERTZ_TOLERANCE
 from ..validation import (
+    OptionsMixin,
     as_bool,
     as_float,
     as_int,
+    check_drift,
     check_length_nm,
-    refuse_unknown,
     resolve_options,
 )
 from .core import check_model
 
 __all__ = ["CurveOptions", "resolve_curve_options", "check_tangential"]
 
+
 @dataclass(frozen=True)
-class CurveOptions:
+class CurveOptions(OptionsMixin):
     """How a measured curve is prepared for a fit and which window is fitted.
 
     Attributes
@@ -98,16 +100,6 @@ class CurveOptions:
         for name, value in _checked(self).items():
             object.__setattr__(self, name, value)
 
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """The option names, in their order (also the keywords the fits accept)."""
-        return tuple(f.name for f in fields(cls))
-
-    def replace(self, **overrides: Any) -> CurveOptions:
-        """A copy with some fields changed (checked like the constructor's)."""
-        refuse_unknown(overrides, self.field_names(), "CurveOptions.replace")
-        return replace(self, **overrides)
-
     def elastic_limit_for(self, tip: Any = None) -> str:
         """The elastic limit used with ``tip``: the field, or by the tip when it is None."""
         if self.elastic_limit is not None:
@@ -126,14 +118,8 @@ class CurveOptions:
                     noise_factor=self.pop_in_noise_factor, min_jump_nm=self.pop_in_min_jump_nm)
 
     def to_dict(self) -> dict:
-        """Plain values (JSON-ready), every field."""
+        """Plain values (JSON-ready), every field (:meth:`from_dict` reads them back)."""
         return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> CurveOptions:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults."""
-        refuse_unknown(data, cls.field_names(), "CurveOptions.from_dict")
-        return cls(**data)
 
 
 def hertzian_tip(tip: Any) -> bool:
@@ -156,11 +142,6 @@ def _positive(name: str, what: str):
 
 def _checked(options: CurveOptions) -> dict:
     """Every field converted to its plain type, or a ValueError naming it."""
-    drift = options.drift
-    if isinstance(drift, (bool, np.bool_)):
-        drift = bool(drift)
-    elif drift != "auto":
-        raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
     if options.surface_method not in SURFACE_METHODS:
         raise ValueError(f"unknown surface_method {options.surface_method!r}; choose one of "
                          f"{', '.join(SURFACE_METHODS)}")
@@ -181,7 +162,7 @@ def _checked(options: CurveOptions) -> dict:
         return check_length_nm(getattr(options, name), name, allow_zero=True, allow_none=True)
 
     return {
-        "drift": drift,
+        "drift": check_drift(options.drift),
         "surface_depth_nm": surface_depth,
         "surface_index": _optional(options.surface_index,
                                    lambda v: as_int(v, "surface_index", minimum=0)),
@@ -200,9 +181,6 @@ def _checked(options: CurveOptions) -> dict:
         "elastic_limit": _elastic_limit(options.elastic_limit),
         "hertz_tolerance": _tolerance(options.hertz_tolerance),
     }
-
-
-ELASTIC_LIMITS = ("pop-in", "hertz")
 
 
 def _elastic_limit(value):

@@ -27,6 +27,7 @@ from ..io.prepare import (
     find_surface,
     first_loading_stop,
 )
+from ..validation import check_drift
 from .quality import PLASTIC_FRACTION, plastic_fraction
 
 __all__ = ["PreparedCurve", "as_measured_curve", "prepare_curve", "MIN_FIT_POINTS"]
@@ -98,28 +99,18 @@ class PreparedCurve:
         }
 
 
-def check_fit_options(curve, *, drift="auto", min_depth_nm=None, max_depth_nm=None,
-                      max_load_mN=None, start_depth_nm=None, max_h_over_d=None,
-                      p0_model=None, modulus_guess_GPa=None) -> None:
-    """Refuse bad options of the fits before any work, each naming the option.
+def check_fit_options(curve, *, p0_model=None, modulus_guess_GPa=None) -> None:
+    """Refuse bad arguments of the fits before any work, each naming the argument.
 
     Shared by :func:`~nanoindent_ase.fitting.fit_bluntness` and
     :func:`~nanoindent_ase.fitting.fit_modulus`; the depths of ``curve`` get the metres trap
-    that every other length has.
+    that every other length has. The preparation and window options (drift, depth and
+    load limits, ``max_h_over_d``) are checked by
+    :class:`~nanoindent_ase.fitting.CurveOptions`.
     """
     from ..model import P0Model
-    from ..validation import as_float, check_length_nm, check_modulus_GPa
+    from ..validation import check_modulus_GPa
 
-    if not (isinstance(drift, (bool, np.bool_)) or drift == "auto"):
-        raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
-    for name, value in (("min_depth_nm", min_depth_nm), ("max_depth_nm", max_depth_nm),
-                        ("start_depth_nm", start_depth_nm)):
-        if value is not None:
-            check_length_nm(value, name, allow_zero=True)
-    if max_load_mN is not None and not as_float(max_load_mN, "max_load_mN") > 0:
-        raise ValueError(f"max_load_mN must be positive, got {max_load_mN!r} (a load in mN)")
-    if max_h_over_d is not None and not as_float(max_h_over_d, "max_h_over_d") > 0:
-        raise ValueError(f"max_h_over_d must be a positive depth ratio, got {max_h_over_d!r}")
     if p0_model is not None and not isinstance(p0_model, P0Model):
         raise ValueError(f"p0_model must be a nanoindent_ase.model.P0Model (e.g. from "
                          f"fit_p0_model), got {p0_model!r}")
@@ -194,14 +185,15 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
         Known contact depth h0 (the fits keep it fixed); also the surface unless given.
     elastic_limit : {"pop-in", "hertz"}
         ``"hertz"`` (spheres, paraboloids) also ends the window at the end of the Hertzian
-        range (:func:`~nanoindent_ase.io.prepare.find_hertz_limit`) when no ``max_load_mN``
-        is given.
+        range (:func:`~nanoindent_ase.io.prepare.find_hertz_limit`) if that comes before
+        ``max_load_mN`` and the first pop-in.
     hertz_tolerance : float
         Relative departure from the Hertz law that ends the range (beyond the noise).
     **pop_in_options
         ``min_jump_nm``, ``jump_factor``, ``noise_factor``, ``baseline_window`` of
         :func:`~nanoindent_ase.io.find_pop_ins`.
     """
+    drift = check_drift(drift)
     measured = as_measured_curve(curve)
     where = measured.source or measured.name or "curve"
     _check_loads(measured.load_mN, where)
@@ -212,7 +204,7 @@ def prepare_curve(curve, *, drift="auto", surface_method: str = "auto",
         # correct_thermal_drift always records its DriftCorrection under "drift".
         record = cast(DriftCorrection, measured.metadata["drift"])
         notes.append(f"drift: {record.note}")
-    elif drift is True or drift == "on":
+    elif drift is True:
         notes.append("drift: not applied, the curve has no time data")
     if contact_nm is not None and surface_depth_nm is None and surface_index is None:
         surface_depth_nm = contact_nm

@@ -26,6 +26,7 @@ from typing import SupportsFloat, cast
 
 import numpy as np
 
+from ..validation import check_drift
 from .curves import MIN_POINTS, MeasuredCurve
 from .prepare_surface import load_noise
 
@@ -228,7 +229,7 @@ def _rate(time, depth):
     return float(coef[0]), float(err)
 
 
-def correct_thermal_drift(curve: MeasuredCurve, drift="on", *, segment: str = "auto",
+def correct_thermal_drift(curve: MeasuredCurve, drift: bool | str = True, *, segment: str = "auto",
                           discard_fraction: float = 0.2, min_duration_s: float = 2.0,
                           reference_time_s: float | None = None,
                           max_shift_fraction: float | None = MAX_SHIFT_FRACTION,
@@ -247,11 +248,12 @@ def correct_thermal_drift(curve: MeasuredCurve, drift="on", *, segment: str = "a
     ----------
     curve : MeasuredCurve
         A whole test, with ``time_s``.
-    drift : {"auto", True, False} or {"on", "off"}
-        ``True``/"on" (the default of this function) removes the drift; "auto" follows the
+    drift : {"auto", True, False}
+        True (the default of this function) removes the drift; "auto" follows the
         file's flag: on means the instrument has already corrected the exported depth, so
         it is left alone and the residual rate reported; off or no flag: measured, not
-        removed. ``False``/"off" only measures it.
+        removed. False only measures it. (Numpy booleans are accepted; strings other than
+        "auto" are refused: :func:`nanoindent_ase.validation.check_drift`.)
     segment : {"auto", "post-unload hold", "hold at max load", "drift segment"}
     discard_fraction : float
         Leading fraction of the hold ignored in the fit.
@@ -278,10 +280,8 @@ def correct_thermal_drift(curve: MeasuredCurve, drift="on", *, segment: str = "a
     DriftWarning
         When ``drift`` asks for the correction but the rate's shift is implausible.
     """
-    requested = {True: "on", False: "off", "auto": "auto", "on": "on", "off": "off"}.get(
-        drift if isinstance(drift, (bool, str)) else None)
-    if requested is None:
-        raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
+    # The record's spelling of the request (DriftCorrection.requested).
+    requested = {True: "on", False: "off", "auto": "auto"}[check_drift(drift)]
     if segment not in DRIFT_SEGMENTS:
         raise ValueError(f"unknown drift segment {segment!r}; choose one of "
                          f"{', '.join(DRIFT_SEGMENTS)}")

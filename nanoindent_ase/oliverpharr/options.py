@@ -17,12 +17,12 @@ valid ones.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from typing import Any
 
 from ..materials import Indenter
 from ..tips import Tip, as_tip
-from ..validation import as_float, check_length_nm, refuse_unknown
+from ..validation import OptionsMixin, as_float, check_drift, check_length_nm
 from ..validation import resolve_options as merge_options
 from .gamma import check_gamma
 from .unloading import DEFAULT_FIT_RANGE, check_fit_range
@@ -63,14 +63,8 @@ def _check_indenter(indenter: Any) -> Indenter:
     return resolve_indenter(indenter)
 
 
-def _check_drift(drift: Any) -> bool | str:
-    if drift is False or drift is True or drift == "auto":
-        return drift
-    raise ValueError(f"drift must be 'auto', True or False, got {drift!r}")
-
-
 @dataclass(frozen=True)
-class OliverPharrOptions:
+class OliverPharrOptions(OptionsMixin):
     """How unloadings are turned into stiffness, contact depth and modulus.
 
     Checked on construction (a bad value is a one-line ValueError naming it).
@@ -117,23 +111,14 @@ class OliverPharrOptions:
             "beta": check_beta(self.beta),
             "epsilon": check_epsilon(self.epsilon),
             "fit_range": check_fit_range(self.fit_range),
-            "drift": _check_drift(self.drift),
+            "drift": check_drift(self.drift),
         }
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """The option names, in their order (also the keywords the functions accept)."""
-        return tuple(f.name for f in fields(cls))
-
-    def replace(self, **overrides: Any) -> OliverPharrOptions:
-        """A copy with some fields changed (checked like the constructor's)."""
-        refuse_unknown(overrides, self.field_names(), "OliverPharrOptions.replace")
-        return replace(self, **overrides)
-
     def to_dict(self) -> dict:
-        """Plain values (JSON-ready): the tip by its name, the indenter as its dict."""
+        """Plain values (JSON-ready): the tip by its name, the indenter as its dict
+        (:meth:`from_dict` reads them back)."""
         return {
             "gamma": self.gamma,
             "bluntness_nm": self.bluntness_nm,
@@ -144,15 +129,6 @@ class OliverPharrOptions:
             "fit_range": list(self.fit_range),
             "drift": self.drift,
         }
-
-    @classmethod
-    def from_dict(cls, data: Any) -> OliverPharrOptions:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults."""
-        if not isinstance(data, dict):
-            raise ValueError(f"Oliver-Pharr options must be a dict of their fields, got "
-                             f"{type(data).__name__}")
-        refuse_unknown(data, cls.field_names(), "OliverPharrOptions.from_dict")
-        return cls(**data)
 
 
 def resolve_options(options: OliverPharrOptions | None, overrides: dict, where: str,
