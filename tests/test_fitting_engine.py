@@ -219,3 +219,32 @@ def test_local_loads_equal_a_quadratic_fit_per_depth(half_width):
     assert np.allclose(_local_load(depth, load, at, half_width),
                        _local_load_by_polyfit(depth, load, at, half_width), rtol=1e-9,
                        atol=1e-15)
+
+
+# FitModel(tip, lookup).load_and_stiffness(h, 7.3, 309.1) at these depths, recorded from
+# 1e063c7 (before eq. 17 became one kernel in model/load.py).
+FIT_MODEL_DEPTHS_NM = [-1.0, 0.3, 4.0, 17.5, 29.0]
+FIT_MODEL_RECORDED = {
+    "berkovich": ([0.0, 0.0007897104097231644, 0.03905023087965971, 0.36600865501258,
+                   0.7914058648364188],
+                  [0.0, 0.00395620558247569, 0.01474922658799528, 0.03185914228661779,
+                   0.041767553581062516]),
+    "berkovich-exact": ([0.0, 0.0007905735147351956, 0.039140869089368015,
+                         0.36731850776414116, 0.8194786287046186],
+                        [0.0, 0.003961710211183558, 0.014783565776465042,
+                         0.03235908397931066, 0.046410037139056004]),
+}
+
+
+@pytest.mark.parametrize("tip", sorted(FIT_MODEL_RECORDED))
+def test_fit_model_reproduces_the_recorded_eq17(tip):
+    obj = as_tip(tip)
+    model = FitModel.create(fit_p0_model(obj, NU, tangential=True), obj)
+    load, stiffness = model.load_and_stiffness(np.array(FIT_MODEL_DEPTHS_NM), 7.3, ER)
+    load_ref, stiffness_ref = FIT_MODEL_RECORDED[tip]
+    assert load[0] == 0.0 and stiffness[0] == 0.0
+    # The load is the same products in the same order; the stiffness's (h/d)/h * h L is
+    # now (h/d) L (rounding).
+    assert np.allclose(load, load_ref, rtol=1e-14, atol=0)
+    assert np.allclose(stiffness, stiffness_ref, rtol=1e-14, atol=0)
+    assert np.array_equal(model.load(np.array(FIT_MODEL_DEPTHS_NM), 7.3, ER), load)

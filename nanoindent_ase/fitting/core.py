@@ -14,6 +14,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..model import NM2_GPA_TO_MN, P0Model, load_and_stiffness
+from ..model.load import eq17_into
 from ..tips import BluntedBerkovich, Tip
 from .p0 import P0Lookup, p0_and_slope, p0_lookup
 from .uncertainty import gauss_newton
@@ -101,9 +102,9 @@ class FitModel:
     :func:`model_load_and_stiffness` checks its arguments and looks P0 up in the model at
     every call; a fit calls it dozens of times with the same tip and model. This object
     is built once per fit (:meth:`create`: one evaluation of the model at the nodes of a
-    :class:`~.p0.P0Lookup`) and evaluates the load and the stiffness by array arithmetic,
-    in the order of the model layer's ``load_and_stiffness`` (same products, same
-    clipping of P0 into its range).
+    :class:`~.p0.P0Lookup`) and evaluates the load and the stiffness with the model
+    layer's unchecked kernel :func:`~nanoindent_ase.model.load.eq17_into` (the one of
+    ``load_and_stiffness``; P0 clipped into its range by the lookup).
 
     Attributes
     ----------
@@ -140,35 +141,20 @@ class FitModel:
             return np.zeros(h.shape), np.zeros(h.shape) if with_stiffness else None
         depth = h if whole else h[positive]
         tip = self.tip
-        exponent = tip.length_exponent
-        stiffness: np.ndarray | None = None
-        if exponent is None:
-            # A tip whose length scale is no power of the depth: the model layer's own
-            # finite differences (and checks).
+        if tip.length_exponent is None:
             x = tip.h_over_d(depth, d_nm)
-            load, stiffness = load_and_stiffness(tip, depth, d_nm, E_GPa,
-                                                 self.p0.value_and_slope(x))
+        elif tip.has_length_parameter:
+            x = depth / tip.characteristic_length_nm(d_nm)
         else:
-            length_nm = tip.characteristic_length_nm(d_nm)
-            x = depth / length_nm if tip.has_length_parameter else np.ones(depth.shape)
-            if with_stiffness:
-                P0, dP0 = self.p0.value_and_slope(x)
-            else:
-                P0 = self.p0.value(x)
-            length = depth / tip.depth_over_length(x)  # L (eq. 17)
-            modulus = np.pi * E_GPa
-            load = modulus * depth
-            load *= length
-            load *= P0
-            load *= NM2_GPA_TO_MN
-            if with_stiffness:
-                # S = pi E* 1e-6 ((1 + k) L P0 + h L dP0/d(h/d) (h/d)/h), L ~ h^k
-                stiffness = (1.0 + exponent) * length
-                stiffness *= P0
-                dP0 *= x / depth
-                dP0 *= depth * length
-                stiffness += dP0
-                stiffness *= modulus * NM2_GPA_TO_MN
+            x = np.ones(depth.shape)
+        load = np.empty(depth.shape)
+        stiffness: np.ndarray | None = None
+        if with_stiffness:
+            P0, dP0 = self.p0.value_and_slope(x)
+            stiffness = np.empty(depth.shape)
+        else:
+            P0, dP0 = self.p0.value(x), None
+        eq17_into(tip, depth, d_nm, x, np.pi * E_GPa, P0, dP0, load, stiffness)
         if whole:
             return load, stiffness
         full_load = np.zeros(h.shape)

@@ -19,7 +19,7 @@ from ..tips import Tip, as_tip
 from ..validation import MAX_MODULUS_GPA, check_length_nm, check_modulus_GPa
 from .p0 import BLOCK, P0Evaluation, P0Model
 
-__all__ = ["load_and_stiffness", "load_stiffness_and_P0", "NM2_GPA_TO_MN"]
+__all__ = ["load_and_stiffness", "load_stiffness_and_P0", "eq17_into", "NM2_GPA_TO_MN"]
 
 #: nm^2 * GPa in mN.
 NM2_GPA_TO_MN = 1e-6
@@ -95,18 +95,57 @@ def load_stiffness_and_P0(tip: Tip, depth_nm: Any, bluntness_nm: float | None,
                                (np.broadcast_to(P0, depth.shape),
                                 np.broadcast_to(np.asarray(dP0, dtype=float), depth.shape)))
     h_over_d = tip.h_over_d(depth, bluntness_nm)
-    length = depth / tip.depth_over_length(h_over_d)  # tip.length_scale_nm, h/d known
-    # The products in place where the shapes allow (a large batch allocates less); the
-    # order of the factors is that of P = ((((pi E*) h) L) P0) * 1e-6.
-    load = _times(_times(_times(np.pi * modulus * depth, length), P0), NM2_GPA_TO_MN)
+    pi_modulus = np.pi * modulus
+    shape = np.broadcast_shapes(depth.shape, pi_modulus.shape, np.shape(P0))
+    load = np.empty(shape)
     if dP0 is None:
+        eq17_into(tip, depth, bluntness_nm, h_over_d, pi_modulus, P0, None, load)
         return load, np.gradient(load, depth, axis=-1), P0
-    d_hl = _length_derivative(tip, depth, length, bluntness_nm)
-    # S = pi E* 1e-6 (d(h L)/dh P0 + h L dP0/d(h/d) (h/d)/h)
-    dP0_dh = _times(h_over_d / depth, np.asarray(dP0, dtype=float))
-    slope = _plus(_times(d_hl, P0), _times(depth * length, dP0_dh))
-    stiffness = _times(slope, np.pi * modulus * NM2_GPA_TO_MN, left=False)
+    dP0 = np.asarray(dP0, dtype=float)
+    stiffness = np.empty(np.broadcast_shapes(shape, dP0.shape))
+    eq17_into(tip, depth, bluntness_nm, h_over_d, pi_modulus, P0, dP0, load, stiffness)
     return load, stiffness, P0
+
+
+def eq17_into(tip: Tip, depth: np.ndarray, bluntness_nm: float | None,
+              h_over_d: np.ndarray, pi_modulus: Any, P0: Any, dP0: Any,
+              load_out: np.ndarray, stiffness_out: np.ndarray | None = None) -> None:
+    """Eq. 17 and its derivative written into ``load_out`` (and ``stiffness_out``),
+    without checks: the one kernel of :func:`load_stiffness_and_P0`, its blocks and the
+    fits' :class:`~nanoindent_ase.fitting.core.FitModel`.
+
+    ``P = ((((pi E*) h) L) P0) 1e-6`` and
+    ``S = (pi E* 1e-6) (d(h L)/dh P0 + (h/d) L dP0/d(h/d))`` (``(h/d)/h`` times ``h L``).
+
+    Parameters
+    ----------
+    tip : Tip
+    depth : ndarray
+        Positive depths (nm).
+    bluntness_nm : float or None
+        ``d`` (used only by tips whose length scale is no power of the depth).
+    h_over_d : ndarray
+        ``tip.h_over_d(depth, bluntness_nm)`` (the depths' shape).
+    pi_modulus : float or ndarray
+        ``pi E*`` (GPa), broadcast against the depths.
+    P0, dP0 : float or ndarray
+        P0 and ``dP0/d(h/d)`` at the depths, broadcastable to the outputs (``dP0``
+        unused without ``stiffness_out``). Not modified.
+    load_out, stiffness_out : ndarray
+        Outputs of the broadcast shape (mN, mN/nm); ``stiffness_out`` None skips it.
+    """
+    length = depth / tip.depth_over_length(h_over_d)  # tip.length_scale_nm, h/d known
+    np.multiply(pi_modulus, depth, out=load_out)
+    load_out *= length
+    load_out *= P0
+    load_out *= NM2_GPA_TO_MN
+    if stiffness_out is None:
+        return
+    slope = _length_derivative(tip, depth, length, bluntness_nm)
+    slope = _times(slope, P0)
+    length *= h_over_d  # (h/d) L: dP0/dh = dP0/d(h/d) (h/d)/h, times h L
+    slope = _plus(slope, _times(length, dP0))
+    np.multiply(slope, pi_modulus * NM2_GPA_TO_MN, out=stiffness_out)
 
 
 def _checked_pair(p0: Any, depth: np.ndarray,
@@ -139,8 +178,8 @@ def _eq17_in_blocks(tip: Tip, depth: np.ndarray, bluntness_nm: float | None,
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Eq. 17 and its derivative for 1-D depths and one modulus, :data:`~.p0.BLOCK`
     depths at a time, with P0 from a checked model (:meth:`P0Model.check_depths` passed)
-    or from a pair of arrays of the depths' shape: the operations and their order of the
-    whole-array form (the same numbers), a block's temporaries in cache and reused."""
+    or from a pair of arrays of the depths' shape: :func:`eq17_into` per block, as the
+    whole-array form (the same numbers), a block's temporaries in cache."""
     load, stiffness = np.empty(depth.shape), np.empty(depth.shape)
     if isinstance(p0, P0Model):
         model: P0Model | None = p0
@@ -148,7 +187,6 @@ def _eq17_in_blocks(tip: Tip, depth: np.ndarray, bluntness_nm: float | None,
     else:
         model, (P0, dP0) = None, p0
     pi_modulus = np.pi * modulus.reshape(())
-    stiffness_factor = pi_modulus * NM2_GPA_TO_MN
     for start in range(0, depth.size, BLOCK):
         part = slice(start, start + BLOCK)
         h = depth[part]
@@ -158,21 +196,8 @@ def _eq17_in_blocks(tip: Tip, depth: np.ndarray, bluntness_nm: float | None,
             P0[part] = p0_part
         else:
             p0_part, dp0 = P0[part], dP0[part]
-        length = h / tip.depth_over_length(h_over_d)  # tip.length_scale_nm, h/d known
-        block_load = load[part]
-        np.multiply(pi_modulus, h, out=block_load)  # P = ((((pi E*) h) L) P0) * 1e-6
-        block_load *= length
-        block_load *= p0_part
-        block_load *= NM2_GPA_TO_MN
-        # S = pi E* 1e-6 (d(h L)/dh P0 + h L dP0/d(h/d) (h/d)/h)
-        slope = _length_derivative(tip, h, length, bluntness_nm)
-        slope *= p0_part
-        dP0_dh = h_over_d / h
-        dP0_dh *= dp0
-        td = h * length
-        td *= dP0_dh
-        slope += td
-        np.multiply(slope, stiffness_factor, out=stiffness[part])
+        eq17_into(tip, h, bluntness_nm, h_over_d, pi_modulus, p0_part, dp0, load[part],
+                  stiffness[part])
     return load, stiffness, P0
 
 
@@ -207,18 +232,18 @@ def _check_moduli(modulus: np.ndarray) -> None:
                           allow_zero=True)
 
 
-def _times(a: np.ndarray, b: Any, *, left: bool = True) -> np.ndarray:
-    """``a * b`` (``b * a`` with ``left=False``), written into ``a`` when ``a`` is a
-    temporary of the full broadcast shape (same numbers: multiplication commutes)."""
-    a = np.asarray(a)
-    if not a.ndim or np.broadcast_shapes(a.shape, np.shape(b)) != a.shape:
-        return a * b if left else b * a
-    a *= b
-    return a
+def _times(a: np.ndarray, b: Any) -> np.ndarray:
+    """``a * b``, written into ``a`` (a temporary) when ``b`` does not widen it (same
+    numbers: multiplication commutes)."""
+    if np.ndim(b) == 0 or np.shape(b) == a.shape:
+        a *= b
+        return a
+    return a * b
 
 
 def _plus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    if np.broadcast_shapes(a.shape, b.shape) != a.shape:
+    """``a + b``, written into ``a`` (a temporary) for equal shapes."""
+    if a.shape != b.shape:
         return a + b
     a += b
     return a
