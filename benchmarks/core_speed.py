@@ -16,23 +16,16 @@ the time of a 50-depth TD load curve by continuation.
 from __future__ import annotations
 
 import argparse
-import time
 import warnings
 
 import numpy as np
 
-from benchmarks._timing import best_of
+from benchmarks._timing import best_of, cpu_of
 from nanoindent_ase import BluntedBerkovich, solve
 from nanoindent_ase.bem import FFTOperator, Grid
 from nanoindent_ase.model import ContactProblem, solve_sweep
 
 CURVE_DEPTHS = np.linspace(0.02, 1.0, 50)
-
-
-def _cpu(fn):
-    start = time.process_time()
-    out = fn()
-    return time.process_time() - start, out
 
 
 def _backends() -> list[str]:
@@ -75,7 +68,7 @@ def units(repeats: int = 5) -> None:
     results = {}
     for _ in range(repeats):  # interleaved, so that machine load hits all alike
         for name, (job, count) in jobs.items():
-            seconds, results[name] = _cpu(job)
+            seconds, results[name] = cpu_of(job)
             best[name] = min(best[name], seconds / count)
     one = best[("apply", "numpy", 128)]
     print(f"one 128^2 TD operator application (numpy): {1e3 * one:.2f} ms CPU = 1 unit")

@@ -38,16 +38,12 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
+from benchmarks._timing import cpu_of
+
 ROOT = Path(__file__).resolve().parents[1]
 TUNGSTEN = ROOT / "data" / "tungsten" / "Tungsten_TipRadius.xlsx"
 INSTRUMENTS = ROOT.parent / "shared" / "data" / "instruments"
 ER, NU = 309.1, 0.28  # the publisher's E* (GPa) and tungsten's Poisson ratio
-
-
-def _cpu(fn) -> float:
-    start = time.process_time()
-    fn()
-    return time.process_time() - start
 
 
 def _unzip(path: Path) -> int:
@@ -118,7 +114,7 @@ def main(argv=None) -> None:
     best = {name: float("inf") for name in variants}
     for _ in range(args.repeats):  # interleaved: a loaded machine slows every variant alike
         for name, fn in variants.items():
-            best[name] = min(best[name], _cpu(fn))
+            best[name] = min(best[name], cpu_of(fn)[0])
     width = max(len(name) for name in best)
     print(f"CPU seconds, best of {args.repeats}, interleaved in one process:")
     for name, seconds in best.items():
@@ -144,10 +140,8 @@ def _bem_check(curves, fit_all) -> None:
     """Tests 1 and 4 with the exact tip: P0 from the shipped table against a BEM spline."""
     from nanoindent_ase.model import P0Model
 
-    start = time.process_time()
-    spline = P0Model.create("berkovich-exact", NU, tangential=True, method="spline",
-                            h_over_d_max=8.0)
-    built = time.process_time() - start
+    built, spline = cpu_of(lambda: P0Model.create("berkovich-exact", NU, tangential=True,
+                                                  method="spline", h_over_d_max=8.0))
     chosen = [curves[0], curves[3]]
     table = fit_all(chosen, "berkovich-exact")
     bem = fit_all(chosen, "berkovich-exact", p0_model=spline)

@@ -12,18 +12,12 @@ recomputation.
 from __future__ import annotations
 
 import argparse
-import time
 import warnings
 
 from ase.build import bulk
 
+from benchmarks._timing import cpu_of
 from nanoindent_ase.calculator import IndentationCalculator
-
-
-def _cpu(fn) -> float:
-    start = time.process_time()
-    fn()
-    return time.process_time() - start
 
 
 def main(argv=None) -> None:
@@ -36,13 +30,16 @@ def main(argv=None) -> None:
     warnings.simplefilter("ignore")
     atoms.calc.get_load_curve(atoms)
     best = {"unchanged": float("inf"), "rattled": float("inf"), "cell changed": float("inf")}
+
+    def load_curve_cpu() -> float:
+        return cpu_of(lambda: atoms.calc.get_load_curve(atoms))[0]
+
     for round_ in range(args.repeats):
-        best["unchanged"] = min(best["unchanged"], _cpu(lambda: atoms.calc.get_load_curve(atoms)))
+        best["unchanged"] = min(best["unchanged"], load_curve_cpu())
         atoms.rattle(stdev=0.02, seed=round_)
-        best["rattled"] = min(best["rattled"], _cpu(lambda: atoms.calc.get_load_curve(atoms)))
+        best["rattled"] = min(best["rattled"], load_curve_cpu())
         atoms.set_cell(atoms.cell * (1 + 1e-6), scale_atoms=True)
-        best["cell changed"] = min(best["cell changed"],
-                                   _cpu(lambda: atoms.calc.get_load_curve(atoms)))
+        best["cell changed"] = min(best["cell changed"], load_curve_cpu())
     baseline = best["cell changed"]
     print(f"get_load_curve after a change, CPU time, best of {args.repeats} "
           "(exact blunted Berkovich, BEM, 20 depths)")

@@ -20,17 +20,12 @@ Run: ``python -m benchmarks.read_speed [--repeats 7]``.
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
+
+from benchmarks._timing import cpu_of
 
 ROOT = Path(__file__).resolve().parents[1]
 TUNGSTEN = ROOT / "data" / "tungsten" / "Tungsten_TipRadius.xlsx"
-
-
-def _cpu(fn) -> float:
-    start = time.process_time()
-    fn()
-    return time.process_time() - start
 
 
 def main(argv=None) -> None:
@@ -69,7 +64,7 @@ def main(argv=None) -> None:
     best = dict.fromkeys(variants, float("inf"))
     for _ in range(args.repeats):
         for name, fn in variants.items():
-            best[name] = min(best[name], _cpu(fn))
+            best[name] = min(best[name], cpu_of(fn)[0])
     size_mb = TUNGSTEN.stat().st_size / 1e6
     print(f"tungsten workbook ({size_mb:.1f} MB, {len(curves)} tests), CPU s, best of "
           f"{args.repeats} interleaved:")

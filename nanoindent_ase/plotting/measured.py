@@ -58,7 +58,7 @@ def preparation_markers(fit) -> dict[str, tuple[list[float], list[float]]]:
     prep, h0 = get_field(fit, "preparation"), get_field(fit, "contact_nm")
     if prep is None or h0 is None:
         return {}
-    markers = {}
+    markers: dict[str, tuple[list[float], list[float]]] = {}
     surface = get_field(prep, "surface")
     if surface is not None:
         markers["surface"] = ([float(get_field(surface, "depth_nm")) - h0],
@@ -71,8 +71,8 @@ def preparation_markers(fit) -> dict[str, tuple[list[float], list[float]]]:
         order = np.argsort(depth, kind="stable")
         markers["window"] = (ends.tolist(),
                              np.interp(ends, depth[order], load[order]).tolist())
-    pop_ins = get_field(prep, "pop_ins") or ()
-    if len(pop_ins):
+    pop_ins = list(get_field(prep, "pop_ins") or [])
+    if pop_ins:
         first = pop_ins[0]
         markers["pop-in"] = ([float(get_field(first, "depth_nm")) - h0],
                              [float(get_field(first, "load_mN"))])
