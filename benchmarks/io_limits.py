@@ -5,15 +5,22 @@ peak of a subprocess that only imports the package is printed as the baseline an
 subtracted. Times are CPU seconds (``time.process_time``), best of ``--repeats``. The
 1e6-row sheet is also given as a multiple of the tungsten workbook's read, timed in the
 same process and interleaved with it: on a loaded machine that ratio moves much less
-than the seconds (about 5 with the column-wise scan; the seconds limit is for an idle
+than the seconds (5.7 to 6.4 with the column-wise scan; the seconds limit is for an idle
 core).
 
 Cases (files made on the fly in a temporary folder):
 - ``bomb``: an xlsx whose shared strings decompress to 200 MB (refused; limit <= 1 s,
   <= 200 MB).
 - ``rows``: a sheet of 1e6 rows x 3 numeric columns (limit <= 5 s, <= 300 MB).
-- ``tungsten``: the 3.5 MB tungsten workbook, this reader against python-calamine.
+- ``tungsten``: the 3.6 MB tungsten workbook, this reader against python-calamine.
 - ``xls``: the Agilent .xls files, python-calamine against xlrd (if installed).
+
+Measured (``python -m benchmarks.io_limits --repeats 3``, twice, on the shared 2-core
+machine with other jobs running; 2026-12-18): the bomb refused in 0.00 s CPU, 2-3 MB above
+the 27 MB baseline; the 1e6-row sheet (23 MB) 1.5-2.1 s CPU, 133 MB above the baseline,
+5.7-6.4 x the tungsten read in the same process (0.24-0.36 s); tungsten read_curves
+0.32-0.49 s against python-calamine's cells only 0.40-0.57 s (ratio 0.79-0.86); the
+Agilent .xls files 0.017-0.108 s each, 3.6-4.7 x python-calamine alone.
 
 Run: ``python -m benchmarks.io_limits [--repeats 3] [--rows 1000000]``.
 """
