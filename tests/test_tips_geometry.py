@@ -171,3 +171,20 @@ def test_gap_and_gradient_together_equal_the_separate_methods(tip):
     assert np.array_equal(f0, tip.gap(X, Y, 0.4))
     ex, ey = tip.gap_gradient(X, Y, 0.4)
     assert np.array_equal(gx, ex) and np.array_equal(gy, ey)
+
+
+def test_hertzian_loading_and_throughout_say_what_the_fits_need():
+    # The fits asked the label ("berkovich...", "sphere...") and disagreed on the ideal
+    # pyramid "berkovich-ideal" and on cones: the tips say it themselves now.
+    expected = {  # tip: (hertzian_loading, hertzian_throughout)
+        BluntedBerkovich(): (True, False),  # the paper's paraboloid cap, for h < d
+        BluntedBerkovich(shape="exact"): (False, False),  # turns into the pyramid
+        Paraboloid(): (True, True), Paraboloid(radius_nm=500.0): (True, True),
+        Sphere(): (True, True), Sphere(radius_nm=5323.0): (True, True),
+        Pyramid.berkovich(): (False, False), Cone(70.3): (False, False),
+    }
+    for tip, flags in expected.items():
+        assert (tip.hertzian_loading, tip.hertzian_throughout) == flags, tip.label()
+    for name in ("berkovich-ideal", "vickers", "cube-corner", "cone:42"):
+        tip = tip_from_name(name)
+        assert not tip.hertzian_loading and not tip.hertzian_throughout, name

@@ -201,8 +201,7 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
     rms_rel = rms / float(np.max(load))
     extra_flags, extra_warns = quality_flags(
         not_elastic=prep.not_elastic, exponent=exponent,
-        hertz_like=tip_obj.label().startswith(("berkovich", "sphere", "paraboloid"))
-        and not tip_obj.label().startswith("berkovich-exact"),
+        hertz_like=tip_obj.hertzian_loading,
         rms_relative=rms_rel, max_h_over_d=max_x)
     flags += extra_flags
     for w in warns:

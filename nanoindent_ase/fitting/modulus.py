@@ -28,11 +28,12 @@ __all__ = ["ModulusFit", "fit_modulus"]
 
 
 def _spline_range(tip, depth, h0, d, max_h_over_d):
-    """h/d covered by the P0 model: the window's with a margin for a tip with a radius
-    (a sphere cannot go beyond h/R = 1), the default otherwise."""
+    """h/d covered by the P0 model: the window's with a margin for a round tip whose length
+    is its radius (``Tip.hertzian_throughout``: a sphere cannot go beyond h/R = 1), the
+    default otherwise."""
     if max_h_over_d is not None:
         return float(max_h_over_d)
-    if getattr(tip, "radius_nm", None) is not None or tip.label().startswith("sphere"):
+    if tip.hertzian_throughout:
         deepest = max(float(np.max(depth) - h0), 1e-6) / d
         return float(min(0.95, max(1.5 * deepest + 0.01, 0.02)))
     return DEFAULT_MAX_H_OVER_D
@@ -108,7 +109,7 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
     rms_rel = rms / float(np.max(load))
     flags, extra = quality_flags(
         not_elastic=prep.not_elastic, exponent=exponent,
-        hertz_like=not tip_obj.label().startswith("berkovich-exact"),
+        hertz_like=tip_obj.hertzian_loading,
         rms_relative=rms_rel, max_h_over_d=None)
     flags = list(fit.flags) + flags
     for w in warns:

@@ -71,7 +71,8 @@ class CurveOptions(OptionsMixin):
         the end of the Hertzian range (the load falling below ``P ~ h^1.5`` by more than
         the noise and ``hertz_tolerance``, :func:`nanoindent_ase.io.find_hertz_limit`),
         which finds yield on a sphere curve without a pop-in. None: ``"hertz"`` for a tip
-        whose loading is Hertzian (a sphere or paraboloid), ``"pop-in"`` otherwise.
+        whose loading is Hertzian up to yield (``Tip.hertzian_throughout``: a sphere or
+        paraboloid), ``"pop-in"`` otherwise.
     hertz_tolerance : float
         Relative shortfall of the load below the Hertz law that ends the Hertzian range.
 
@@ -104,7 +105,7 @@ class CurveOptions(OptionsMixin):
         """The elastic limit used with ``tip``: the field, or by the tip when it is None."""
         if self.elastic_limit is not None:
             return self.elastic_limit
-        return "hertz" if tip is not None and hertzian_tip(tip) else "pop-in"
+        return "hertz" if tip is not None and tip.hertzian_throughout else "pop-in"
 
     def preparation_keywords(self, tip: Any = None) -> dict:
         """Keywords of :func:`~nanoindent_ase.fitting.prepare_curve` from these options
@@ -120,11 +121,6 @@ class CurveOptions(OptionsMixin):
     def to_dict(self) -> dict:
         """Plain values (JSON-ready), every field (:meth:`from_dict` reads them back)."""
         return asdict(self)
-
-
-def hertzian_tip(tip: Any) -> bool:
-    """Whether ``tip`` loads as ``P ~ h^1.5`` over its elastic range (sphere, paraboloid)."""
-    return tip.label().startswith(("sphere", "paraboloid"))
 
 
 def _optional(value, check):

@@ -100,6 +100,16 @@ class Tip(ABC):
     gap_depends_on_depth: bool = False
     #: False for self-similar tips (cones, ideal pyramids), whose P0 has no ``h/d``.
     has_length_parameter: bool = True
+    #: True where the model's loading is Hertz's ``P ~ h^1.5`` over the depths it covers
+    #: (a rounded apex: sphere, paraboloid, the paper's paraboloid-capped Berkovich, valid
+    #: for h < d); False for the exact blunted Berkovich (which turns into a pyramid) and
+    #: for pyramids and cones. A fitted exponent far from 1.5 then flags "not hertzian".
+    hertzian_loading: bool = False
+    #: True for a round tip of radius R (sphere, paraboloid): its length parameter is that
+    #: radius and its loading stays Hertzian up to the sample's yield, so a departure from
+    #: Hertz marks the elastic limit (the fits' default ``elastic_limit="hertz"``). False
+    #: for the blunted Berkovich of either shape, whose loading leaves Hertz beyond h ~ d.
+    hertzian_throughout: bool = False
     #: ``k`` in ``L ~ h^k`` where the length scale is a power of the depth (1/2 for
     #: ``L = sqrt(2 h d)``, 1 for ``L = h tan(theta)``): then ``d(h L)/dh = (1 + k) L``
     #: exactly. None: the model differentiates ``h L(h)`` numerically.

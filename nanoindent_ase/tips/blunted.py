@@ -74,6 +74,12 @@ class BluntedBerkovich(Tip):
         # The exact arcs (eq. 4) and faces do not scale with the paraboloid's sqrt(2 h d).
         return self.shape == "exact"
 
+    @property
+    def hertzian_loading(self) -> bool:  # type: ignore[override]  # from the shape
+        # The paper's paraboloid cap (eq. 5) loads as Hertz; the exact shape turns into
+        # the pyramid beyond h ~ d.
+        return self.shape == "paraboloid"
+
     def __post_init__(self):
         object.__setattr__(self, "face_angle", as_float(self.face_angle, "face_angle"))
         object.__setattr__(self, "orientation", as_float(self.orientation, "orientation"))
@@ -210,6 +216,8 @@ class Paraboloid(Tip):
     radius_nm: float | None = None
     symmetry_order = 0
     name = "paraboloid"
+    hertzian_loading = True
+    hertzian_throughout = True
 
     def __post_init__(self):
         object.__setattr__(self, "radius_nm",

@@ -66,6 +66,8 @@ class Sphere(Tip):
     radius_nm: float | None = None
     symmetry_order = 0
     name = "sphere"
+    hertzian_loading = True
+    hertzian_throughout = True
     #: The exact cap departs from the paraboloid by O(h/R): f0 changes with depth.
     gap_depends_on_depth = True
 
