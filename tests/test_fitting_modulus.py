@@ -63,3 +63,25 @@ def test_unknown_keyword_names_the_valid_ones():
     depth, load = _curve()
     with pytest.raises(TypeError, match="modulus_guess_GPa.*surface_depth_nm|surface_depth_nm"):
         fit_modulus((depth, load), 31.5, "KCl-paper", surface_dept_nm=3.0)
+
+
+def test_pointwise_moduli_come_from_the_fits_own_model(monkeypatch):
+    # fit_modulus evaluated eq. 17 again through the checked model_load (a second P0
+    # lookup) for the pointwise E*_i; only the start guess needs it now.
+    import nanoindent_ase.fitting.modulus as modulus
+
+    calls = []
+    checked = modulus.model_load
+
+    def counting(*args, **kwargs):
+        calls.append(len(args[0]))
+        return checked(*args, **kwargs)
+
+    monkeypatch.setattr(modulus, "model_load", counting)
+    depth, load = _curve(noise=0.0)
+    fit = fit_modulus((depth, load), 31.5, poisson=0.29, contact_nm=1.5)
+    assert len(calls) == 1
+    # Noise-free model data: past the first points every pointwise E*_i is the E* the
+    # curve was made with.
+    E = sample_moduli("KCl-paper", indenter="paper").reduced_modulus_GPa
+    assert np.allclose(fit.pointwise_modulus_GPa[10:], E, rtol=2e-3)

@@ -118,7 +118,12 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
     for w in extra:
         warnings.warn(w, FitQualityWarning, stacklevel=2)
     use = h_rel > 0
-    unit = model_load(h_rel[use], d, 1.0, p0, tip=tip_obj)
+    # The pointwise E*_i = P_i / (pi h_i L_i P0_i) (eq. 17 at E* = 1) from the fit's own
+    # model, whose P0 lookup is already built.
+    if fit.fit_model is not None:
+        unit = fit.fit_model.load(h_rel[use], d, 1.0)
+    else:
+        unit = model_load(h_rel[use], d, 1.0, p0, tip=tip_obj)
     E = fit.reduced_modulus_GPa
     sample = None
     if moduli.indenter_E_GPa is not None and moduli.indenter_poisson is not None:
