@@ -38,6 +38,7 @@ __all__ = [
     "check_n_points",
     "check_vector3",
     "check_drift",
+    "check_tip_length",
     "refuse_unknown",
     "resolve_options",
     "OptionsMixin",
@@ -246,13 +247,36 @@ def check_drift(value: Any, name: str = "drift") -> bool | str:
     raise ValueError(f"{name} must be 'auto', True or False, got {value!r}")
 
 
+def check_tip_length(tip: Any, bluntness_nm: float | None,
+                     name: str = "bluntness_nm") -> float | None:
+    """``bluntness_nm`` (already checked as a length) against a tip that carries its own.
+
+    A tip with its radius (``"sphere:500"``) has its length: a different ``bluntness_nm``
+    would be ignored by the model while recorded with the results, so it is refused.
+
+    Returns
+    -------
+    float or None
+        The tip's own length when it has one, else ``bluntness_nm``.
+    """
+    own = tip.characteristic_length_nm(None)
+    if own is None or bluntness_nm is None:
+        return bluntness_nm if own is None else float(own)
+    if not math.isclose(float(bluntness_nm), float(own), rel_tol=1e-9):
+        raise ValueError(f"{name}={bluntness_nm!r} contradicts tip {tip.label()}, which carries "
+                         f"its own length {own:g} nm; give {name}=None or {own:g}")
+    return float(own)
+
+
 # ------------------------------------------------------------------ option objects
 def refuse_unknown(names: Any, valid: Any, where: str, also: tuple[str, ...] = ()) -> None:
     """One-line TypeError naming the keywords in ``names`` that are neither in ``valid``
     nor in ``also``, listing every valid name (what an option object's keyword overrides,
     ``replace`` and ``from_dict`` say about a misspelt name)."""
     valid = tuple(valid)
-    unknown = sorted(set(names) - set(valid) - set(also))
+    # repr of a name that is not a string (a dict key such as 1 or None), not a join error
+    unknown = sorted(n if isinstance(n, str) else repr(n)
+                     for n in set(names) - set(valid) - set(also))
     if unknown:
         listed = ", ".join(sorted((*also, *valid)))
         raise TypeError(f"{where}() got unexpected keyword argument(s) {', '.join(unknown)}; "

@@ -15,6 +15,8 @@ from ..cli import options
 __all__ = ["register", "run"]
 
 _METHODS = ("auto", "table", "formula", "bem", "paper")
+#: --bluntness-nm when not given (tips without their own radius).
+_DEFAULT_BLUNTNESS_NM = 100.0
 
 
 def run(args) -> None:
@@ -36,7 +38,13 @@ def run(args) -> None:
     db = check_output_path(args.db, "--db")
     csv = check_output_path(args.csv, "--csv") if args.csv else None
     # Every setting is checked before a scheduler or pool starts.
-    settings = make_settings(bluntness_nm=args.bluntness_nm, depth_nm=args.depth_nm,
+    bluntness_nm = args.bluntness_nm
+    if bluntness_nm is None:  # the default d, unless the tip carries its radius
+        from ..tips import as_tip
+
+        own = as_tip(args.tip, "--tip").characteristic_length_nm(None)
+        bluntness_nm = _DEFAULT_BLUNTNESS_NM if own is None else None
+    settings = make_settings(bluntness_nm=bluntness_nm, depth_nm=args.depth_nm,
                              tip=args.tip, indenter=args.indenter, method=args.method,
                              tol=args.tol, n_points=args.n_points,
                              final_depth_nm=final_depth_nm,
@@ -78,8 +86,9 @@ def register(subparsers) -> None:
                         "the table method, else the CPU count)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://...)")
     p.add_argument("--csv", default=None, help="also export the database to this CSV")
-    p.add_argument("--bluntness-nm", type=options.length_nm("--bluntness-nm"), default=100.0,
-                   help="tip bluntness d (nm)")
+    p.add_argument("--bluntness-nm", type=options.length_nm("--bluntness-nm"), default=None,
+                   help=f"tip bluntness d (nm; default {_DEFAULT_BLUNTNESS_NM:g}, or the radius "
+                        "of a tip that carries it, e.g. sphere:500)")
     p.add_argument("--depth-nm", type=options.length_nm("--depth-nm"), nargs="+",
                    default=[50.0], help="depths (nm); the largest is h_max")
     p.add_argument("--final-depth-nm", dest="final_depth_nm", default=None,

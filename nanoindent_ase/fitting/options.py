@@ -157,13 +157,17 @@ def _checked(options: CurveOptions) -> dict:
     def depth(name):
         return check_length_nm(getattr(options, name), name, allow_zero=True, allow_none=True)
 
+    low, high = depth("min_depth_nm"), depth("max_depth_nm")
+    if low is not None and high is not None and not low < high:
+        raise ValueError(f"min_depth_nm = {options.min_depth_nm!r} must be below max_depth_nm = "
+                         f"{options.max_depth_nm!r} (the window would be empty)")
     return {
         "drift": check_drift(options.drift),
         "surface_depth_nm": surface_depth,
         "surface_index": _optional(options.surface_index,
                                    lambda v: as_int(v, "surface_index", minimum=0)),
-        "min_depth_nm": depth("min_depth_nm"),
-        "max_depth_nm": depth("max_depth_nm"),
+        "min_depth_nm": low,
+        "max_depth_nm": high,
         "start_depth_nm": depth("start_depth_nm"),
         "max_load_mN": _optional(options.max_load_mN,
                                  _positive("max_load_mN", "a load in mN")),

@@ -22,7 +22,13 @@ from typing import Any
 
 from ..materials import Indenter
 from ..tips import Tip, as_tip
-from ..validation import OptionsMixin, as_float, check_drift, check_length_nm
+from ..validation import (
+    OptionsMixin,
+    as_float,
+    check_drift,
+    check_length_nm,
+    check_tip_length,
+)
 from ..validation import resolve_options as merge_options
 from .gamma import check_gamma
 from .unloading import DEFAULT_FIT_RANGE, check_fit_range
@@ -55,6 +61,14 @@ def check_beta(beta: Any) -> float | None:
         raise ValueError(f"beta must be between {BETA_RANGE[0]} and {BETA_RANGE[1]}, "
                          f"got {value}")
     return value
+
+
+def _fractions(fit_range: Any) -> Any:
+    """A pair's entries as numbers (strings and booleans refused, as everywhere); other
+    shapes are left to :func:`check_fit_range`'s message."""
+    if isinstance(fit_range, (tuple, list)) and len(fit_range) == 2:
+        return tuple(as_float(value, "fit_range", finite=False) for value in fit_range)
+    return fit_range
 
 
 def _check_indenter(indenter: Any) -> Indenter:
@@ -103,14 +117,18 @@ class OliverPharrOptions(OptionsMixin):
     drift: bool | str = False
 
     def __post_init__(self) -> None:
+        tip = None if self.tip is None else as_tip(self.tip)
+        bluntness = check_length_nm(self.bluntness_nm, "bluntness_nm", allow_none=True)
+        if tip is not None and bluntness is not None:
+            check_tip_length(tip, bluntness)  # not one the gamma would silently ignore
         checked = {
             "gamma": check_gamma(self.gamma),
-            "bluntness_nm": check_length_nm(self.bluntness_nm, "bluntness_nm", allow_none=True),
-            "tip": None if self.tip is None else as_tip(self.tip),
+            "bluntness_nm": bluntness,
+            "tip": tip,
             "indenter": _check_indenter(self.indenter),
             "beta": check_beta(self.beta),
             "epsilon": check_epsilon(self.epsilon),
-            "fit_range": check_fit_range(self.fit_range),
+            "fit_range": check_fit_range(_fractions(self.fit_range)),
             "drift": check_drift(self.drift),
         }
         for name, value in checked.items():

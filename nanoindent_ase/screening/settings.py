@@ -30,6 +30,7 @@ from ..validation import (
     check_lengths_nm,
     check_method,
     check_n_points,
+    check_tip_length,
     check_tol,
     check_vector3,
     refuse_unknown,
@@ -170,6 +171,11 @@ def _from_fingerprint(data: dict) -> ScreenSettings:
     if data.get("v") != SCHEMA_VERSION:
         raise ValueError(f"screening settings of schema version {data.get('v')!r}; this "
                          f"version reads {SCHEMA_VERSION}")
+    missing = [key for key in ("d", "h", "curve", "hf", "tip", "indenter", "method", "tol",
+                               "normal") if key not in data]
+    if missing:
+        raise ValueError(f"screening settings of schema version {SCHEMA_VERSION} lack "
+                         f"{', '.join(missing)}")
     name, E, nu = data["indenter"]
     anisotropic, azimuth = data.get("anisotropic", [False, 0.0])
     common = dict(bluntness_nm=data["d"], depth_nm=data["h"], tip=data["tip"],
@@ -201,7 +207,8 @@ def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="au
     Parameters
     ----------
     bluntness_nm : float or None
-        Tip bluntness d (nm); None for self-similar tips.
+        Tip bluntness d (nm); None for self-similar tips and for a tip that carries its
+        radius (``"sphere:500"``: taken from the tip; a different value is refused).
     depth_nm : float or sequence of float
         The requested depths (nm); the largest is ``hmax``.
     tip : Tip or str, optional
@@ -248,7 +255,10 @@ def make_settings(*, bluntness_nm, depth_nm, tip=None, indenter=None, method="au
     tip = _tip(tip)
     depths = check_lengths_nm(depth_nm, "depth_nm")
     needs_d = getattr(tip, "has_length_parameter", True)
-    bluntness = check_length_nm(bluntness_nm, "bluntness_nm", allow_none=not needs_d)
+    bluntness = check_length_nm(bluntness_nm, "bluntness_nm",
+                                allow_none=not needs_d or tip.characteristic_length_nm(None)
+                                is not None)
+    bluntness = check_tip_length(tip, bluntness)  # a sphere's radius, not a second d
     method = check_method(method)
     tol = check_tol(tol)
     n_points = check_n_points(n_points, minimum=3)
