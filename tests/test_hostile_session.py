@@ -147,9 +147,6 @@ def test_fit_batch_refuses_a_bad_override_before_reading_any_file(tmp_path):
             "hertz_tolerance must be in (0, 0.5)")
 
 
-@pytest.mark.xfail(strict=True, reason="owner: fitting/modulus.py; fit_modulus takes the "
-                   "tip's radius and ignores a different bluntness_nm without a word "
-                   "(validation.check_tip_length does the check)")
 def test_fit_modulus_refuses_a_bluntness_that_contradicts_the_sphere(elastic_curve):
     _raises(lambda: fit_modulus(elastic_curve, 30.0, "W", tip="sphere:500"),
             "contradicts tip sphere:500")
@@ -438,3 +435,13 @@ def test_read_curves_refuses_two_units_for_one_column(bare_csv):
                    "instead of refused like 'deepness'")
 def test_read_curves_refuses_a_units_key_with_spaces(bare_csv):
     _raises(lambda: read_curves(bare_csv, units={"depth ": "um", "load": "mN"}), "'depth '")
+
+
+def test_load_curve_refuses_a_bluntness_that_contradicts_the_sphere():
+    from nanoindent_ase import load_curve
+
+    _raises(lambda: load_curve("W", bluntness_nm=30.0, depth_nm=10.0, tip="sphere:500"),
+            "bluntness_nm=30.0 contradicts tip sphere:500")
+    same = load_curve("W", bluntness_nm=500.0, depth_nm=10.0, tip="sphere:500", n_points=3)
+    own = load_curve("W", bluntness_nm=None, depth_nm=10.0, tip="sphere:500", n_points=3)
+    assert np.array_equal(same.load_mN, own.load_mN)

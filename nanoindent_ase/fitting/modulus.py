@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 
 from ..model.contact import ModelValidityWarning
-from ..validation import check_length_nm
+from ..validation import check_length_nm, check_tip_length
 from .bluntness import prepare_for_fit, record_of
 from .core import fit_hertz, model_load, resolve_moduli
 from .engine import run_fit
@@ -77,6 +77,8 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
     opts = resolve_curve_options(options, curve_options, "fit_modulus", _OWN)
     check_fit_options(curve, p0_model=p0_model, modulus_guess_GPa=modulus_guess_GPa)
     tip_obj = resolve_tip(tip)
+    if bluntness_nm is not None:  # a sphere's radius is its length: a different d is refused
+        check_tip_length(tip_obj, check_length_nm(bluntness_nm, "bluntness_nm"))
     length = tip_obj.characteristic_length_nm(bluntness_nm)
     if length is None:
         raise ValueError(f"bluntness_nm must be positive, got {bluntness_nm!r} (or give a tip "

@@ -25,6 +25,7 @@ from ..validation import (
     check_modulus_GPa,
     check_n_points,
     check_poisson,
+    check_tip_length,
 )
 from .load import NM2_GPA_TO_MN, load_and_stiffness, load_stiffness_and_P0
 from .p0 import P0Evaluation, P0Model, evaluate_P0
@@ -130,6 +131,8 @@ def curve_depths(tip: Tip, depth_nm, n_points, bluntness_nm, *,
     caller's ``stacklevel``) and its message returned in the notes the curve keeps.
     """
     depth = _depths(depth_nm, n_points)
+    # A tip with its own radius ignores a different bluntness: refused, never dropped.
+    check_tip_length(tip, check_length_nm(bluntness_nm, "bluntness_nm", allow_none=True))
     h_over_d = tip.h_over_d(depth, bluntness_nm)
     notes = []
     message = tip.validity_warning(float(h_over_d.max()))
