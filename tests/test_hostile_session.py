@@ -294,9 +294,6 @@ def test_pyfftw_missing_names_the_extra_to_install(monkeypatch, backend):
             fragment)
 
 
-@pytest.mark.xfail(strict=True, reason="owner: model/problem.py; ContactProblem's own "
-                   "constructor checks only fft_backend: eps=nan, h_over_d=-1, "
-                   "operator='magic' or a tip name are kept and fail later, deep inside")
 @pytest.mark.parametrize("args, kwargs, fragment", [
     ((BluntedBerkovich(), 1.0, NAN), {}, "eps"),
     ((BluntedBerkovich(), -1.0, 0.2), {}, "h_over_d"),

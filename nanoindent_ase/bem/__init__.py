@@ -12,13 +12,14 @@ from typing import Any
 
 from .grid import Grid, transfer
 from .kernels import CellKernels, cell_kernels
-from .operators import DenseOperator, FFTOperator, make_operator
+from .operators import OPERATOR_KINDS, DenseOperator, FFTOperator, make_operator
 from .report import ConvergenceError, NewtonReport
 from .solvers import solve_contact, solve_contact_parts
 from .transforms import FFT_BACKENDS, check_fft_backend
 
 __all__ = [
     "CellKernels", "cell_kernels", "Grid", "FFTOperator", "DenseOperator", "make_operator",
+    "OPERATOR_KINDS",
     "transfer", "ConvergenceError", "NewtonReport", "solve_contact", "solve_contact_parts",
     "FFT_BACKENDS", "check_fft_backend", "fixed_point_contact",
     "polonsky_keer", "solve_coarse_to_fine",

@@ -40,7 +40,7 @@ from .spectra import (
 )
 from .transforms import check_fft_backend, thread_transforms
 
-__all__ = ["Grid", "FFTOperator", "DenseOperator", "make_operator", "transfer",
+__all__ = ["Grid", "FFTOperator", "DenseOperator", "make_operator", "transfer", "OPERATOR_KINDS",
            "DENSE_MAX_CELLS", "padded_spectra", "periodic_inverse_spectrum"]
 
 #: Largest grid side for which a dense matrix is assembled on request (4096 unknowns).
@@ -279,6 +279,10 @@ class DenseOperator:
 
     def combine(self, parts: Parts) -> np.ndarray:
         return parts[0].copy()
+
+
+#: The operators :func:`make_operator` builds.
+OPERATOR_KINDS = ("fft", "dense")
 
 
 def make_operator(grid: Grid, coupling=None, kind: str = "fft", kernels=None,

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..bem import (
+    OPERATOR_KINDS,
     ConvergenceError,
     Grid,
     NewtonReport,
@@ -26,7 +27,7 @@ from ..bem import (
     transfer,
 )
 from ..tips import Tip, as_tip, check_h_over_d
-from ..validation import as_bool, check_poisson
+from ..validation import as_bool, as_float, check_poisson
 from .substrate import as_substrate
 
 __all__ = [
@@ -148,6 +149,16 @@ class ContactProblem:
     fft_backend: str = "numpy"
 
     def __post_init__(self):
+        # Constructed directly (not by create) the fields get the same checks, so a bad
+        # value is one line here instead of a failure deep inside the solver.
+        if not isinstance(self.tip, Tip):
+            raise TypeError(f"ContactProblem needs a Tip, got {self.tip!r} "
+                            "(ContactProblem.create takes tip names)")
+        object.__setattr__(self, "h_over_d", check_h_over_d(self.h_over_d))
+        object.__setattr__(self, "eps", as_float(self.eps, "eps"))
+        if self.operator not in OPERATOR_KINDS:
+            raise ValueError(f"unknown operator kind {self.operator!r}; choose "
+                             f"{' or '.join(map(repr, OPERATOR_KINDS))}")
         object.__setattr__(self, "fft_backend", check_fft_backend(self.fft_backend))
 
     @classmethod
