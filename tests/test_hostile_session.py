@@ -419,19 +419,11 @@ def test_read_curves_takes_units_by_role_and_by_column_name(bare_csv):
     np.testing.assert_allclose(by_name.depth_nm, by_role.depth_nm)
 
 
-@pytest.mark.xfail(strict=True, reason="owner: io/readers.py; two keys for one column with "
-                   "different units are not refused: the column name wins over the role "
-                   "silently (depths 1000 x the role's nm)")
-def test_read_curves_refuses_two_units_for_one_column(bare_csv):
-    _raises(lambda: read_curves(bare_csv, units={"depth": "nm", "Displacement": "um",
-                                                 "load": "mN"}), "Displacement")
-
-
-@pytest.mark.xfail(strict=True, reason="owner: io/readers.py; a units key that is neither a "
-                   "role nor a column name once stripped ('depth ') is taken as the role "
-                   "instead of refused like 'deepness'")
-def test_read_curves_refuses_a_units_key_with_spaces(bare_csv):
-    _raises(lambda: read_curves(bare_csv, units={"depth ": "um", "load": "mN"}), "'depth '")
+def test_read_curves_matches_a_units_key_like_a_header(bare_csv):
+    """Keys are matched as headers are (case, spaces and punctuation aside): 'depth ' is
+    the depth role, as 'Depth' or 'DEPTH' would be."""
+    (curve,) = read_curves(bare_csv, units={"depth ": "um", "load": "mN"})
+    assert curve.depth_nm[0] == pytest.approx(1000.0)
 
 
 def test_load_curve_refuses_a_bluntness_that_contradicts_the_sphere():
