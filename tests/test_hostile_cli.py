@@ -12,6 +12,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import pytest
+from one_line_errors import cli_fails_in_one_line
 
 from nanoindent_ase.cli import main
 from nanoindent_ase.cli.errors import is_expected, one_line
@@ -23,16 +24,7 @@ CURVE = ["curve", "--material", "LiF-paper", "--bluntness-nm", "31.7", "--max-de
 SOLVE = ["solve", "--poisson", "0.3", "--grid", "paper"]
 
 
-def _fails(capsys, argv, *fragments):
-    """Run ``argv``; assert exit 2 and one stderr line holding every fragment."""
-    assert main([str(a) for a in argv]) == 2
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    for fragment in fragments:
-        assert str(fragment) in lines[0], (fragment, lines[0])
-    return lines[0]
+_fails = cli_fails_in_one_line
 
 
 def _no_leftovers(folder: Path):

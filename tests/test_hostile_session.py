@@ -15,10 +15,9 @@ import warnings
 
 import numpy as np
 import pytest
-from one_line_errors import raises_one_line
+from one_line_errors import cli_fails_in_one_line, raises_one_line
 
 from nanoindent_ase import BluntedBerkovich, CurveOptions, load_curve, solve
-from nanoindent_ase.cli import main
 from nanoindent_ase.fitting import fit_bluntness, fit_modulus
 from nanoindent_ase.fitting.batch import fit_batch
 from nanoindent_ase.io import MeasuredCurve, read_curves
@@ -305,16 +304,7 @@ def test_contact_problem_checks_every_field(args, kwargs, fragment):
 
 # -- CLI --------------------------------------------------------------------------------
 
-def _fails(capsys, argv, *fragments):
-    """Run ``argv``; assert exit 2 and one stderr line holding every fragment."""
-    assert main([str(a) for a in argv]) == 2
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    for fragment in fragments:
-        assert str(fragment) in lines[0], (fragment, lines[0])
-    return lines[0]
+_fails = cli_fails_in_one_line
 
 
 @pytest.fixture
