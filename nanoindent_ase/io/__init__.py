@@ -3,14 +3,14 @@
 Public units: depth in nm, load in mN, time in s.
 
 The preparation names (surface, pop-ins, drift, elastic window; they need scipy) are
-imported on first use, so reading files loads neither scipy.signal nor scipy.ndimage.
+imported on first use, so reading files loads neither scipy.ndimage.
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from .._lazy import lazy_attributes
 from .curves import CurveReadError, MeasuredCurve
 from .info import InstrumentInfo
 from .readers import (
@@ -58,18 +58,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    """Import a preparation name's module on first use (PEP 562)."""
-    module_name = _LAZY.get(name)
-    if module_name is None:
-        raise AttributeError(f"module 'nanoindent_ase.io' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module_name, __name__), name)
-    globals()[name] = value  # later look-ups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())
 
 
 if TYPE_CHECKING:  # static type checkers and IDEs see the real objects
