@@ -246,7 +246,10 @@ REFERENCES = {
             1.4464166268667449, 'hertz_radius_nm': 171.88579740921082, 'points': 298, 'flags': ()},
     'Test 12-window-pop-in': {'d_nm': 8.584522773755262, 'd_err_nm': 0.24103049573991245,
             'global_d_nm': 8.584522773755262, 'global_d_err_nm': 0.24103049573991245,
-            'pointwise_d_nm': 8.591210095116194, 'contact_nm': 1.4959985756037286,
+            'pointwise_d_nm': 8.591210095116194,
+            # The minimum: trf at xtol = ftol = gtol = 1e-15 (its default 1e-10 stopped
+            # 1.8e-8 nm short, at 1.4959985756037286; Gauss-Newton lands within 1e-11).
+            'contact_nm': 1.495998593623055,
             'contact_err_nm': 0.04576450129997221, 'reduced_modulus_GPa': 309.10000000000014,
             'reduced_modulus_err_GPa': None, 'rms_residual_mN': 0.0024196262156181356,
             'max_h_over_d': 3.6811118838174655, 'limit_displacement_nm': 7.5, 'hertz_exponent':

@@ -36,6 +36,8 @@ def free_exponent(depth, load, h0) -> tuple[float, float]:
     """``(n, h0)`` of ``P = C (h - h0)^n`` fitted with ``h0`` free (start at the given)."""
     from scipy.optimize import least_squares
 
+    from .uncertainty import gauss_newton
+
     depth = np.asarray(depth, dtype=float)
     load = np.asarray(load, dtype=float)
     scale = float(np.max(np.abs(load))) or 1.0
@@ -58,10 +60,18 @@ def free_exponent(depth, load, h0) -> tuple[float, float]:
     x0 = [0.0, 1.5, float(h0)]
     hi_h0 = float(depth.min()) + 0.5 * span
     x0[2] = min(x0[2], hi_h0 - 1e-6)
-    result = least_squares(residual, x0, jac=jacobian,
-                           bounds=([-50, 0.5, float(depth.min()) - span], [50, 4.0, hi_h0]),
-                           x_scale="jac")
-    return float(result.x[1]), float(result.x[2])
+    lower = np.array([-50.0, 0.5, float(depth.min()) - span])
+    upper = np.array([50.0, 4.0, hi_h0])
+    # The start is near the minimum of a Hertz-like window (C ~ 1 in these units, n ~ 1.5,
+    # h0 at the first point): Gauss-Newton, the trust region when it does not converge
+    # within a few steps or ends on a bound.
+    margin = 1e-9 * (upper - lower)
+    x, _, _, converged = gauss_newton(residual, jacobian, np.array(x0), lower + margin,
+                                      upper - margin, decrease_tol=1e-14, polish=True,
+                                      max_iter=15)
+    if not (converged and np.all(x > lower + 2.0 * margin) and np.all(x < upper - 2.0 * margin)):
+        x = least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), x_scale="jac").x
+    return float(x[1]), float(x[2])
 
 
 def plastic_fraction(depth_nm, load_mN, surface_depth_nm, loading_stop: int) -> float | None:

@@ -34,6 +34,8 @@ __all__ = ["ProfileFit", "fit_with_profile", "CHI2_95", "autocorrelation_inflati
 
 #: chi^2 quantile for one parameter at 95 %.
 CHI2_95 = 3.841458820694124
+#: Gauss-Newton steps a fit from a rough start may take before the trust region decides.
+START_ITERATIONS = 12
 METHOD = ("profile likelihood (95 %), threshold inflated by the Newey-West variance factor of "
           "correlated residuals")
 
@@ -284,13 +286,20 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
     hi = np.asarray(upper, dtype=float)
     margin = 1e-9 * np.where(np.isfinite(hi - lo), hi - lo, 1.0)
     x0 = np.clip(np.asarray(x0, dtype=float), lo + margin, hi - margin)
-    converged = False
-    if near_start:
-        x, r, _, converged = gauss_newton(residual, jac, x0, lo + margin, hi - margin,
-                                          decrease_tol=1e-14, polish=True, max_iter=8)
+    # From a converged neighbour Gauss-Newton needs a few steps; from a rough start (the
+    # Hertz fit's d) it converges within START_ITERATIONS on a well-posed curve, and
+    # when it does not (a long damped walk along a valley, which can end in another
+    # minimum than the trust region's) or ends on a bound, the trust region decides.
+    x, r, _, converged = gauss_newton(residual, jac, x0, lo + margin, hi - margin,
+                                      decrease_tol=1e-14, polish=True,
+                                      max_iter=8 if near_start else START_ITERATIONS)
+    if converged and not near_start:
+        converged = bool(np.all(x > lo + 2.0 * margin) and np.all(x < hi - 2.0 * margin))
+    if converged:
         J = jac(x)
-        success, message = converged, "Gauss-Newton from a converged neighbour"
-    if not converged:
+        success, message = True, ("Gauss-Newton from a converged neighbour" if near_start
+                                  else "Gauss-Newton from the start")
+    else:
         options = dict(method="trf", xtol=tol, ftol=tol, gtol=tol, max_nfev=500)
         result = least_squares(residual, x0, bounds=(lo, hi),
                                jac=jac,
