@@ -37,6 +37,7 @@ from .spectra import (
     isotropic_spectra,
     padded_spectra,
     periodic_inverse_spectrum,
+    stacked_spectra,
 )
 from .transforms import check_fft_backend, thread_transforms
 
@@ -114,6 +115,7 @@ class FFTOperator:
     kernels: Any = None
     fft_backend: str = "numpy"
     _spectra: tuple = field(init=False, repr=False, compare=False)
+    _stack: np.ndarray = field(init=False, repr=False, compare=False)
 
     #: :meth:`parts` are convolutions, valid for any coupling on the same grid.
     parts_reusable = True
@@ -124,6 +126,7 @@ class FFTOperator:
         n = self.grid.cells
         spectra = isotropic_spectra(n) if self.kernels is None else self.kernels.spectra(n)
         object.__setattr__(self, "_spectra", spectra)
+        object.__setattr__(self, "_stack", stacked_spectra(spectra))
 
     def __reduce__(self):
         # The kernel spectra are a cache of the grid size: rebuilt, not pickled.
@@ -170,14 +173,14 @@ class FFTOperator:
         return normal, gx, gy
 
     def _convolve(self, u, normal_only=False) -> Parts:
-        spectra = self._spectra[1:2] if normal_only else self._spectra[1:]
+        kernels = self._stack[:1] if normal_only else self._stack
         transforms = self._transforms()
         # Linear convolution of an n-table with a (2n-1)-table: the collocation points sit
         # at indices n-1 ... 2n-2 of the full result. The cell width scales the input.
         start = self.grid.cells - 1
         spectrum_u = transforms.forward(u, self.grid.spacing)
-        return tuple(transforms.inverse_cropped(spectrum_u, kernel, start).copy()
-                     for kernel in spectra)
+        # One copy for all parts; each part is a contiguous slice of it.
+        return tuple(transforms.inverse_cropped(spectrum_u, kernels, start).copy())
 
     def parts_columns(self, index: np.ndarray, values: np.ndarray) -> Parts:
         """:meth:`parts` of a ``u`` that is ``values`` on the flat cell ``index`` and zero
@@ -216,7 +219,7 @@ class FFTOperator:
         # 5x slower than its double one (numpy 2.4), which outweighs the halved data.
         transforms = self._transforms(periodic=True)
         spectrum = transforms.forward(r, 1.0 / self.grid.spacing)
-        return transforms.inverse_cropped(spectrum, inverse, 0).copy()
+        return transforms.inverse_cropped(spectrum, inverse[None], 0)[0].copy()
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import scipy.fft
 from .kernels import cell_kernels
 
 __all__ = ["padded_spectra", "periodic_inverse_spectrum", "isotropic_spectra",
-           "isotropic_periodic_inverse"]
+           "isotropic_periodic_inverse", "stacked_spectra"]
 
 _CPU_WORKERS = max(1, min(2, os.cpu_count() or 1))
 #: From this size on, the one-off (cached) kernel spectra use a second scipy FFT thread.
@@ -32,13 +32,27 @@ def padded_spectra(tables) -> tuple[tuple[int, int], np.ndarray, np.ndarray, np.
     n = tables.n
     size = scipy.fft.next_fast_len(2 * n - 1, real=True)
     shape = (size, size)
-    spectra = tuple(
-        scipy.fft.rfft2(table, s=shape, workers=_workers(size))
-        for table in (tables.normal, tables.tangential_x, tables.tangential_y)
-    )
-    for s in spectra:
-        s.setflags(write=False)
-    return (shape, *spectra)
+    stack = scipy.fft.rfft2(np.stack((tables.normal, tables.tangential_x, tables.tangential_y)),
+                            s=shape, workers=_workers(size))
+    stack.setflags(write=False)
+    # Slices of one stack: stacked_spectra gives it back without a copy.
+    return (shape, stack[0], stack[1], stack[2])
+
+
+def stacked_spectra(spectra) -> np.ndarray:
+    """The three spectra of :func:`padded_spectra` as one ``(3, size, size // 2 + 1)``
+    array (what one inverse transform call takes): the stack they are slices of, or a
+    new one for spectra made otherwise."""
+    parts = spectra[1:]
+    base = parts[0].base
+    if (isinstance(base, np.ndarray) and base.shape == (len(parts), *parts[0].shape)
+            and all(part.base is base and part.strides == base[i].strides
+                    and part.__array_interface__ == base[i].__array_interface__
+                    for i, part in enumerate(parts))):
+        return base
+    stack = np.stack(parts)
+    stack.setflags(write=False)
+    return stack
 
 
 def periodic_inverse_spectrum(normal: np.ndarray, n: int) -> np.ndarray:

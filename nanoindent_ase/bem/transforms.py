@@ -20,7 +20,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FFT_BACKENDS", "check_fft_backend", "thread_transforms"]
+__all__ = ["FFT_BACKENDS", "KERNELS", "check_fft_backend", "thread_transforms"]
+
+#: Most kernels one inverse transform call takes (the normal and both tangential ones).
+KERNELS = 3
 
 #: The FFT backends an operator accepts (see the module docstring).
 FFT_BACKENDS = ("numpy", "pyfftw", "pyfftw-measure")
@@ -67,9 +70,11 @@ class _NumpyTransforms:
         self.padded_input = np.zeros((count, size))
         self.padded_rows = np.zeros((size, half), dtype=complex)
         self.spectrum = np.empty((size, half), dtype=complex)
-        self.product = np.empty((size, half), dtype=complex)
-        self.columns = np.empty((size, half), dtype=complex)
-        self.real_output = np.empty((count, size))
+        # Up to three kernels at once (normal and both tangential): one numpy call per
+        # pass for all of them, where the call overhead (about 10 us) dominates on the
+        # small grids of a refinement. The column pass runs in place on the product.
+        self.product = np.empty((KERNELS, size, half), dtype=complex)
+        self.real_output = np.empty((KERNELS, count, size))
 
     def forward(self, u: np.ndarray, factor: float) -> np.ndarray:
         """The padded spectrum of ``factor * u`` (a view of an internal buffer)."""
@@ -77,13 +82,18 @@ class _NumpyTransforms:
         np.fft.rfft(self.padded_input, axis=1, out=self.padded_rows[: self.count])
         return np.fft.fft(self.padded_rows, axis=0, out=self.spectrum)
 
-    def inverse_cropped(self, spectrum: np.ndarray, kernel: np.ndarray, start: int) -> np.ndarray:
-        """``irfft2(spectrum * kernel)[start:start+count, start:start+count]`` (a view)."""
-        np.multiply(spectrum, kernel, out=self.product)
-        np.fft.ifft(self.product, axis=0, out=self.columns)
-        rows = self.columns[start : start + self.count]
-        np.fft.irfft(rows, n=self.size, axis=1, out=self.real_output)
-        return self.real_output[:, start : start + self.count]
+    def inverse_cropped(self, spectrum: np.ndarray, kernels: np.ndarray, start: int) -> np.ndarray:
+        """``irfft2(spectrum * kernel)[start:start+count, start:start+count]`` for each
+        ``kernel`` of the stack ``kernels`` (shape ``(k, size, size // 2 + 1)``, ``k <= 3``):
+        shape ``(k, count, count)``, a view."""
+        k = kernels.shape[0]
+        product = self.product[:k]
+        np.multiply(spectrum, kernels, out=product)
+        np.fft.ifft(product, axis=1, out=product)
+        rows = product[:, start : start + self.count]
+        output = self.real_output[:k]
+        np.fft.irfft(rows, n=self.size, axis=2, out=output)
+        return output[:, :, start : start + self.count]
 
 
 class _FFTWTransforms:
@@ -107,6 +117,7 @@ class _FFTWTransforms:
         self.product = empty((size, half), dtype="complex128")
         self.columns = empty((size, half), dtype="complex128")
         self.real_output = empty((count, size), dtype="float64")
+        self.stacked_output = np.empty((KERNELS, count, count))
         plan = pyfftw.FFTW
         self._rows = plan(self.padded_input, self.padded_rows[:count], axes=(1,),
                           flags=(flags,)).execute
@@ -125,7 +136,16 @@ class _FFTWTransforms:
         self._columns()
         return self.spectrum
 
-    def inverse_cropped(self, spectrum: np.ndarray, kernel: np.ndarray, start: int) -> np.ndarray:
+    def inverse_cropped(self, spectrum: np.ndarray, kernels: np.ndarray, start: int) -> np.ndarray:
+        """As :meth:`_NumpyTransforms.inverse_cropped`, kernel by kernel (FFTW's calls
+        are cheap), into a stacked output."""
+        k = kernels.shape[0]
+        output = self.stacked_output[:k]
+        for target, kernel in zip(output, kernels):
+            target[...] = self._inverse_one(spectrum, kernel, start)
+        return output
+
+    def _inverse_one(self, spectrum: np.ndarray, kernel: np.ndarray, start: int) -> np.ndarray:
         import pyfftw
 
         execute = self._inverse_rows.get(start)
@@ -152,7 +172,7 @@ def thread_transforms(count: int, size: int, backend: str = "numpy"):
     across operators matters because a fresh set costs its page faults again (about 2 ms
     at 192^2), and an FFTW plan its planning, as often as a load curve or a screening run
     builds an operator. The cost: a thread keeps the buffers of its last 16 sizes and
-    backends for its life (about 50 MB after a refinement up to 384^2; 6 MB up to 192^2).
+    backends for its life (about 65 MB after a refinement up to 384^2; 8 MB up to 192^2).
     """
     cache = getattr(_SCRATCH, "transforms", None)
     if cache is None:
