@@ -143,6 +143,44 @@ def limit_displacement(depth_nm, d_nm, *, tolerance: float = 0.02, min_points: i
     return float("nan"), mask
 
 
+#: Bisection steps taken per model evaluation (the midpoints of all of them at once).
+_STEPS_PER_EVALUATION = 4
+
+
+def _bisect(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray,
+            iterations: int) -> tuple[np.ndarray, np.ndarray]:
+    """``iterations`` bisections of ``[a, b]`` for the sign change of ``f``, elementwise.
+
+    Each evaluation of ``f`` takes the ``2^k - 1`` points that ``k`` bisection steps could
+    visit (:data:`_STEPS_PER_EVALUATION`), and the steps then walk them: the same brackets
+    as one midpoint per evaluation, with a quarter of the calls (each call's cost is
+    mostly its fixed overhead on a few dozen depths).
+    """
+    parts = 2 ** _STEPS_PER_EVALUATION
+    fractions = np.arange(1, parts) / parts
+    columns = np.arange(a.size)
+    done = 0
+    while done < iterations:
+        steps = min(_STEPS_PER_EVALUATION, iterations - done)
+        grid = a + fractions[:, None] * (b - a)  # row k - 1: a + k (b - a) / parts
+        values = f(grid)
+        low = np.zeros(a.size, dtype=np.intp)  # the bracket [low, high] in 1/parts widths
+        high = np.full(a.size, parts, dtype=np.intp)
+        sign_a = np.sign(fa)
+        for _ in range(steps):
+            mid = (low + high) // 2
+            left = np.sign(values[mid - 1, columns]) == sign_a
+            low = np.where(left, mid, low)
+            high = np.where(left, high, mid)
+        moved, row_low = low > 0, np.maximum(low - 1, 0)
+        row_high = np.minimum(high, parts - 1) - 1
+        fa = np.where(moved, values[row_low, columns], fa)
+        a, b = (np.where(moved, grid[row_low, columns], a),
+                np.where(high < parts, grid[row_high, columns], b))
+        done += steps
+    return a, b
+
+
 def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm=None,
                         step_nm: float = 2.5, smoothing_nm: float | None = None,
                         plateau_tolerance: float | None = None,
@@ -215,13 +253,7 @@ def pointwise_bluntness(depth_nm, load_mN, reduced_modulus_GPa, p0, *, depths_nm
                                    plateau_tolerance=plateau_tolerance,
                                    max_h_over_d=max_h_over_d, tip=tip)
     bracketed = fa * fb <= 0
-    for _ in range(iterations):
-        mid = 0.5 * (a + b)
-        fm = f(mid)
-        left = np.sign(fm) == np.sign(fa)
-        a = np.where(left, mid, a)
-        fa = np.where(left, fm, fa)
-        b = np.where(left, b, mid)
+    a, b = _bisect(f, a, b, fa, iterations)
     root = 0.5 * (a + b)
     dv = np.where(bracketed, np.exp(root), np.nan)
     mv = np.where(bracketed, np.abs(f(root)), np.nan)
