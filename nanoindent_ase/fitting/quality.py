@@ -70,7 +70,9 @@ def free_exponent(depth, load, h0) -> tuple[float, float]:
                                       upper - margin, decrease_tol=1e-14, polish=True,
                                       max_iter=15)
     if not (converged and np.all(x > lower + 2.0 * margin) and np.all(x < upper - 2.0 * margin)):
-        x = least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), x_scale="jac").x
+        # From where Gauss-Newton stopped (lower in cost than the start, further along
+        # the valley): the trust region's own steps handle the bounds.
+        x = least_squares(residual, x, jac=jacobian, bounds=(lower, upper), x_scale="jac").x
     return float(x[1]), float(x[2])
 
 
