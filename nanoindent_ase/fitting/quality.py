@@ -43,19 +43,32 @@ def free_exponent(depth, load, h0) -> tuple[float, float]:
     scale = float(np.max(np.abs(load))) or 1.0
     span = max(float(np.ptp(depth)), 1e-6)
 
+    target = load / scale
+    last: dict = {}
+
+    def evaluate(x):
+        # Gauss-Newton asks for the Jacobian where it evaluated the residual last: the
+        # power law is computed once for both.
+        key = (float(x[0]), float(x[1]), float(x[2]))
+        if last.get("key") != key:
+            u = np.clip(depth - x[2], 0.0, None) / span
+            last.update(key=key, u=u, f=np.exp(x[0]) * u ** x[1])
+        return last["u"], last["f"]
+
     def residual(x):
-        h = np.clip(depth - x[2], 0.0, None)
-        return (np.exp(x[0]) * (h / span) ** x[1] - load / scale)
+        return evaluate(x)[1] - target
 
     def jacobian(x):
         # Analytic: d/d ln C = f, d/dn = f ln u, d/dh0 = -n f / (u span), zero where u = 0
         # (three finite differences per step were two thirds of a curve's preparation).
-        u = np.clip(depth - x[2], 0.0, None) / span
+        u, f = evaluate(x)
         inside = u > 0
-        f = np.exp(x[0]) * u ** x[1]
         safe = np.where(inside, u, 1.0)
-        return np.column_stack([f, np.where(inside, f * np.log(safe), 0.0),
-                                np.where(inside, -x[1] * f / (safe * span), 0.0)])
+        J = np.empty((u.size, 3))
+        J[:, 0] = f
+        J[:, 1] = np.where(inside, f * np.log(safe), 0.0)
+        J[:, 2] = np.where(inside, -x[1] * f / (safe * span), 0.0)
+        return J
 
     x0 = [0.0, 1.5, float(h0)]
     hi_h0 = float(depth.min()) + 0.5 * span
