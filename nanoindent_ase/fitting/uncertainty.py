@@ -301,7 +301,10 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
                                   else "Gauss-Newton from the start")
     else:
         options = dict(method="trf", xtol=tol, ftol=tol, gtol=tol, max_nfev=500)
-        result = least_squares(residual, x0, bounds=(lo, hi),
+        # A refit starts where Gauss-Newton stopped (lower in cost than its start); a
+        # fit from a rough start again from that start (Gauss-Newton may have walked
+        # into another valley).
+        result = least_squares(residual, x if near_start else x0, bounds=(lo, hi),
                                jac=jac,
                                x_scale="jac" if x_scale is None else x_scale, **options)
         x, r, J = result.x, result.fun, result.jac
