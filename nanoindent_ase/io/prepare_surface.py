@@ -215,16 +215,25 @@ def _extrapolated_depth(depth, load, baseline, noise, start, stop, upper_fractio
     if np.count_nonzero(use) < 2 * MIN_POINTS:
         return None
     x, y = rel[use], depth[start:stop][use]
-    best = None
-    for m in np.linspace(0.5, 1.0, 11):
-        A = np.column_stack([np.ones(x.size), x ** m])
-        coef, res, *_ = np.linalg.lstsq(A, y, rcond=None)
-        rss = float(res[0]) if res.size else float(np.sum((A @ coef - y) ** 2))
-        if coef[1] > 0 and (best is None or rss < best[0]):
-            best = (rss, float(coef[0]), 1.0 / m)
-    if best is None:
+    # The straight line y = a + b x^m for the 11 exponents m at once (centred normal
+    # equations); the smallest residual sum of squares with b > 0 wins (the first on a tie).
+    exponents = np.linspace(0.5, 1.0, 11)
+    powers = x[None, :] ** exponents[:, None]
+    mean_power = powers.mean(axis=1)
+    centred = powers - mean_power[:, None]
+    y_mean = float(y.mean())
+    y_centred = y - y_mean
+    spread = np.einsum("ij,ij->i", centred, centred)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.where(spread > 0, centred @ y_centred / spread, 0.0)
+    residual = y_centred[None, :] - slope[:, None] * centred
+    rss = np.einsum("ij,ij->i", residual, residual)
+    rising = np.flatnonzero(slope > 0)
+    if not rising.size:
         return None
-    return best[1], best[2], float(np.ptp(y))
+    best = int(rising[np.argmin(rss[rising])])
+    return (y_mean - float(slope[best]) * float(mean_power[best]), 1.0 / float(exponents[best]),
+            float(np.ptp(y)))
 
 
 def find_surface(curve: MeasuredCurve, method: str = "auto", *,
