@@ -82,6 +82,35 @@ def _trailing_stats(steps: np.ndarray, window: int) -> tuple[np.ndarray, np.ndar
     return median, spread
 
 
+def _trailing_stats_at(steps: np.ndarray, window: int,
+                       positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_trailing_stats` at `positions` only (the same values: the filters' upper
+    median of each window, rank ``window // 2``, with the first step repeated before the
+    curve as ``mode="nearest"`` does), for the few steps that could be bursts."""
+    n = steps.size
+    if n <= window or positions.size == 0:
+        median, spread = _trailing_stats(steps, window)
+        return median[positions], spread[positions]
+    head = np.median(steps[:window])
+    head_spread = 1.4826 * np.median(np.abs(steps[:window] - head))
+    shifted = np.concatenate([steps[:1], steps[:-1]])
+    padded = np.concatenate([np.full(window - 1, steps[0]), shifted])
+    windows = np.lib.stride_tricks.sliding_window_view(padded, window)  # row j ends at j
+    rank = window // 2
+    late = positions[positions >= window]
+    # The medians at every position the late windows cover, then the spread's median.
+    covered = late[:, None] + np.arange(1 - window, 1)[None, :]
+    rows = np.unique(covered)
+    row_median = np.partition(windows[rows], rank, axis=1)[:, rank]
+    deviation = np.abs(shifted[covered] - row_median[np.searchsorted(rows, covered)])
+    median = np.full(positions.size, head)
+    spread = np.full(positions.size, head_spread)
+    is_late = positions >= window
+    median[is_late] = row_median[np.searchsorted(rows, late)]
+    spread[is_late] = 1.4826 * np.partition(deviation, rank, axis=1)[:, rank]
+    return median, spread
+
+
 def find_pop_ins(curve: MeasuredCurve, *, surface: Surface | None = None,
                  min_jump_nm: float = 1.0, jump_factor: float = 20.0,
                  noise_factor: float = 10.0, baseline_window: int = 50,
@@ -136,13 +165,16 @@ def find_pop_ins(curve: MeasuredCurve, *, surface: Surface | None = None,
     if surface is not None:
         floor = max(floor, surface.baseline_mN + 20.0 * surface.noise_mN)
     steps = np.diff(depth)
-    median, spread = _trailing_stats(steps, int(baseline_window))
-    threshold = np.maximum.reduce([
-        np.full(steps.size, float(min_jump_nm)),
+    # A burst step exceeds min_jump_nm: the local statistics only where one does.
+    possible = np.flatnonzero((steps > float(min_jump_nm)) & (load[:-1] > floor))
+    median, spread = _trailing_stats_at(steps, int(baseline_window), possible)
+    threshold = np.full(steps.size, np.inf)
+    threshold[possible] = np.maximum.reduce([
+        np.full(possible.size, float(min_jump_nm)),
         float(jump_factor) * np.abs(median),
         median + float(noise_factor) * spread,
     ])
-    candidates = np.flatnonzero((steps > threshold) & (load[:-1] > floor))
+    candidates = np.flatnonzero(steps > threshold)
     found = []
     last_end = -1
     for first in candidates:
