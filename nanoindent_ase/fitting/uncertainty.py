@@ -230,12 +230,14 @@ def _nuisance_minimum(residual, jac, x_start: np.ndarray, j: int, value: float, 
                       lower: np.ndarray, upper: np.ndarray):
     """``(sum of squares, x)``: the minimum over the parameters ``others`` with ``x[j]``
     held at ``value``, from ``x_start``, by :func:`gauss_newton` (to a linearised
-    decrease below ``1e-12`` of the sum of squares: the profile compares sums of squares
-    with a threshold of about ``4 rss / n``)."""
+    decrease below ``1e-10`` of the sum of squares: the profile compares sums of squares
+    with a threshold of about ``4 rss / n``, so the rise is known to ``1e-10 n / 4``, a
+    few 1e-8 of the threshold; 1e-12 took a tenth more evaluations for intervals that
+    agree to 3e-9)."""
     full = np.array(x_start, dtype=float)
     full[j] = value
     x, _, cost, converged = gauss_newton(residual, jac, full, lower, upper, others,
-                                         decrease_tol=1e-12, max_iter=15)
+                                         decrease_tol=1e-10, max_iter=15)
     if converged:
         return cost, x
     # Far from the start (a profile running along a degenerate valley or to a bound):
