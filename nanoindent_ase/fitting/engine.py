@@ -77,7 +77,7 @@ def window_points(prep: PreparedCurve, min_depth_nm, max_depth_nm):
 
 
 def _solve(depth, load, model: FitModel, *, d0, E0, h0, fit_d, fit_contact, fit_modulus,
-           profile, near_start: bool = False):
+           profile, near_start: bool = False, errors: bool = True):
     names = [n for n, f in (("log_d", fit_d), ("h0", fit_contact), ("log_E", fit_modulus)) if f]
     if not names:
         raise ValueError("nothing to fit")
@@ -127,7 +127,7 @@ def _solve(depth, load, model: FitModel, *, d0, E0, h0, fit_d, fit_contact, fit_
     fit = fit_with_profile(residual, names, [fixed[n] for n in names],
                            [lower[n] for n in names], [upper[n] for n in names],
                            profile=[n for n in profile if n in index], jac=jacobian,
-                           near_start=near_start)
+                           near_start=near_start, errors=errors)
     d, c, E = unpack(fit.x)
     return fit, names, (d, c, E), scale, unpack
 
@@ -175,7 +175,7 @@ def run_fit(prep: PreparedCurve, depth, load, time, p0, tip, *, d0, E0, h0, fit_
         moved = depth - record.rate_err_nm_per_s * (time - record.reference_time_s)
         refit, *_ = _solve(moved, load, model, d0=d, E0=E, h0=c, fit_d=fit_d,
                            fit_contact=fit_contact, fit_modulus=fit_modulus, profile=(),
-                           near_start=True)
+                           near_start=True, errors=False)  # its d alone is used
         d_moved = float(np.exp(refit.x[names.index("log_d")]))
         drift_part = abs(d_moved - d)
         if d_err is not None:

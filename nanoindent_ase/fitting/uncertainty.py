@@ -23,6 +23,7 @@ factor.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -173,12 +174,30 @@ def gauss_newton(residual, jac, x0, lower, upper, free=None, *, decrease_tol: fl
     start is scipy's trust region (:func:`fit_with_profile`).
     """
     x = np.array(x0, dtype=float)
+    # Every parameter free (the fits) or some (the profiles' nuisances): the same steps,
+    # without the index copies when all are free.
+    every = free is None or len(free) == x.size and bool(np.all(np.asarray(free) ==
+                                                                   np.arange(x.size)))
     free = np.arange(x.size) if free is None else np.asarray(free)
+    low, high = (lower, upper) if every else (lower[free], upper[free])
+
+    def moved(step):
+        # x + step clipped into the bounds (np.minimum(np.maximum()) is np.clip's value)
+        if every:
+            trial = x + step
+            np.maximum(trial, low, out=trial)
+            return np.minimum(trial, high, out=trial)
+        trial = x.copy()
+        part = x[free] + step
+        np.maximum(part, low, out=part)
+        trial[free] = np.minimum(part, high, out=part)
+        return trial
+
     r = residual(x)
     cost = float(r @ r)
     damping = 0.0
     for _ in range(max_iter):
-        J = jac(x)[:, free]
+        J = jac(x) if every else jac(x)[:, free]
         gradient = J.T @ r
         normal = J.T @ J
         step = _solve_normal(normal, gradient, J, r)
@@ -186,12 +205,12 @@ def gauss_newton(residual, jac, x0, lower, upper, free=None, *, decrease_tol: fl
         # The largest cosine between the residual and a Jacobian column (MINPACK's gtol):
         # at the minimum it is rounding, where a nearly singular J^T J can still predict
         # a decrease.
-        column = np.sqrt(np.diag(normal)) * np.sqrt(cost)
-        cosine = float(np.max(np.abs(gradient) / np.where(column > 0, column, np.inf)))
+        diagonal = normal.diagonal()
+        column = np.sqrt(diagonal) * math.sqrt(cost)
+        cosine = float((np.abs(gradient) / np.where(column > 0, column, np.inf)).max())
         if not (predicted > decrease_tol * cost and cosine > 1e-10):
-            if polish and np.isfinite(predicted) and predicted > 0:
-                trial = x.copy()
-                trial[free] = np.clip(x[free] + step, lower[free], upper[free])
+            if polish and math.isfinite(predicted) and predicted > 0:
+                trial = moved(step)
                 r_trial = residual(trial)
                 cost_trial = float(r_trial @ r_trial)
                 if cost_trial <= cost:
@@ -200,10 +219,8 @@ def gauss_newton(residual, jac, x0, lower, upper, free=None, *, decrease_tol: fl
         lowered = False
         for _ in range(8):
             if damping > 0:
-                step = _solve_normal(normal + damping * np.diag(np.diag(normal)), gradient,
-                                     J, r)
-            trial = x.copy()
-            trial[free] = np.clip(x[free] + step, lower[free], upper[free])
+                step = _solve_normal(normal + damping * np.diag(diagonal), gradient, J, r)
+            trial = moved(step)
             r_trial = residual(trial)
             cost_trial = float(r_trial @ r_trial)
             if cost_trial < cost:
@@ -219,11 +236,46 @@ def gauss_newton(residual, jac, x0, lower, upper, free=None, *, decrease_tol: fl
 
 def _solve_normal(normal: np.ndarray, gradient: np.ndarray, J: np.ndarray,
                   r: np.ndarray) -> np.ndarray:
-    """The step ``-normal^-1 gradient`` (least squares of ``J step = -r`` if singular)."""
+    """The step ``-normal^-1 gradient`` (least squares of ``J step = -r`` if singular).
+
+    One and two parameters (the profiles' nuisance, the two-parameter fits) are solved
+    written out, as LAPACK's ``gesv`` does (LU with partial pivoting, the multiplier by
+    the pivot's reciprocal, the triangular solves by division: bit for bit
+    ``np.linalg.solve``'s answers on 20 000 random systems on the development machine,
+    to rounding on any BLAS, tests/test_fitting_speedups.py), without its ~10 us of
+    argument handling per call; larger systems and exactly singular ones go to numpy.
+    """
+    size = gradient.size
+    if size == 1:
+        pivot = float(normal[0, 0])
+        if pivot != 0.0:
+            return np.array([-(float(gradient[0]) / pivot)])
+    elif size == 2:
+        step = _solve_two(normal, gradient)
+        if step is not None:
+            return step
     try:
         return -np.linalg.solve(normal, gradient)
     except np.linalg.LinAlgError:
         return -np.linalg.lstsq(J, r, rcond=None)[0]
+
+
+def _solve_two(normal: np.ndarray, gradient: np.ndarray) -> np.ndarray | None:
+    """``-normal^-1 gradient`` of a 2 x 2 system by LU with partial pivoting (None when a
+    pivot is exactly zero: numpy decides)."""
+    (a11, a12), (a21, a22) = normal.tolist()
+    b1, b2 = gradient.tolist()
+    if abs(a21) > abs(a11):
+        a11, a12, a21, a22, b1, b2 = a21, a22, a11, a12, b2, b1
+    if a11 == 0.0:
+        return None
+    multiplier = a21 * (1.0 / a11)
+    u22 = a22 - multiplier * a12
+    if u22 == 0.0:
+        return None
+    x2 = (b2 - multiplier * b1) / u22
+    x1 = (b1 - a12 * x2) / a11
+    return np.array([-x1, -x2])
 
 
 def _nuisance_minimum(residual, jac, x_start: np.ndarray, j: int, value: float, others,
@@ -263,7 +315,8 @@ def _nuisance_minimum(residual, jac, x_start: np.ndarray, j: int, value: float, 
 
 
 def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_scale=None,
-                     tol: float = 1e-10, near_start: bool = False) -> ProfileFit:
+                     tol: float = 1e-10, near_start: bool = False,
+                     errors: bool = True) -> ProfileFit:
     """Fit ``residual(x)`` and profile the parameters named in `profile`.
 
     Parameters
@@ -282,6 +335,10 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
         ``x0`` is next to the minimum (a refit from a converged fit on a shifted or
         shortened curve): :func:`gauss_newton` with ``jac``, polished, in place of the
         trust region (which it falls back on if Gauss-Newton does not converge).
+    errors : bool
+        Compute the covariance (HAC), correlation and inflation (default); False for a
+        refit whose parameters alone are wanted (the drift check): those arrays are NaN
+        and no profile is taken (``profile`` must be empty).
     """
     names = tuple(names)
     lo = np.asarray(lower, dtype=float)
@@ -314,6 +371,12 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
     n, p = r.size, x.size
     rss = float(r @ r)
     s2 = rss / max(n - p, 1)
+    if not errors:
+        if profile:
+            raise ValueError("a profile needs the errors (errors=True)")
+        unknown = np.full((p, p), np.nan)
+        return ProfileFit(names, x, unknown, unknown.copy(), np.full(p, np.nan), {}, {}, (),
+                          r, rss, s2, 0, success, message)
     cov, tau, bandwidth = autocorrelation_inflation(J, r)
     sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
     corr = cov / np.outer(sd, sd)

@@ -1,0 +1,78 @@
+"""The fit engine's shortcuts against what they replace (issue 15).
+
+References are the replaced computations written out here (numpy's general solver, the
+full HAC fit) or literals recorded from the previous implementation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nanoindent_ase.fitting.uncertainty import _solve_normal, fit_with_profile, gauss_newton
+
+
+@pytest.mark.parametrize("size", [1, 2, 3])
+def test_small_normal_equations_are_solved_as_numpy_solves_them(size):
+    # Written out for one and two parameters (LU with partial pivoting as LAPACK's gesv):
+    # bit for bit numpy's solve on the development machine; any BLAS agrees to rounding.
+    rng = np.random.default_rng(size)
+    worst = 0.0
+    for _ in range(2000):
+        J = rng.normal(size=(40, size)) * rng.lognormal(0.0, 3.0, size)
+        r = rng.normal(size=40)
+        normal, gradient = J.T @ J, J.T @ r
+        got = _solve_normal(normal, gradient, J, r)
+        expected = -np.linalg.solve(normal, gradient)
+        worst = max(worst, float(np.max(np.abs(got - expected) / np.abs(expected))))
+    assert worst < 1e-12
+
+
+def test_a_singular_two_by_two_system_falls_back_to_least_squares():
+    J = np.array([[1.0, 2.0], [2.0, 4.0], [3.0, 6.0]])  # dependent columns
+    r = np.array([1.0, 0.5, -1.0])
+    step = _solve_normal(J.T @ J, J.T @ r, J, r)
+    assert np.allclose(step, -np.linalg.lstsq(J, r, rcond=None)[0], rtol=1e-12)
+
+
+def _line():
+    x = np.linspace(0.0, 1.0, 200)
+    y = 2.0 + 3.0 * x + 0.01 * np.sin(40.0 * x)
+
+    def residual(p):
+        return p[0] + p[1] * x - y
+
+    def jac(p):
+        return np.stack([np.ones_like(x), x], axis=1)
+
+    return residual, jac
+
+
+def test_gauss_newton_with_some_parameters_free_keeps_the_others():
+    residual, jac = _line()
+    x, _, _, converged = gauss_newton(residual, jac, np.array([0.0, 3.0]),
+                                      np.array([-10.0, -10.0]), np.array([10.0, 10.0]), [0])
+    assert converged and x[1] == 3.0
+    # With the slope held at 3 the intercept is the mean of y - 3 x.
+    xs = np.linspace(0.0, 1.0, 200)
+    assert x[0] == pytest.approx(np.mean(2.0 + 0.01 * np.sin(40.0 * xs)), rel=1e-12)
+
+
+def test_gauss_newton_clips_its_steps_into_the_bounds():
+    residual, jac = _line()
+    x, _, _, _ = gauss_newton(residual, jac, np.array([0.0, 0.0]), np.array([-1.0, -1.0]),
+                              np.array([1.0, 1.0]))
+    assert np.all(x <= 1.0) and np.all(x >= -1.0)
+
+
+def test_a_refit_without_errors_has_the_parameters_of_the_full_refit():
+    residual, jac = _line()
+    keywords = dict(jac=jac, near_start=True)
+    full = fit_with_profile(residual, ["a", "b"], [2.0, 3.0], [-10, -10], [10, 10], **keywords)
+    bare = fit_with_profile(residual, ["a", "b"], [2.0, 3.0], [-10, -10], [10, 10],
+                            errors=False, **keywords)
+    assert np.array_equal(bare.x, full.x) and bare.rss == full.rss
+    assert np.all(np.isnan(bare.covariance)) and np.all(np.isnan(bare.inflation))
+    with pytest.raises(ValueError, match="errors=True"):
+        fit_with_profile(residual, ["a", "b"], [2.0, 3.0], [-10, -10], [10, 10], profile=["a"],
+                         errors=False, **keywords)
