@@ -11,13 +11,15 @@ from ..model import ModelValidityWarning, modulus_bias
 from ..model.table1 import PAPER_TABLE1
 from .context import RunContext
 
-__all__ = ["PAPER_TABLE2", "PAPER_SAMPLES", "step_fig4_6", "step_bias", "step_table2_fig5",
-           "step_tungsten"]
+__all__ = ["PAPER_TABLE2", "PAPER_SAMPLES", "QUICK_TUNGSTEN_TESTS", "step_fig4_6", "step_bias",
+           "step_table2_fig5", "step_tungsten"]
 
 #: The paper's Table 2: sample -> (d with TD, d without TD, deviation %).
 PAPER_TABLE2 = {"LiF": (31.7, 33.4, 5.1), "KCl": (31.5, 32.9, 4.3)}
 #: The paper's isotropic presets of the samples.
 PAPER_SAMPLES = {"LiF": "LiF-paper", "KCl": "KCl-paper"}
+#: How many of the 14 tungsten tests ``--quick`` reads and fits (the first ones).
+QUICK_TUNGSTEN_TESTS = 3
 
 
 def _method(ctx: RunContext) -> str:
@@ -141,10 +143,12 @@ def step_tungsten(ctx: RunContext) -> None:
     from ..io import read_curves
     from ..plotting import plot_measured_fits
     from ..resources import TUNGSTEN_XLSX, data_path
+    from .workbook import read_first_tests
 
-    curves = read_curves(data_path(*TUNGSTEN_XLSX))
-    if ctx.quick:
-        curves = curves[:3]
+    if ctx.quick:  # the sheets of the 11 tests quick does not fit are not read
+        curves = read_first_tests(data_path(*TUNGSTEN_XLSX), QUICK_TUNGSTEN_TESTS)
+    else:
+        curves = read_curves(data_path(*TUNGSTEN_XLSX))
     td_fits, no_td_fits = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # h/d ~ 3-4, beyond the cap: noted in the report
