@@ -197,7 +197,9 @@ def gauss_newton(residual, jac, x0, lower, upper, free=None, *, decrease_tol: fl
     cost = float(r @ r)
     damping = 0.0
     for _ in range(max_iter):
-        J = jac(x) if every else jac(x)[:, free]
+        # Column-major as the column selection gives it (the same BLAS sums, so the
+        # same bits, whether all parameters are free or some).
+        J = np.asfortranarray(jac(x)) if every else jac(x)[:, free]
         gradient = J.T @ r
         normal = J.T @ J
         step = _solve_normal(normal, gradient, J, r)
