@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.ndimage import median_filter
 
 from .curves import MIN_POINTS, MeasuredCurve
 from .prepare_surface import Surface, find_surface, first_loading_stop
@@ -69,6 +68,9 @@ def _trailing_stats(steps: np.ndarray, window: int) -> tuple[np.ndarray, np.ndar
     if n <= window:
         median = np.full(n, np.median(steps))
         return median, np.full(n, 1.4826 * np.median(np.abs(steps - median[0])))
+    # scipy.ndimage costs ~0.1 s of import and only this fallback uses it: imported here.
+    from scipy.ndimage import median_filter
+
     # On the steps shifted by one, a window ending at each position (origin moves the
     # filter's window back) covers the `window` steps before it.
     origin = window - 1 - window // 2
