@@ -14,7 +14,9 @@ same run (the figures to compare on a loaded machine):
 - fitting: ``fit_bluntness`` (preparation, Hertz, global fit with profile intervals, window
   and drift checks, pointwise fit) against a plain ``scipy.optimize.least_squares`` Hertz
   fit of ``C = E* sqrt(R)`` and ``h0`` over the same 14 windows (finite differences,
-  default tolerances);
+  default tolerances); the exact tip also with one P0 lookup built for the workbook and
+  passed to every fit (``p0_model=p0_lookup(...)``, what ``fit_batch`` does) instead of
+  one built per fit;
 - one model evaluation of a fit (load and stiffness of eq. 17 on a 1000-point window):
   the fits' :class:`~nanoindent_ase.fitting.core.FitModel` against the checked path
   ``model_load_and_stiffness`` (P0 looked up in the model, every argument checked), which
@@ -81,7 +83,7 @@ def main(argv=None) -> None:
 
     from nanoindent_ase.fitting import fit_bluntness
     from nanoindent_ase.fitting.core import FitModel, model_load_and_stiffness
-    from nanoindent_ase.fitting.p0 import fit_p0_model, resolve_tip
+    from nanoindent_ase.fitting.p0 import fit_p0_model, p0_lookup, resolve_tip
     from nanoindent_ase.io import read_curves
 
     def fit_all(curves, tip, **keywords):
@@ -104,6 +106,9 @@ def main(argv=None) -> None:
         "unzip (baseline)": lambda: _unzip(TUNGSTEN),
         "fit 14, paper tip, TD": lambda: fit_all(curves, "berkovich"),
         "fit 14, exact tip, TD": lambda: fit_all(curves, "berkovich-exact"),
+        "fit 14, exact tip, TD, one P0 lookup": lambda: fit_all(
+            curves, "berkovich-exact",
+            p0_model=p0_lookup(fit_p0_model(tip, NU, tangential=True))),
         "read + fit 14, paper tip, TD": lambda: fit_all(read_curves(TUNGSTEN), "berkovich"),
         "plain Hertz 14 (baseline)": lambda: _plain_hertz(windows),
         "100 evaluations, FitModel": lambda: [fast.load_and_stiffness(h, 8.0, ER)
@@ -126,7 +131,9 @@ def main(argv=None) -> None:
     print(f"fitting 14 tests: paper tip {paper / hertz:.1f}x, exact tip {exact / hertz:.1f}x "
           "a plain scipy Hertz fit of the same windows")
     print(f"read + fit (paper tip, TD): {best['read + fit 14, paper tip, TD']:.2f} s "
-          f"(target 1.5 s); exact tip after reading: {exact:.2f} s (target 0.2 s)")
+          f"(target 1.5 s); exact tip after reading: {exact:.3f} s, with one P0 lookup "
+          f"for the workbook (as fit_batch does) {best['fit 14, exact tip, TD, one P0 lookup']:.3f}"
+          " s (target 0.2 s)")
     print("one model evaluation: FitModel "
           f"{best['100 evaluations, checked (baseline)'] / best['100 evaluations, FitModel']:.1f}x"
           " faster than the checked path")

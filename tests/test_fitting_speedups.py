@@ -6,9 +6,15 @@ full HAC fit) or literals recorded from the previous implementation.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
+from conftest import TUNGSTEN_WORKBOOK
 
+from nanoindent_ase.fitting import fit_bluntness, fit_modulus
+from nanoindent_ase.fitting.batch import fit_batch
+from nanoindent_ase.fitting.p0 import fit_p0_model, p0_lookup, resolve_tip
 from nanoindent_ase.fitting.uncertainty import _solve_normal, fit_with_profile, gauss_newton
 
 
@@ -76,3 +82,46 @@ def test_a_refit_without_errors_has_the_parameters_of_the_full_refit():
     with pytest.raises(ValueError, match="errors=True"):
         fit_with_profile(residual, ["a", "b"], [2.0, 3.0], [-10, -10], [10, 10], profile=["a"],
                          errors=False, **keywords)
+
+
+def test_a_lookup_built_once_gives_the_fits_of_the_model_itself(tungsten_curves):
+    # A workbook's fits share one P0 lookup (p0_model=p0_lookup(model)): every number as
+    # when each fit builds its own from the model.
+    tip = resolve_tip("berkovich-exact")
+    model = fit_p0_model(tip, 0.28, tangential=True)
+    shared = p0_lookup(model)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for curve in tungsten_curves[:2]:
+            own = fit_bluntness(curve, reduced_modulus_GPa=309.1, poisson=0.28, tip=tip,
+                                p0_model=model)
+            reused = fit_bluntness(curve, reduced_modulus_GPa=309.1, poisson=0.28, tip=tip,
+                                   p0_model=shared)
+            assert (reused.d_nm, reused.d_ci95_nm, reused.pointwise_d_nm, reused.p0_source,
+                    reused.p0_error) == (own.d_nm, own.d_ci95_nm, own.pointwise_d_nm,
+                                         own.p0_source, own.p0_error)
+        own = fit_modulus(tungsten_curves[0], 8.5, poisson=0.28, tip=tip, p0_model=model)
+        reused = fit_modulus(tungsten_curves[0], 8.5, poisson=0.28, tip=tip, p0_model=shared)
+    assert reused.reduced_modulus_ci95_GPa == own.reduced_modulus_ci95_GPa
+
+
+def test_p0_model_refuses_what_is_neither_a_model_nor_its_lookup(tungsten_curves):
+    with pytest.raises(ValueError, match="p0_model must be .*P0Lookup"):
+        fit_bluntness(tungsten_curves[0], reduced_modulus_GPa=309.1, poisson=0.28,
+                      p0_model="table")
+
+
+def test_a_batch_row_is_the_fit_of_its_curve_with_the_batch_lookup(tungsten_curves):
+    # fit_batch builds one P0 lookup per (TD, nu) and hands it to every fit: each row's
+    # d is the plain fit's, to the last digit.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = fit_batch(TUNGSTEN_WORKBOOK, reduced_modulus_GPa=309.1, poisson=0.28,
+                           tip="berkovich-exact", tangential=(True, False), tests=["Test 2"],
+                           figures=False, progress=False)
+        (row,) = result.rows
+        td = fit_bluntness(tungsten_curves[1], reduced_modulus_GPa=309.1, poisson=0.28,
+                           tip="berkovich-exact")
+        no_td = fit_bluntness(tungsten_curves[1], reduced_modulus_GPa=309.1, poisson=0.28,
+                              tip="berkovich-exact", tangential=False)
+    assert (row.d_td_nm, row.d_no_td_nm) == (td.d_nm, no_td.d_nm)

@@ -213,6 +213,36 @@ def summarise(rows) -> dict:
     }
 
 
+def _shared_lookup(lookups: dict, tip, material, poisson, indenter, tangential: bool,
+                   options: CurveOptions):
+    """The batch's P0 lookup of ``tip`` for ``(tangential, nu)``, built at the first curve
+    that needs it (``nu`` the explicit or file's Poisson ratio, else the material's, as
+    :func:`fit_bluntness` resolves it); None where ``nu`` cannot be resolved here (the fit
+    then builds its own and reports the problem)."""
+    from ..validation import check_poisson
+    from .core import resolve_moduli
+    from .p0 import fit_p0_model, p0_lookup
+
+    try:
+        if poisson is not None:
+            nu = check_poisson(poisson, "poisson")
+        else:  # the batch's one material, resolved once
+            if "material nu" not in lookups:
+                lookups["material nu"] = None
+                lookups["material nu"] = resolve_moduli(material, indenter=indenter,
+                                                        need_modulus=False).poisson
+            nu = lookups["material nu"]
+    except (ValueError, TypeError):
+        return None
+    if nu is None:
+        return None
+    key = (tangential, nu)
+    if key not in lookups:
+        lookups[key] = p0_lookup(fit_p0_model(tip, nu, tangential=tangential,
+                                              h_over_d_max=options.max_h_over_d))
+    return lookups[key]
+
+
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "test"
 
@@ -283,8 +313,10 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
             continue
         jobs += [(path, c) for c in curves if wanted is None or c.name.lower() in wanted]
     # One P0 model per (tangential, nu) for a tip without a table (a BEM spline takes
-    # seconds): held here for this batch only.
+    # seconds), and one P0 lookup per (tangential, nu) for the bluntness fits (the fits'
+    # Hermite table of the model, 0.4 ms to build): held here for this batch only.
     p0_cache: dict = {}
+    lookups: dict = {}
     limit = None
     if radius_nm is not None and opts.max_h_over_d is not None:
         limit = opts.max_h_over_d
@@ -326,7 +358,9 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
                             curve, material, tangential=with_td, method=method,
                             reduced_modulus_GPa=reduced_modulus_GPa, poisson=nu,
                             indenter=indenter, tip=tip_obj, fit_modulus=fit_modulus,
-                            options=opts)
+                            options=opts,
+                            p0_model=_shared_lookup(lookups, tip_obj, material, nu,
+                                                    indenter, with_td, opts))
                 except (ValueError, ArithmeticError) as error:
                     errors.append(f"{model_label(with_td)}: {error}")
         figure = ""

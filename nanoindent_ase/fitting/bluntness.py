@@ -25,7 +25,7 @@ from ..validation import as_float
 from .core import fit_hertz, resolve_moduli
 from .engine import run_fit, window_points
 from .options import CurveOptions, check_tangential, resolve_curve_options
-from .p0 import fit_p0_model, p0_and_slope, resolve_tip
+from .p0 import fit_p0_model, p0_and_slope, resolve_tip, split_p0
 from .pointwise import PointwiseBluntness, limit_displacement, pointwise_bluntness
 from .prepare import check_fit_options, prepare_curve
 from .quality import FitQualityWarning, check_indentation_curve, quality_flags
@@ -107,8 +107,11 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
         Depth step of the pointwise fit of dense data, and its plateau criterion.
     d_guess_nm : float, optional
         Start of d (positive, finite); default from the Hertz radius.
-    p0_model : nanoindent_ase.model.P0Model, optional
-        A P0 model built before (reused across a batch: a BEM spline takes seconds).
+    p0_model : nanoindent_ase.model.P0Model or P0Lookup, optional
+        A P0 model built before (reused across a batch: a BEM spline takes seconds), or
+        its :func:`~nanoindent_ase.fitting.p0.p0_lookup` (the fit's Hermite table of it,
+        built once for many curves of one tip, Poisson ratio and TD choice: 0.4 ms a fit
+        saved). It must be the model of ``tip``, ``poisson`` and ``tangential``.
     options : CurveOptions, optional
         Preparation and window (drift, surface, pop-ins, depth and load limits,
         ``max_h_over_d``); default ``CurveOptions()``.
@@ -142,8 +145,9 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
                             indenter=indenter)
     fit_contact = (contact_nm is None) if fit_contact is None else bool(fit_contact)
     prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm, tip_obj)
-    p0 = p0_model or fit_p0_model(tip_obj, moduli.poisson, tangential=tangential,
-                                  h_over_d_max=opts.max_h_over_d)
+    p0, p0_fit = split_p0(p0_model or fit_p0_model(tip_obj, moduli.poisson,
+                                                   tangential=tangential,
+                                                   h_over_d_max=opts.max_h_over_d))
     E = moduli.reduced_modulus_GPa
     notes = list(prep.notes)
     warns = []
@@ -155,7 +159,7 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
     if fit_modulus and not tangential:
         warns.append("without TD only E* sqrt(d) is determined: fitting both E* and d is "
                      "degenerate")
-    fit = run_fit(prep, depth, load, time, p0, tip_obj, d0=d_guess_nm, E0=E, h0=h0,
+    fit = run_fit(prep, depth, load, time, p0_fit, tip_obj, d0=d_guess_nm, E0=E, h0=h0,
                   fit_contact=fit_contact, fit_modulus=fit_modulus)
     flags = list(fit.flags)
     warns += list(fit.warnings)

@@ -19,7 +19,7 @@ from .bluntness import prepare_for_fit, record_of
 from .core import fit_hertz, model_load, resolve_moduli
 from .engine import run_fit
 from .options import CurveOptions, check_tangential, resolve_curve_options
-from .p0 import DEFAULT_MAX_H_OVER_D, fit_p0_model, resolve_tip
+from .p0 import DEFAULT_MAX_H_OVER_D, fit_p0_model, resolve_tip, split_p0
 from .prepare import check_fit_options
 from .quality import FitQualityWarning, quality_flags
 from .results import ModulusFit
@@ -64,8 +64,9 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
         Refined model with tangential displacements (default), or without.
     modulus_guess_GPa : float, optional
         Start of E* (default the material's, else a linear fit of the window).
-    p0_model : nanoindent_ase.model.P0Model, optional
-        A P0 model built before (reused across a batch).
+    p0_model : nanoindent_ase.model.P0Model or P0Lookup, optional
+        A P0 model built before (reused across a batch), or its
+        :func:`~nanoindent_ase.fitting.p0.p0_lookup` (built once for many curves).
     options : CurveOptions, optional
         Preparation and window; its ``max_h_over_d`` (range of the P0 model) defaults to
         the window's depth with a margin for a sphere.
@@ -89,12 +90,12 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
     fit_contact = (contact_nm is None) if fit_contact is None else bool(fit_contact)
     prep, depth, load, time, h0, exponent = prepare_for_fit(curve, opts, contact_nm, tip_obj)
     limit = _spline_range(tip_obj, depth, h0, d, opts.max_h_over_d)
-    p0 = p0_model or fit_p0_model(tip_obj, moduli.poisson, tangential=tangential,
-                                  h_over_d_max=limit)
+    p0, p0_fit = split_p0(p0_model or fit_p0_model(tip_obj, moduli.poisson,
+                                                   tangential=tangential, h_over_d_max=limit))
     h_rel0 = np.clip(depth - h0, 0, None)
     unit = model_load(h_rel0, d, 1.0, p0, tip=tip_obj)
     E0 = modulus_guess_GPa or moduli.reduced_modulus_GPa or float(load @ unit / (unit @ unit))
-    fit = run_fit(prep, depth, load, time, p0, tip_obj, d0=d, E0=E0, h0=h0, fit_d=False,
+    fit = run_fit(prep, depth, load, time, p0_fit, tip_obj, d0=d, E0=E0, h0=h0, fit_d=False,
                   fit_contact=fit_contact, fit_modulus=True)
     warns = list(fit.warnings)
     h_rel = depth - fit.contact_nm

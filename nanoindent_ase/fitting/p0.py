@@ -22,7 +22,7 @@ from ..tips import BluntedBerkovich, Tip, as_tip
 from ..tips.base import MAX_DEPTH_OVER_LENGTH
 
 __all__ = ["DEFAULT_MAX_H_OVER_D", "fit_p0_model", "p0_and_slope", "resolve_tip",
-           "P0Lookup", "p0_lookup", "LOOKUP_STEP"]
+           "P0Lookup", "p0_lookup", "LOOKUP_STEP", "split_p0"]
 
 #: Largest h/d a BEM spline covers by default (tungsten reaches h/d ~ 4-7).
 DEFAULT_MAX_H_OVER_D = 8.0
@@ -185,3 +185,11 @@ def p0_lookup(model: P0Model, *, step: float = LOOKUP_STEP) -> P0Lookup:
                              2.0 * (f0 - f1) + g0 + g1])  # each row contiguous
     coefficients.setflags(write=False)
     return P0Lookup(model, low, clip_high, high, log_low, step, coefficients)
+
+
+def split_p0(p0: P0Model | P0Lookup) -> tuple[P0Model, P0Model | P0Lookup]:
+    """``(model, for_the_fit)`` of what a caller passed as ``p0_model``: a model is both;
+    a :class:`P0Lookup` (built once with :func:`p0_lookup` for a batch of curves of one
+    tip, Poisson ratio and TD choice) gives its model (range, method, stated error) and
+    itself, so the fit does not build the lookup again."""
+    return (p0.model, p0) if isinstance(p0, P0Lookup) else (p0, p0)

@@ -110,10 +110,11 @@ def check_fit_options(curve, *, p0_model=None, modulus_guess_GPa=None) -> None:
     """
     from ..model import P0Model
     from ..validation import check_modulus_GPa
+    from .p0 import P0Lookup
 
-    if p0_model is not None and not isinstance(p0_model, P0Model):
+    if p0_model is not None and not isinstance(p0_model, (P0Model, P0Lookup)):
         raise ValueError(f"p0_model must be a nanoindent_ase.model.P0Model (e.g. from "
-                         f"fit_p0_model), got {p0_model!r}")
+                         f"fit_p0_model) or its P0Lookup (p0_lookup), got {p0_model!r}")
     if modulus_guess_GPa is not None:
         check_modulus_GPa(modulus_guess_GPa, "modulus_guess_GPa")
     depth = as_measured_curve(curve).depth_nm
