@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -363,3 +364,55 @@ def test_legacy_xls_through_the_optional_extra():
     assert first.depth_nm[1] == pytest.approx(0.5)
     assert first.load_mN[-1] == pytest.approx(0.002 * 19.5**1.5)
     assert first.markers["End Of Loading Index"] == 39
+
+
+# ---------------------------------------------------------------------- tests=
+def _same_curve(a: MeasuredCurve, b: MeasuredCurve) -> bool:
+    return (a.name == b.name and a.source == b.source and a.metadata == b.metadata
+            and a.info == b.info and a.segments == b.segments
+            and all(np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True)
+                    for f in ("depth_nm", "load_mN", "time_s")))
+
+
+def test_tests_reads_the_named_tests_as_a_full_read_does(tungsten):
+    chosen = read_curves(TUNGSTEN, tests=["test 3", " Test 1 "])
+    # the file's order, not the request's; any case and surrounding blanks
+    assert [c.name for c in chosen] == ["Test 1", "Test 3"]
+    assert _same_curve(chosen[0], tungsten[0]) and _same_curve(chosen[1], tungsten[2])
+    assert [c.name for c in read_curves(TUNGSTEN, tests="Test 14")] == ["Test 14"]
+
+
+def test_tests_naming_a_test_the_file_lacks_lists_what_it_holds():
+    with pytest.raises(ValueError, match=r"no test named 'Test 99'; the file holds 'Test 1', "
+                                         r"'Test 2'.*'Test 14'$"):
+        read_curves(TUNGSTEN, tests=["Test 1", "Test 99"])
+
+
+@pytest.mark.parametrize("bad", [[], [1], ["Test 1", None], [" "], 5])
+def test_tests_must_be_names(bad):
+    with pytest.raises(ValueError, match="tests must be"):
+        read_curves(TUNGSTEN, tests=bad)
+
+
+@pytest.mark.parametrize("name, test", [("fischerscope/FS1.txt", "Block 1 Value 3"),
+                                        ("micromaterials/multipleIndentations.zip", None),
+                                        ("hysitron/experiment_c.hld", "experiment_c"),
+                                        ("agilent/FQ.xls", "Test 004")])
+def test_tests_on_every_multi_and_single_test_format(shared_data, name, test):
+    path = shared_data / "instruments" / name
+    if name.endswith(".xls"):
+        pytest.importorskip("python_calamine")
+    with warnings.catch_warnings():  # some of these files warn about their own content
+        warnings.simplefilter("ignore")
+        everything = read_curves(path)
+        test = test or everything[7].name
+        chosen = read_curves(path, tests=[test])
+    assert [c.name for c in chosen] == [test]
+    assert _same_curve(chosen[0], next(c for c in everything if c.name == test))
+    with pytest.raises(ValueError, match=f"{path}: no test named 'nope'"):
+        read_curves(path, tests="nope")
+
+
+def test_tests_with_collect_returns_the_tuple():
+    curves, failures = read_curves(TUNGSTEN, tests=["Test 2"], errors="collect")
+    assert [c.name for c in curves] == ["Test 2"] and failures == []

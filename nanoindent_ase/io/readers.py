@@ -19,7 +19,7 @@ rather than aborting the whole file.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from .curves import CurveReadError, MeasuredCurve
@@ -104,6 +104,21 @@ def _check_units(units: Mapping[str, str] | None) -> None:
             raise ValueError(f"units[{key!r}] must be a unit name such as 'nm', got {unit!r}")
 
 
+def _requested_tests(tests) -> tuple[str, ...] | None:
+    """The test names of read_curves' ``tests``, stripped (None: all)."""
+    if tests is None:
+        return None
+    names = (tests,) if isinstance(tests, str) else tests
+    try:
+        names = tuple(names)
+    except TypeError:
+        raise ValueError(f"tests must be a test name or names (str), got {tests!r}") from None
+    if not names or not all(isinstance(name, str) and name.strip() for name in names):
+        raise ValueError(f"tests must be non-empty test names (str), e.g. 'Test 1'; "
+                         f"got {tests!r}")
+    return tuple(name.strip() for name in names)
+
+
 def read_curves(
     path: str | Path,
     *,
@@ -111,8 +126,9 @@ def read_curves(
     units: Mapping[str, str] | None = None,
     errors: str = "warn",
     add_preload: bool = True,
+    tests: str | Iterable[str] | None = None,
 ):
-    """Read every indentation curve in a file.
+    """Read the indentation curves in a file (every one, or the tests named).
 
     Parameters
     ----------
@@ -137,6 +153,11 @@ def read_curves(
     add_preload : bool
         TriboScan exports measure load from a preload; add it back (the amount is kept
         in ``metadata["preload_mN"]`` either way).
+    tests : str or iterable of str, optional
+        Read only the tests with these names (``curve.name``, any case), e.g.
+        ``["Test 1", "Test 3"]`` of a KLA workbook; multi-test readers skip the other tests
+        before parsing them. A name the file does not hold is a ValueError listing the
+        names it does.
 
     Returns
     -------
@@ -172,12 +193,24 @@ def read_curves(
     kind = detect_format(path) if format == "auto" else format
     if path.is_dir():
         raise CurveReadError(f"{path}: is a directory; expected an instrument file")
-    options = ReaderOptions(units=units, errors=errors, add_preload=bool(add_preload))
+    requested = _requested_tests(tests)
+    wanted = None if requested is None else frozenset(name.lower() for name in requested)
+    options = ReaderOptions(units=units, errors=errors, add_preload=bool(add_preload),
+                            tests=wanted)
     result = reader_for(kind).read(path, options)
     if isinstance(result, ReadResult):
         curves, failures = list(result.curves), list(result.failures)
+        offered = list(result.offered)
     else:
-        curves, failures = list(result), []
+        curves, failures, offered = list(result), [], []
+    if requested is not None:
+        offered = offered or [curve.name for curve in curves]
+        held = {name.strip().lower() for name in offered}
+        missing = [name for name in requested if name.lower() not in held]
+        if missing:
+            raise ValueError(f"{path}: no test named {', '.join(map(repr, missing))}; "
+                             f"the file holds {', '.join(map(repr, offered)) or 'none'}")
+        curves = [curve for curve in curves if options.wants(curve.name)]
     for curve in curves:
         if not isinstance(curve, MeasuredCurve):
             raise TypeError(f"reader {kind!r} returned {type(curve).__name__} for {path}, "

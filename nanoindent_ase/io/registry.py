@@ -57,10 +57,15 @@ class ReadFailure:
 
 @dataclass(frozen=True)
 class ReadResult:
-    """Curves read from one file and the tests that were skipped."""
+    """Curves read from one file, the tests that were skipped, and the names of all its tests.
+
+    ``offered`` lists every test the file holds, also those a ``tests=`` selection left
+    unread (empty: the names of ``curves`` are all there is).
+    """
 
     curves: tuple[MeasuredCurve, ...]
     failures: tuple[ReadFailure, ...] = ()
+    offered: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -75,11 +80,19 @@ class ReaderOptions:
         What to do with a bad test inside a multi-test file.
     add_preload : bool
         Add a TriboScan preload back onto the load.
+    tests : frozenset of str, optional
+        Lower-case names of the tests to read (None: all). A multi-test reader skips the
+        others before parsing them; :func:`read_curves` filters what any reader returns.
     """
 
     units: Mapping[str, str] | None = None
     errors: str = "warn"
     add_preload: bool = True
+    tests: frozenset[str] | None = None
+
+    def wants(self, name: str) -> bool:
+        """Whether the test called ``name`` is to be read."""
+        return self.tests is None or name.strip().lower() in self.tests
 
 
 Sniffer = Callable[[Path, bytes], bool]

@@ -78,13 +78,18 @@ def parse_key_value(line: str) -> tuple[str, str] | None:
 
 def collect_tests(
     path: Path,
-    attempts: Iterable[tuple[str, Callable[[], MeasuredCurve]]],
+    attempts: Iterable[tuple[str, str, Callable[[], MeasuredCurve]]],
     options: ReaderOptions,
 ) -> ReadResult:
-    """Run per-test readers; skip (and report) the ones that fail unless errors='raise'."""
+    """Run per-test readers ``(source, name, read)``; skip (and report) the ones that fail
+    unless errors='raise'. Tests that ``options.tests`` does not name are not read."""
     curves: list[MeasuredCurve] = []
     failures: list[ReadFailure] = []
-    for source, attempt in attempts:
+    offered: list[str] = []
+    for source, name, attempt in attempts:
+        offered.append(name)
+        if not options.wants(name):
+            continue
         try:
             curves.append(attempt())
         except CurveReadError as exc:
@@ -92,7 +97,7 @@ def collect_tests(
                 raise
             failures.append(ReadFailure(source=source, message=str(exc)))
             warnings.warn(f"skipping {source}: {exc}", stacklevel=4)
-    if not curves and options.errors != "collect":
+    if not curves and options.errors != "collect" and (failures or options.tests is None):
         details = "; ".join(failure.message for failure in failures) or "no test found"
         raise CurveReadError(f"{path}: no curve could be read ({details})")
-    return ReadResult(tuple(curves), tuple(failures))
+    return ReadResult(tuple(curves), tuple(failures), tuple(offered))

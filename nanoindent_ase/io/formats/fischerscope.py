@@ -131,5 +131,5 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
             except ValueError as exc:
                 raise CurveReadError(f"{source}: {exc}") from None
 
-        attempts.append((source, attempt))
+        attempts.append((source, name, attempt))
     return collect_tests(path, attempts, options)

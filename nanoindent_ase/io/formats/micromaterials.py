@@ -92,5 +92,6 @@ def read_micromaterials(path: Path, options: ReaderOptions) -> ReadResult:
 
             return read
 
-        return collect_tests(path, [(f"{path.name}#{m.filename}", attempt(m)) for m in members],
-                             options)
+        return collect_tests(
+            path, [(f"{path.name}#{m.filename}", Path(m.filename).stem, attempt(m))
+                   for m in members], options)

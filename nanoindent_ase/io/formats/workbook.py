@@ -112,7 +112,7 @@ def read_kla_workbook(
         return read
 
     if test_sheets:
-        return collect_tests(path, [(f"{path.name}#{s}", attempt(s)) for s in test_sheets],
+        return collect_tests(path, [(f"{path.name}#{s}", s, attempt(s)) for s in test_sheets],
                              options)
     curves, reasons = [], []
     for sheet in sheet_names:
