@@ -156,9 +156,12 @@ def test_database_paths_are_checked_before_any_work(tmp_path):
         screen(["Cu"], bluntness_nm=D, depth_nm=DEPTH, db=text, progress=False)
 
 
-def test_storage_uses_no_private_ase_db_tables():
-    """The package talks to ase.db through its API; SQL only touches the guard table."""
-    sources = (ROOT / "nanoindent_ase" / "screening").glob("*.py")
+def test_storage_uses_no_private_ase_db_tables_outside_the_row_writer():
+    """Only ase_rows (checked against ase.db's own write in test_screening_ase_rows) writes
+    ase.db's tables by SQL; the rest of screening uses the API and the guard table."""
+    sources = [path for path in (ROOT / "nanoindent_ase" / "screening").glob("*.py")
+               if path.name != "ase_rows.py"]
+    assert len(sources) >= 8
     text = "\n".join(path.read_text() for path in sources)
     for table in ("text_key_values", "number_key_values", "FROM systems", "keys WHERE",
                   "species"):

@@ -1,8 +1,12 @@
 """Screening results in an ase.db SQLite file, written so that no key is ever stored twice.
 
-The rows are ordinary ase.db rows, written and read through ase.db's public API
-(``connect``, ``write``, ``select``, ``count``, ``metadata`` and its ``with db:``
-transaction). The uniqueness guard is a small table of our own in the same SQLite file::
+The rows are ordinary ase.db rows, read through ase.db's public API (``connect``,
+``select``, ``count``, ``metadata``) and written inside its ``with db:`` transaction: rows
+with atoms, and rows that overwrite a failed one, by ``db.write``; new rows without atoms
+(most of a screen) by :class:`~.ase_rows.EmptyAtomsRows`, which inserts what ``db.write``
+would in ase.db's own layout at a fraction of its per-row cost.
+
+The uniqueness guard is a small table of our own in the same SQLite file::
 
     nanoindent_screen_keys(key TEXT PRIMARY KEY, row_id INTEGER NOT NULL, status TEXT NOT NULL)
 
@@ -33,6 +37,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from ..validation import as_float
+from .ase_rows import EmptyAtomsRows
 
 __all__ = ["ScreenStore", "DatabaseLockedError", "GUARD_TABLE", "WRITE_BATCH"]
 
@@ -91,6 +96,7 @@ class ScreenStore:
         self._reader: sqlite3.Connection | None = None
         self._opened = False
         self._guard_checked = False
+        self._sql: EmptyAtomsRows | bool | None = None
 
     def __repr__(self) -> str:
         return f"ScreenStore({str(self.path)!r}, lock_timeout_s={self.lock_timeout_s:g})"
@@ -253,21 +259,40 @@ class ScreenStore:
 
         empty = Atoms()
         written = []
-        with self.transaction() as con:
-            current = _select(con, [row[0] for row in rows])
-            guard = []
-            for key, atoms, kv, data, status in rows:
-                row_id, old = current.get(key, (None, None))
-                if old == "ok" and not replace_ok:
-                    written.append(False)
-                    continue
-                row_id = self.db.write(atoms if atoms is not None else empty,
-                                       key_value_pairs=kv, data=data, id=row_id)
-                current[key] = (row_id, status)
-                guard.append((key, row_id, status))
-                written.append(True)
-            con.executemany(_UPSERT, guard)
+        sql = self._sql_rows()
+        try:
+            with self.transaction() as con:
+                current = _select(con, [row[0] for row in rows])
+                guard = []
+                for key, atoms, kv, data, status in rows:
+                    row_id, old = current.get(key, (None, None))
+                    if old == "ok" and not replace_ok:
+                        written.append(False)
+                        continue
+                    if sql is not None and atoms is None and row_id is None:
+                        row_id = sql.insert(con, kv, data)
+                    else:
+                        row_id = self.db.write(atoms if atoms is not None else empty,
+                                               key_value_pairs=kv, data=data, id=row_id)
+                    current[key] = (row_id, status)
+                    guard.append((key, row_id, status))
+                    written.append(True)
+                if sql is not None:
+                    sql.finish(con)
+                con.executemany(_UPSERT, guard)
+        except BaseException:
+            if sql is not None:
+                sql.discard()
+            raise
         return written
+
+    def _sql_rows(self) -> EmptyAtomsRows | None:
+        """The SQL writer of rows without atoms when ase.db's schema is the known one
+        (:mod:`.ase_rows`), else None (every row through ``db.write``)."""
+        if self._sql is None:
+            writer = EmptyAtomsRows(self.db)
+            self._sql = writer if writer.usable() else False
+        return self._sql if isinstance(self._sql, EmptyAtomsRows) else None
 
     def record_settings(self, identifier: str, settings: dict) -> None:
         """Add ``settings`` (a plain dict, ``ScreenSettings.to_dict()``) under
