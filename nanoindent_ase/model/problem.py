@@ -66,6 +66,18 @@ def newton_tolerances(tol: float | None) -> dict:
     return {"inner_rtol": inner_rtol, "tol": 2.0 * inner_rtol}
 
 
+def _cold_start(rhs: np.ndarray) -> np.ndarray:
+    """A first ``v`` without a neighbouring solution: positive where ``1 - f0 > 0.4``.
+
+    The contact is smaller than the undeformed overlap ``1 - f0 > 0`` (the solver's
+    default start): Hertz's has ``f0 < 1/2``, a cone's ``f0 < 2/pi``. Starting between
+    the two (with a pressure near Hertz's peak, 0.29) the coarse solve that fits the
+    domain needs 3-4 Newton and 8-14 Krylov iterations instead of 5-6 and 19-21, to the
+    same contact (blunted Berkovich, exact tip, paraboloid, cone, sphere).
+    """
+    return 0.6 * (rhs - 0.4)
+
+
 @dataclass(frozen=True)
 class GridSolution:
     """The solution ``v`` of eq. 15 on one grid (``max(v, 0)`` the pressure) and its P0.
@@ -267,7 +279,10 @@ class ContactProblem:
         coarse_problem = replace(self, operator="fft", inner="auto")
         half_width = 1.05 * self.tip.overlap_radius(self.h_over_d)
         for _ in range(6):
-            coarse = coarse_problem.solve_on(Grid(COARSE_CELLS, half_width), tol=1e-4)
+            grid = Grid(COARSE_CELLS, half_width)
+            fields = coarse_problem.tip_fields(grid)
+            coarse = coarse_problem.solve_on(grid, _cold_start(fields[0]), tol=1e-4,
+                                             fields=fields)
             if not coarse.touches_edge():
                 reach = coarse.half_extent()
                 # The coarse grid sees the contact's reach to within a cell; finer grids
