@@ -15,7 +15,12 @@ from conftest import TUNGSTEN_WORKBOOK
 from nanoindent_ase.fitting import fit_bluntness, fit_modulus
 from nanoindent_ase.fitting.batch import fit_batch
 from nanoindent_ase.fitting.p0 import fit_p0_model, p0_lookup, resolve_tip
-from nanoindent_ase.fitting.uncertainty import _solve_normal, fit_with_profile, gauss_newton
+from nanoindent_ase.fitting.uncertainty import (
+    _solve_normal,
+    fit_with_profile,
+    gauss_newton,
+    pinv_small,
+)
 
 
 @pytest.mark.parametrize("size", [1, 2, 3])
@@ -125,3 +130,28 @@ def test_a_batch_row_is_the_fit_of_its_curve_with_the_batch_lookup(tungsten_curv
         no_td = fit_bluntness(tungsten_curves[1], reduced_modulus_GPa=309.1, poisson=0.28,
                               tip="berkovich-exact", tangential=False)
     assert (row.d_td_nm, row.d_no_td_nm) == (td.d_nm, no_td.d_nm)
+
+
+@pytest.mark.parametrize("size", [1, 2, 3])
+def test_the_small_pseudo_inverse_is_numpys(size):
+    rng = np.random.default_rng(10 + size)
+    for _ in range(500):
+        J = rng.normal(size=(30, size)) * rng.lognormal(0.0, 4.0, size)
+        normal = J.T @ J
+        # numpy's own steps (the same SVD and products): the same bits on any machine
+        assert np.array_equal(pinv_small(normal), np.linalg.pinv(normal))
+    singular = np.array([[1.0, 2.0], [2.0, 4.0]])
+    assert np.array_equal(pinv_small(singular), np.linalg.pinv(singular))
+
+
+def test_the_batched_bisection_walk_finds_each_root_to_its_bracket():
+    from nanoindent_ase.fitting.pointwise import _bisect
+
+    roots = np.array([-1.3, 0.2, 2.7, 0.0])
+
+    def f(t):
+        return t - roots  # broadcast over the grid's rows
+
+    a, b = np.full(4, -5.0), np.full(4, 5.0)
+    lo, hi = _bisect(f, a, b, f(a), 30)
+    assert np.all(lo <= roots) and np.all(roots <= hi) and np.all(hi - lo <= 10.0 / 2 ** 30)

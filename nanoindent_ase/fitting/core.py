@@ -17,7 +17,7 @@ from ..model import NM2_GPA_TO_MN, P0Model, load_and_stiffness
 from ..model.load import eq17_into
 from ..tips import BluntedBerkovich, Tip
 from .p0 import P0Lookup, p0_and_slope, p0_lookup
-from .uncertainty import gauss_newton
+from .uncertainty import gauss_newton, pinv_small
 
 __all__ = ["Moduli", "resolve_moduli", "model_load", "model_load_and_stiffness", "HertzFit",
            "fit_hertz", "MODELS", "check_model", "FitModel"]
@@ -243,7 +243,7 @@ def fit_hertz(depth, load, reduced_modulus_GPa=None, *, h0, fit_contact=True,
         x, fun, jac = result.x, result.fun, result.jac
     C = float(x[0])
     dof = max(depth.size - x.size, 1)
-    cov = np.linalg.pinv(jac.T @ jac) * float(fun @ fun) / dof
+    cov = pinv_small(jac.T @ jac) * float(fun @ fun) / dof
     C_err = float(np.sqrt(max(cov[0, 0], 0.0))) * scale / scale
     contact = float(x[1]) if fit_contact else float(h0)
     rms = float(np.sqrt(np.mean((fun * scale) ** 2)))

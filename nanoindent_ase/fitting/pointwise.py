@@ -164,14 +164,16 @@ def _bisect(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray,
         steps = min(_STEPS_PER_EVALUATION, iterations - done)
         grid = a + fractions[:, None] * (b - a)  # row k - 1: a + k (b - a) / parts
         values = f(grid)
+        # Which grid points have the sign of f(a), for every point at once; the walk
+        # then reads it by flat index (row mid - 1 of column j at (mid - 1) n + j).
+        same = (np.sign(values) == np.sign(fa)).ravel()
         low = np.zeros(a.size, dtype=np.intp)  # the bracket [low, high] in 1/parts widths
         high = np.full(a.size, parts, dtype=np.intp)
-        sign_a = np.sign(fa)
         for _ in range(steps):
             mid = (low + high) // 2
-            left = np.sign(values[mid - 1, columns]) == sign_a
-            low = np.where(left, mid, low)
-            high = np.where(left, high, mid)
+            left = same.take((mid - 1) * a.size + columns)
+            np.copyto(low, mid, where=left)
+            np.copyto(high, mid, where=~left)
         moved, row_low = low > 0, np.maximum(low - 1, 0)
         row_high = np.minimum(high, parts - 1) - 1
         fa = np.where(moved, values[row_low, columns], fa)

@@ -96,6 +96,18 @@ def _autocorrelation(r: np.ndarray, max_lag: int) -> np.ndarray:
     return acov
 
 
+def pinv_small(a: np.ndarray) -> np.ndarray:
+    """``np.linalg.pinv(a)`` of a small real matrix (default cutoff ``1e-15`` of the largest
+    singular value), its steps written out: the same SVD and products, so the same bits
+    (checked against numpy on random systems in tests/test_fitting_speedups.py), without
+    its argument handling (about a third of its time on a 2 x 2 normal matrix)."""
+    u, s, vt = np.linalg.svd(a, full_matrices=False)
+    large = s > 1e-15 * s.max()
+    s = np.divide(1.0, s, where=large, out=s)
+    s[~large] = 0.0
+    return vt.T @ (s[:, None] * u.T)
+
+
 def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """``(hac_covariance, tau, bandwidth)`` for residuals ``r`` and Jacobian ``J``.
 
@@ -105,6 +117,12 @@ def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray,
     ``A Y^T`` with ``Y`` the rows of ``A`` correlated with the weights ``w_k gamma_k``
     (one correlation per parameter instead of one product per lag).
     """
+    return _inflation(J, r)[:3]
+
+
+def _inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    """:func:`autocorrelation_inflation` and the ``(J^T J)^-1`` it computed on the way
+    (the fit's naive covariance shape, reused by the profiles)."""
     n, p = J.shape
     max_lag = max(1, n // 4)
     acov = _autocorrelation(r, max_lag)
@@ -112,7 +130,7 @@ def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray,
     below = np.flatnonzero(rho[1:] < 2.0 / np.sqrt(n))
     first = int(below[0]) + 1 if below.size else max_lag
     bandwidth = int(min(max_lag, max(1, 2 * first)))
-    JtJ_inv = np.linalg.pinv(J.T @ J)
+    JtJ_inv = pinv_small(J.T @ J)
     A = JtJ_inv @ J.T  # p x n
     lags = np.arange(1, bandwidth + 1)
     kernel = np.zeros(bandwidth + 1)
@@ -129,7 +147,7 @@ def autocorrelation_inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray,
     naive = JtJ_inv * float(r @ r) / max(n - p, 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         tau = np.where(np.diag(naive) > 0, np.diag(hac) / np.diag(naive), 1.0)
-    return hac, np.maximum(tau, 1.0), bandwidth
+    return hac, np.maximum(tau, 1.0), bandwidth, JtJ_inv
 
 
 def _crossing(excess, center: float, sign: float, bound: float, guess: float):
@@ -379,7 +397,7 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
         unknown = np.full((p, p), np.nan)
         return ProfileFit(names, x, unknown, unknown.copy(), np.full(p, np.nan), {}, {}, (),
                           r, rss, s2, 0, success, message)
-    cov, tau, bandwidth = autocorrelation_inflation(J, r)
+    cov, tau, bandwidth, naive_inverse = _inflation(J, r)  # naive: the unscaled (J^T J)^-1
     sd = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
     corr = cov / np.outer(sd, sd)
     span = hi - lo
@@ -387,7 +405,6 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
     at_bound = tuple(nm for nm, v, a, b in zip(names, x, lo, hi)
                      if v - a <= near[names.index(nm)] or b - v <= near[names.index(nm)])
     intervals, open_ends = {}, {}
-    naive_inverse = np.linalg.pinv(J.T @ J)  # the unscaled (J^T J)^-1
     for name in profile:
         j = names.index(name)
         others = [k for k in range(p) if k != j]
