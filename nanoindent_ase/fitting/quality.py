@@ -63,9 +63,13 @@ def free_exponent(depth, load, h0) -> tuple[float, float]:
         # (three finite differences per step were two thirds of a curve's preparation).
         u, f = evaluate(x)
         inside = u > 0
-        safe = np.where(inside, u, 1.0)
         J = np.empty((u.size, 3))
         J[:, 0] = f
+        if inside.all():  # h0 below every depth (the usual case): no masking needed
+            J[:, 1] = f * np.log(u)
+            J[:, 2] = -x[1] * f / (u * span)
+            return J
+        safe = np.where(inside, u, 1.0)
         J[:, 1] = np.where(inside, f * np.log(safe), 0.0)
         J[:, 2] = np.where(inside, -x[1] * f / (safe * span), 0.0)
         return J
