@@ -28,14 +28,18 @@ DEFAULT_N_OMEGA = 48
 # Exactly isotropic input takes the closed form E/(1-nu^2).
 _ISOTROPY_RTOL = 1e-12
 
-# Elements of the (omega, crystal x phi) work arrays per chunk: about 0.5 MB per array,
-# so the temporaries of one chunk stay near the cache.
-_CHUNK_ELEMENTS = 1 << 16
+# Elements of the (omega, crystal x phi) work arrays per chunk: 64 kB per array, so the
+# ~100 temporaries of one chunk stay in the L2 cache (2000 crystals: 0.47 s CPU, 0.92 s
+# with 0.5 MB arrays; the same numbers, element by element).
+_CHUNK_ELEMENTS = 1 << 13
 
-#: ``backend="auto"`` takes numba from this many anisotropic crystals on: the first use in
-#: a process costs about 1.5 s (importing numba, loading the cached kernel; measured on
-#: the 2-core machine), which the ~1.3 ms per crystal it saves repay from ~1000 crystals.
-NUMBA_MIN_BATCH = 1000
+#: ``backend="auto"`` takes numba from this many anisotropic crystals on: its first use in
+#: a process costs about 0.4 s CPU (importing numba, 0.18 s, and numba's set-up of its
+#: compiler registries when it loads the cached kernel), which the 0.18 ms per crystal it
+#: saves (numpy 0.23, numba 0.053 ms per crystal) repay from about 2300 crystals
+#: (measured in new processes on the 2-core machine: 2000 crystals numpy 0.45 s, numba
+#: 0.51 s; 4000 numpy 1.00 s, numba 0.65 s).
+NUMBA_MIN_BATCH = 2500
 #: Once the kernel is loaded in this process, from this many crystals on.
 NUMBA_MIN_BATCH_LOADED = 16
 BACKENDS = ("auto", "numpy", "numba")
@@ -222,9 +226,9 @@ def indentation_moduli(
         Trapezoid nodes, as :func:`indentation_modulus` (same nodes, same numbers).
     backend : {"auto", "numpy", "numba"}
         ``numpy``: vectorised array arithmetic (no compilation). ``numba``: the same
-        quadrature compiled (:mod:`.anisotropic_numba`; about 10x faster per crystal,
+        quadrature compiled (:mod:`.anisotropic_numba`; about 4x faster per crystal,
         compiled once per machine and cached by numba, several seconds the first time,
-        about 1.5 s to load in a new process; needs an even ``n_omega``). ``auto``: numba
+        about 0.4 s to load in a new process; needs an even ``n_omega``). ``auto``: numba
         for batches of at least :data:`NUMBA_MIN_BATCH` anisotropic crystals (or
         :data:`NUMBA_MIN_BATCH_LOADED` once loaded) when numba is installed, else numpy.
 
