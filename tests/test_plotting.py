@@ -184,9 +184,21 @@ def test_paper_figures(curves):
     assert ax_b.lines[0].get_ydata()[-1] == pytest.approx(4.67, abs=0.05)
     pairs = {"LiF": (curves[0], curves[1]), "KCl": (curves[2], curves[3])}
     fig = plotting.plot_paper_curves(pairs)
-    assert len(fig.axes) == 4  # two panels, each with its deviation axis
-    dev = fig.axes[2].lines[0].get_ydata()
-    assert 2.0 < dev[-1] < 5.0
+    assert len(fig.axes) == 2  # one panel for both samples, and the deviation axis
+    ax, twin = fig.axes
+    assert len(ax.lines) == 4 and len(twin.lines) == 2
+    # one colour per sample: TD filled and no-TD open in it, and its dashed deviation
+    for k in range(2):
+        td, no_td = ax.lines[2 * k: 2 * k + 2]
+        assert td.get_color() == no_td.get_color() == twin.lines[k].get_color()
+        assert no_td.get_markerfacecolor() == "none" != td.get_markerfacecolor()
+    assert ax.lines[0].get_color() != ax.lines[2].get_color()
+    for line in twin.lines:
+        dev = line.get_ydata()
+        assert line.get_linestyle() == "--" and 2.0 < dev[-1] < 5.0
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("LiF" in t and "with TD" in t for t in legend), legend
+    assert "deviation, KCl" in legend
 
 
 def test_deformed_surface_figure():
@@ -265,7 +277,7 @@ def test_plain_log_axis_and_fixed_margins(curves):
     pairs = {"LiF": (curves[0], curves[1]), "KCl": (curves[2], curves[3])}
     fig = plotting.plot_paper_curves(pairs)
     assert fig.get_layout_engine() is None  # margins fixed: drawn once when saved
-    assert fig.subplotpars.wspace == pytest.approx(0.45)
+    assert fig.subplotpars.left == pytest.approx(0.1)
     fig.canvas.draw()
     ax = fig.axes[0]
     labels = [t.get_text() for t in ax.xaxis.get_ticklabels() if t.get_text()]

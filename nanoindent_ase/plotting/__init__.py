@@ -27,7 +27,7 @@ _LAZY = {
     "plot_p0_and_deviation": "paper", "plot_deformed_surface": "paper",
     "plot_paper_curves": "paper", "plot_measured_fits": "measured",
     "td_style": "style", "new_figure": "style", "COLORS": "style", "MARKERS": "style",
-    "PAPER_STYLE": "style", "plain_log_axis": "style",
+    "PAPER_STYLE": "style", "plain_log_axis": "style", "sparse_ticks": "style",
 }
 
 __all__ = ["save_figure", "atomic_output", "figure_format", "figure_formats", *_LAZY]

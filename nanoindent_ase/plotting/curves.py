@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .style import COLORS, get_field, new_figure, td_style
+from .style import COLORS, get_field, new_figure, sparse_ticks, td_style
 
 __all__ = ["plot_load_curves", "plot_bluntness_vs_depth", "plot_p0_vs_h_over_d"]
 
@@ -122,7 +122,9 @@ def plot_load_curves(curves: Sequence, *, loglog: bool = True, deviation: bool =
             ax2.set_ylabel(r"Relative deviation $(P - P_{noTD})/P$ (%)")
             top = ax2.get_ylim()[1]
             ax2.set_ylim(0, 2.0 * top)  # keep the dashed curves below the load markers
+            sparse_ticks(ax2)
     ax.legend(handles, names, loc="upper left", fontsize=8, frameon=True, framealpha=0.9)
+    sparse_ticks(ax)  # the linear axes (loglog=False)
     if title:
         ax.set_title(title)
     return fig
@@ -182,6 +184,7 @@ def plot_bluntness_vs_depth(series: Sequence, *, title: str | None = None,
     ax.set_ylabel("Fitted bluntness d (nm)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
+    sparse_ticks(ax)
     if title:
         ax.set_title(title)
     return fig
@@ -223,6 +226,7 @@ def plot_p0_vs_h_over_d(series: Sequence, *, title: str | None = None,
     ax.set_ylabel(r"Dimensionless force $P_0$ (–)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
+    sparse_ticks(ax)
     if title:
         ax.set_title(title)
     return fig

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .style import get_field
+from .style import get_field, sparse_ticks
 
 __all__ = ["plot_measured_fits", "evenly_spaced"]
 
@@ -167,6 +167,7 @@ def plot_measured_fits(fits: Sequence, *, points_per_test: int = 150,
     ax_d.set_xlabel("depth h_i (nm)")
     ax_d.set_ylabel("pointwise bluntness d_i (nm)")
     ax_d.legend(fontsize=8, loc="upper right")
+    sparse_ticks(ax_load, ax_residual, ax_d)
     if title:
         fig.suptitle(title)
     return fig

@@ -13,7 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .style import new_figure, plain_log_axis
+from .style import COLORS, new_figure, plain_log_axis, sparse_ticks
 
 __all__ = ["plot_p0_and_deviation", "plot_deformed_surface", "plot_paper_curves"]
 
@@ -55,8 +55,8 @@ def plot_p0_and_deviation(h_over_d: Sequence[float], P0_by_poisson: Mapping[floa
     ax_a.legend(fontsize=9, loc="upper left")  # a fixed place: "best" searches the lines
     ax_b.set_xlabel("h / d")
     ax_b.set_ylabel("relative deviation dev (%)  (eq. 8)")
-    ax_b.set_title("(b) load deviation when TD is neglected")
-    ax_b.legend(fontsize=9, loc="upper left")
+    ax_b.set_title("(b) load deviation when TD is neglected (ν as in (a))")
+    sparse_ticks(ax_a, ax_b)
     return fig
 
 
@@ -96,6 +96,7 @@ def plot_deformed_surface(td, no_td, gap: Callable, *, h_over_d: float = 1.0,
         ax.set_ylim(-1.2, 0.3)
     axes[0].set_ylabel("height / h")
     axes[0].legend(fontsize=8, loc="lower right")
+    sparse_ticks(*axes)
     depth = "h = d" if h_over_d == 1.0 else f"h/d = {h_over_d:g}"
     fig.suptitle(f"Deformed surface at {depth}, ν = {poisson:g} (paper's Fig. 3)")
     return fig
@@ -104,35 +105,45 @@ def plot_deformed_surface(td, no_td, gap: Callable, *, h_over_d: float = 1.0,
 def plot_paper_curves(pairs: Mapping[str, tuple]):
     """Figs. 4 and 6: log-log loading curves with and without TD and their deviation.
 
+    The samples share one panel, one colour each (their loads differ by their moduli, so
+    the curves stay apart on the log scale), and one right-hand axis for the deviations:
+    two axes in all, where a panel per sample drew four (each axis's ticks and labels
+    are most of the drawing).
+
     Parameters
     ----------
     pairs : mapping of sample name to ``(curve with TD, curve without TD)``
-        LoadCurve objects (``depth_nm``, ``load_mN``, ``bluntness_nm``) at the same depths;
-        one panel per sample.
+        LoadCurve objects (``depth_nm``, ``load_mN``, ``bluntness_nm``) at the same depths.
 
     Returns
     -------
     matplotlib.figure.Figure
+        Axes in the order: loads, deviations (the twin).
     """
-    fig, axes = new_figure((11, 4.5), margins={**_TWO_PANELS, "left": 0.075, "right": 0.935,
-                                               "top": 0.86, "wspace": 0.45},
-                           ncols=len(pairs), squeeze=False)
-    for ax, (sample, (td, no_td)) in zip(axes[0], pairs.items()):
-        ax.loglog(td.depth_nm, td.load_mN, "o", color="k", ms=4, label="with TD")
-        ax.loglog(no_td.depth_nm, no_td.load_mN, "o", color="k", mfc="none", ms=6,
+    fig, ax = new_figure((8, 5), margins={"left": 0.1, "right": 0.9, "bottom": 0.11,
+                                          "top": 0.9})
+    twin = ax.twinx()
+    names = []
+    for k, (sample, (td, no_td)) in enumerate(pairs.items()):
+        color = COLORS[k % len(COLORS)]
+        ax.loglog(td.depth_nm, td.load_mN, "o", color=color, ms=4,
+                  label=f"{sample}, d = {td.bluntness_nm:g} nm, with TD")
+        ax.loglog(no_td.depth_nm, no_td.load_mN, "o", color=color, mfc="none", ms=6,
                   label="without TD")
-        ax.set_xlabel("displacement h (nm)")
-        ax.set_ylabel("load P (mN)")
-        ax.set_title(f"{sample} (paper's presets), d = {td.bluntness_nm:g} nm")
-        twin = ax.twinx()
         dev = 100 * (td.load_mN - no_td.load_mN) / td.load_mN
-        twin.semilogx(td.depth_nm, dev, "--", color="tab:blue", label="deviation (%)")
-        twin.set_ylabel("relative deviation (%)", color="tab:blue")
-        twin.grid(False)
-        handles, labels = ax.get_legend_handles_labels()
-        extra_handles, extra_labels = twin.get_legend_handles_labels()
-        ax.legend(handles + extra_handles, labels + extra_labels, loc="upper left", fontsize=9)
-        plain_log_axis(ax.xaxis)  # after every scale change: they reset the tickers
-        plain_log_axis(ax.yaxis)
-    fig.suptitle("Simulated loading curves (paper's Figs. 4 and 6)")
+        twin.semilogx(td.depth_nm, dev, "--", color=color, label=f"deviation, {sample}")
+        names.append(sample)
+    ax.set_xlabel("displacement h (nm)")
+    ax.set_ylabel("load P (mN)")
+    twin.set_ylabel("relative deviation (P - P_noTD)/P (%)")
+    twin.set_ylim(0, 2.0 * twin.get_ylim()[1])  # the dashed curves below the markers
+    twin.grid(False)
+    sparse_ticks(twin)
+    handles, labels = ax.get_legend_handles_labels()
+    extra_handles, extra_labels = twin.get_legend_handles_labels()
+    ax.legend(handles + extra_handles, labels + extra_labels, loc="upper left", fontsize=9)
+    plain_log_axis(ax.xaxis)  # after every scale change: they reset the tickers
+    plain_log_axis(ax.yaxis)
+    fig.suptitle(f"Simulated loading curves of {' and '.join(names)} with the paper's "
+                 "presets (paper's Figs. 4 and 6)")
     return fig

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from typing import Any, Literal
 
 __all__ = ["COLORS", "MARKERS", "PAPER_STYLE", "td_style", "new_figure", "get_field",
-           "plain_log_axis"]
+           "plain_log_axis", "sparse_ticks"]
 
 #: The layout engines ``Figure(layout=...)`` accepts by name.
 Layout = Literal["constrained", "compressed", "tight"]
@@ -77,3 +77,24 @@ def plain_log_axis(axis) -> None:
     axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
     axis.set_major_formatter(FormatStrFormatter("%g"))
     axis.set_minor_locator(NullLocator())
+
+
+def sparse_ticks(*axes, nbins: int = 5) -> None:
+    """At most ``nbins + 1`` major ticks on each linear axis of ``axes``, labelled ``%g``.
+
+    matplotlib's default locator puts 7-12 ticks on the axes of these figures, and every
+    tick is five artists (two marks, a grid line, two labels) made and laid out when the
+    figure is drawn: with the labels, most of the drawing time. Four to six round values
+    (steps of 1, 2, 2.5 or 5) read as well; ``%g`` labels need no offset or math text.
+    Logarithmic axes are left as they are (see :func:`plain_log_axis`); minor ticks are
+    switched off on the linear ones.
+    """
+    from matplotlib.ticker import FormatStrFormatter, MaxNLocator, NullLocator
+
+    for ax in axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            if axis.get_scale() != "linear":
+                continue
+            axis.set_major_locator(MaxNLocator(nbins=nbins, steps=(1, 2, 2.5, 5, 10)))
+            axis.set_major_formatter(FormatStrFormatter("%g"))
+            axis.set_minor_locator(NullLocator())

@@ -58,7 +58,8 @@ class RunContext:
 
         ``draw`` runs inside ``matplotlib.rc_context(PAPER_STYLE)`` (matplotlib is
         imported only here), and the figure is saved as drawn: its plotting function
-        fixes its margins, so no layout pass or tight bounding box draws it twice. With
+        fixes its margins, so no layout pass or tight bounding box draws it twice; PNGs
+        are written at zlib level 1 (a third of the encoding time, ~7 % larger). With
         ``figures`` off, nothing is drawn and ``name`` goes to :attr:`skipped_figures`.
         """
         if not self.figures:
@@ -69,7 +70,8 @@ class RunContext:
         from ..plotting import PAPER_STYLE, save_figure
 
         with matplotlib.rc_context(PAPER_STYLE):
-            save_figure(draw(), self.out / name, dpi=dpi, bbox_inches=None)
+            save_figure(draw(), self.out / name, dpi=dpi, bbox_inches=None,
+                        png_compress_level=1)
         self.files.append(name)
 
 
