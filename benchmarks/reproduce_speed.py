@@ -1,5 +1,7 @@
 """CPU time of ``nanoindent reproduce`` (full and ``--quick``), with and without figures.
 
+``--quick`` draws no figures unless ``--figures`` is given; a full run draws all five.
+
     python -m benchmarks.reproduce_speed [--repeats 3] [--variants full,quick] [--no-bytecode]
 
 Each variant runs the console command in a fresh interpreter (what a user waits for:
@@ -42,9 +44,9 @@ import numpy as np
 
 VARIANTS = {
     "full": (),
-    "quick": ("--quick",),
+    "quick": ("--quick",),  # draws no figures (the report lists them)
     "full --no-figures": ("--no-figures",),
-    "quick --no-figures": ("--quick", "--no-figures"),
+    "quick --figures": ("--quick", "--figures"),
 }
 TARGETS = {"full": 5.0, "quick": 2.0}
 IMPORT_FLOOR = "import numpy, scipy.optimize, matplotlib.figure"

@@ -107,8 +107,8 @@ def _check_against_references(by_name, golden=GOLDEN):
             assert c["within_tolerance"], c
 
 
-def test_reproduce_quick(tmp_path, capsys):
-    out, report, by_name = _run(tmp_path, capsys, "--quick")
+def test_reproduce_quick_with_figures(tmp_path, capsys):
+    out, report, by_name = _run(tmp_path, capsys, "--quick", "--figures")
     _check_against_references(by_name)
     # converged tables serve where their stored error is below the tolerance, and say so
     for quantity in ("Hertz check P0 (paraboloid, nu = 0.5)", "Table 1 b, nu = 0.4",
@@ -130,7 +130,8 @@ def test_reproduce_quick(tmp_path, capsys):
     assert again.comparison("Table 1 b, nu = 0.0").paper == 0.0617
 
 
-def test_reproduce_without_figures_gives_the_same_numbers(tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize("flags", [("--quick",), ("--quick", "--no-figures")])
+def test_quick_draws_no_figures_and_says_so(tmp_path, capsys, monkeypatch, flags):
     import importlib.util
     import sys
 
@@ -140,16 +141,33 @@ def test_reproduce_without_figures_gives_the_same_numbers(tmp_path, capsys, monk
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a: None if name == "matplotlib" else real(name, *a))
     tables = tuple(name for name in FILES if not name.endswith(".png"))
-    out, report, by_name = _run(tmp_path, capsys, "--quick", "--no-figures", files=tables)
-    _check_against_references(by_name)
+    out, report, by_name = _run(tmp_path, capsys, *flags, files=tables)
+    _check_against_references(by_name)  # the same numbers as with the figures
     assert report["figures"] is False and sorted(report["files"]) == sorted(tables)
     assert not list(out.glob("*.png"))
     text = (out / "report.md").read_text()
-    assert "--no-figures" in text and "![" not in text
+    assert "![" not in text and "--figures" not in text.splitlines()[2]
     skipped = next(n for n in report["notes"] if n.startswith("Figures not drawn"))
+    assert "--figures" in skipped  # how to get them
     for name in FILES:
         if name.endswith(".png"):
             assert name in skipped, name
+    # what --quick computes differently, in the report
+    quick = next(n for n in report["notes"] if n.startswith("--quick:"))
+    assert "3e-04" in quick and "8 depths (36)" in quick and "first 3 tests" in quick
+
+
+def test_quick_is_explained_in_the_help(capsys):
+    assert main(["reproduce", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for words in ("shipped converged tables", "3 of the 14 tungsten tests", "no figures",
+                  "add --figures to draw them", "--no-figures"):
+        assert words in text, words
+
+
+def test_figures_and_no_figures_exclude_each_other(tmp_path, capsys):
+    assert main(["reproduce", "--out", str(tmp_path), "--figures", "--no-figures"]) == 2
+    assert "not allowed with" in capsys.readouterr().err
 
 
 @pytest.mark.slow
@@ -188,7 +206,7 @@ def test_figures_without_matplotlib_are_refused_before_the_work(tmp_path, capsys
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a: None if name == "matplotlib" else real(name, *a))
     out = tmp_path / "results"
-    assert main(["reproduce", "--out", str(out), "--quick"]) == 2
+    assert main(["reproduce", "--out", str(out), "--quick", "--figures"]) == 2
     err = capsys.readouterr().err
     assert "matplotlib" in err and "pip install" in err and len(err.strip().splitlines()) == 1
     assert not out.exists() or not any(out.iterdir())

@@ -13,7 +13,7 @@ def run(args) -> None:
 
     out_dir = check_output_path(args.out, "--out", folder=True)
     report = reproduce(out_dir, quick=args.quick, from_scratch=args.from_scratch,
-                       figures=not args.no_figures, progress=not args.json)
+                       figures=args.figures, progress=not args.json)
     failed = [c.quantity for c in report.comparisons if c.within_tolerance is False]
     text = (f"wrote {len(report.files)} files to {report.out_dir} in {report.seconds:.1f} s; "
             f"{len(report.comparisons)} numbers compared with the paper"
@@ -25,12 +25,21 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("reproduce", help="reproduce the paper's tables and figures")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     p.add_argument("--quick", action="store_true",
-                   help="coarser grids and fewer points (a check, not the paper's numbers)")
+                   help="every number of the report at less cost: the same shipped converged "
+                        "tables as a full run where their stored error is below the "
+                        "comparison's tolerance; Fig. 3's BEM fields to 3e-4 (not 1e-4); "
+                        "Table 2 fitted at 8 depths (not 36); 3 of the 14 tungsten tests; "
+                        "and no figures (the report lists them; add --figures to draw them); "
+                        "with --from-scratch, every BEM solve to 3e-4 and Table 1 at 4 "
+                        "depths on 48 x 48 cells")
     p.add_argument("--from-scratch", action="store_true",
                    help="recompute every BEM number instead of using the shipped converged "
                         "tables where their stored error is below the comparison's tolerance")
-    p.add_argument("--no-figures", action="store_true",
-                   help="skip drawing the figures (the same numbers and tables; the report "
-                        "lists the figures left out)")
+    drawing = p.add_mutually_exclusive_group()
+    drawing.add_argument("--figures", dest="figures", action="store_true", default=None,
+                         help="draw the figures with --quick too")
+    drawing.add_argument("--no-figures", dest="figures", action="store_false",
+                         help="skip drawing the figures (the same numbers and tables; the "
+                              "report lists the figures left out)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.set_defaults(func=run)

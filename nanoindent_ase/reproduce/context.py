@@ -53,6 +53,10 @@ class RunContext:
             tmp.write_text(text)
         self.files.append(name)
 
+    def skip_figure(self, name: str) -> None:
+        """Record that the figure ``name`` is not drawn (the report lists it)."""
+        self.skipped_figures.append(name)
+
     def figure(self, name: str, draw: Callable[[], Any], *, dpi: float = 110) -> None:
         """Draw the Figure ``draw()`` returns and save it to ``out/name``, or skip it.
 
@@ -63,7 +67,7 @@ class RunContext:
         ``figures`` off, nothing is drawn and ``name`` goes to :attr:`skipped_figures`.
         """
         if not self.figures:
-            self.skipped_figures.append(name)
+            self.skip_figure(name)
             return
         import matplotlib
 

@@ -12,7 +12,7 @@ from ..model.table1 import PAPER_TABLE1
 from .context import RunContext
 
 __all__ = ["PAPER_TABLE2", "PAPER_SAMPLES", "QUICK_TUNGSTEN_TESTS", "step_fig4_6", "step_bias",
-           "step_table2_fig5", "step_tungsten"]
+           "step_table2_fig5", "step_tungsten", "table2_depths_nm"]
 
 #: The paper's Table 2: sample -> (d with TD, d without TD, deviation %).
 PAPER_TABLE2 = {"LiF": (31.7, 33.4, 5.1), "KCl": (31.5, 32.9, 4.3)}
@@ -45,6 +45,9 @@ def _paper_curves(ctx: RunContext) -> dict:
 def step_fig4_6(ctx: RunContext) -> None:
     from ..plotting import plot_paper_curves
 
+    if not ctx.figures:  # the curves are drawn, not compared: nothing to compute
+        ctx.skip_figure("fig4_6.png")
+        return
     curves = _paper_curves(ctx)
     methods = sorted({c.method for pair in curves.values() for c in pair})
     ctx.notes.append(f"Figs. 4 and 6: load curves by method {', '.join(methods)}.")
@@ -83,13 +86,18 @@ def step_bias(ctx: RunContext) -> None:
     ctx.write_json("modulus_bias.json", rows)
 
 
+def table2_depths_nm(quick: bool) -> np.ndarray:
+    """Depths of Table 2's curves: the paper's fit range 7.5-25 nm every 0.5 nm (quick: 2.5)."""
+    return np.arange(7.5, 25.01, 2.5 if quick else 0.5)
+
+
 def step_table2_fig5(ctx: RunContext) -> None:
     """Table 2's effect: curves made by the TD model, fitted with and without TD (Fig. 5)."""
     from ..fitting import fit_bluntness
     from ..indentation import load_curve
     from ..plotting import plot_bluntness_vs_depth
 
-    depths = np.arange(7.5, 25.01, 2.5 if ctx.quick else 0.5)  # the paper's fit range
+    depths = table2_depths_nm(ctx.quick)
     series, rows = [], []
     why = ("pointwise d_i matched within 0.5 % at 7.5-25 nm and averaged over the plateau, "
            "as in the paper; the curve itself is made by our TD model at the paper's d, so "

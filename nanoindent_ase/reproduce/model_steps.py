@@ -132,13 +132,17 @@ def step_fig2(ctx: RunContext) -> None:
 
     table = table_for(BluntedBerkovich())
     h = np.linspace(0.01, 1.0, 200)
-    if ctx.results.get("table1_from_table") and hasattr(table, "q"):
-        points = _node_points(table)
+    if not ctx.figures:
+        ctx.skip_figure("fig2.png")
+    elif ctx.results.get("table1_from_table") and hasattr(table, "q"):
         ctx.notes.append("Fig. 2: the points are the shipped table's BEM nodes.")
+        ctx.figure("fig2.png", lambda: plot_p0_and_deviation(
+            h, {nu: table(h, nu) for nu in POISSONS}, table.P0_half,
+            points=_node_points(table)))
     else:
         points = {r.poisson: (r.h_over_d, r.P0) for r in ctx.results.get("table1", [])}
-    ctx.figure("fig2.png", lambda: plot_p0_and_deviation(
-        h, {nu: table(h, nu) for nu in POISSONS}, table.P0_half, points=points))
+        ctx.figure("fig2.png", lambda: plot_p0_and_deviation(
+            h, {nu: table(h, nu) for nu in POISSONS}, table.P0_half, points=points))
     rows = {r.poisson: r for r in ctx.results.get("table1", [])}
     if ctx.from_scratch and 0.0 in rows and rows[0.0].h_over_d[-1] == 1.0:
         p0_1, p0_half = rows[0.0].P0[-1], rows[0.0].P0_half

@@ -10,11 +10,18 @@ from pathlib import Path
 import numpy as np
 
 from .context import RunContext
-from .curve_steps import step_bias, step_fig4_6, step_table2_fig5, step_tungsten
+from .curve_steps import (
+    QUICK_TUNGSTEN_TESTS,
+    step_bias,
+    step_fig4_6,
+    step_table2_fig5,
+    step_tungsten,
+    table2_depths_nm,
+)
 from .model_steps import step_fig2, step_fig3, step_hertz, step_p0_half, step_table1
 from .report import ReproductionReport, report_markdown
 
-__all__ = ["STEPS", "reproduce"]
+__all__ = ["STEPS", "QUICK_FIGURES_NOTE", "reproduce"]
 
 #: (name, step) in the order they run; Fig. 2 uses Table 1's points.
 STEPS: tuple[tuple[str, Callable[[RunContext], None]], ...] = (
@@ -30,8 +37,15 @@ STEPS: tuple[tuple[str, Callable[[RunContext], None]], ...] = (
 )
 
 
+#: Why ``quick`` draws no figures unless asked (the report's note and the CLI's help).
+QUICK_FIGURES_NOTE = (
+    "--quick draws no figures unless --figures is given: importing matplotlib and drawing "
+    "the first figure alone take about a third of its 2 s budget on a 2-core machine "
+    "(benchmarks/reproduce_speed.py); a full run draws them all")
+
+
 def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = False,
-              figures: bool = True, progress: bool = True,
+              figures: bool | None = None, progress: bool = True,
               extra_steps: Sequence[tuple[str, Callable[[RunContext], None]]] = ()
               ) -> ReproductionReport:
     """Reproduce the paper's tables and figures into ``out_dir``, with ``report.md``.
@@ -41,16 +55,22 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     out_dir : str or Path
         Output folder (created if missing).
     quick : bool
-        Coarser BEM tolerance, fewer fit depths and 3 of the 14 tungsten tests: a check
-        that everything runs, not the paper's numbers.
+        Every number of the report at less cost: the same shipped converged tables as a
+        full run where their stored error is below the comparison's tolerance (Hertz
+        check, P0 at nu = 0.5, Table 1, eq. 8's deviation, the load curves of Table 2,
+        Figs. 4/6 and the modulus bias); the BEM fields of Fig. 3 to a tolerance of 3e-4
+        (1e-4); Table 2's pointwise fits at 8 depths (36); 3 of the 14 tungsten tests
+        (only their sheets are read); and no figures unless ``figures=True``. With
+        ``from_scratch``, Table 1 is 4 depths on 48 x 48 cells (10 on 128 x 128).
     from_scratch : bool
         Recompute every BEM number (Table 1 on the same 128-cell grid, the Hertz check,
         P0 at nu = 0.5, the load curves) instead of taking it from the shipped converged
         tables where their stored error is below the comparison's tolerance.
-    figures : bool
-        Draw and save the figures (matplotlib, the ``plot`` extra). False skips them, and
-        the report says which: every number and table is the same either way, and the
-        drawing is about a third of a default run's CPU time.
+    figures : bool, optional
+        Draw and save the figures (matplotlib, the ``plot`` extra). Default: a full run
+        draws them, ``quick`` does not (importing matplotlib and the first figure alone
+        cost about a third of its budget). Skipped figures are listed in the report:
+        every number and table is the same either way.
     progress : bool
         Show a progress bar (tqdm) over the steps.
     extra_steps : sequence of (name, callable of the run context)
@@ -66,6 +86,7 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     ModuleNotFoundError
         ``figures`` and matplotlib is not installed (before any work).
     """
+    figures = (not quick) if figures is None else bool(figures)
     if figures and importlib.util.find_spec("matplotlib") is None:
         # refused before any work (the figures are drawn late in the run)
         raise ModuleNotFoundError(
@@ -107,11 +128,21 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
         ctx.notes.append("Numbers whose source is a shipped converged table were taken from "
                          "it because its stored error is below the comparison's tolerance; "
                          "`nanoindent reproduce --from-scratch` recomputes them by BEM.")
+    if quick:
+        ctx.notes.append(
+            "--quick: the same numbers from shipped tables as a full run; the BEM to "
+            f"{ctx.tol:.0e} (a full run: 1e-04)"
+            + (f", Table 1 at {len(ctx.table1_h)} depths on {ctx.table1_grid} x "
+               f"{ctx.table1_grid} cells" if from_scratch else "")
+            + f"; Table 2 fitted at {table2_depths_nm(True).size} depths "
+            f"({table2_depths_nm(False).size}); the tungsten averages over the first "
+            f"{QUICK_TUNGSTEN_TESTS} tests (every test).")
     if ctx.skipped_figures:
-        ctx.notes.append("Figures not drawn (--no-figures): "
-                         + ", ".join(ctx.skipped_figures) + ".")
-    command = "nanoindent reproduce" + (" --quick" if quick else "") + \
-        (" --from-scratch" if from_scratch else "") + ("" if figures else " --no-figures")
+        why = QUICK_FIGURES_NOTE if quick else "--no-figures"
+        ctx.notes.append(f"Figures not drawn ({why}): " + ", ".join(ctx.skipped_figures) + ".")
+    flags = [(quick, "--quick"), (from_scratch, "--from-scratch"),
+             (quick and figures, "--figures"), (not quick and not figures, "--no-figures")]
+    command = " ".join(["nanoindent reproduce"] + [flag for on, flag in flags if on])
     ctx.write_text("report.md", report_markdown(
         ctx.comparisons, ctx.files, ctx.notes, command=command,
         seconds=time.process_time() - cpu_start))
