@@ -136,10 +136,10 @@ class FFTOperator:
     def symmetric(self) -> bool:
         return self.coupling is None
 
-    def _transforms(self, periodic: bool = False):
-        """This thread's buffers for the padded convolution or the periodic preconditioner."""
-        n = self.grid.cells
-        return thread_transforms(n, 2 * n if periodic else self._spectra[0][0],
+    def _transforms(self, period: int | None = None):
+        """This thread's buffers for the padded convolution, or for the periodic
+        preconditioner on ``period`` cells."""
+        return thread_transforms(self.grid.cells, period or self._spectra[0][0],
                                  self.fft_backend)
 
     def apply(self, u: np.ndarray) -> np.ndarray:
@@ -217,7 +217,7 @@ class FFTOperator:
                    else self.kernels.periodic_inverse(n))
         # Double precision: numpy's single-precision forward FFT along a strided axis is
         # 5x slower than its double one (numpy 2.4), which outweighs the halved data.
-        transforms = self._transforms(periodic=True)
+        transforms = self._transforms(period=inverse.shape[0])
         spectrum = transforms.forward(r, 1.0 / self.grid.spacing)
         return transforms.inverse_cropped(spectrum, inverse[None], 0)[0].copy()
 

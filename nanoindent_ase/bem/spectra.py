@@ -12,7 +12,7 @@ import scipy.fft
 from .kernels import cell_kernels
 
 __all__ = ["padded_spectra", "periodic_inverse_spectrum", "isotropic_spectra",
-           "isotropic_periodic_inverse", "stacked_spectra"]
+           "isotropic_periodic_inverse", "stacked_spectra", "preconditioner_period"]
 
 _CPU_WORKERS = max(1, min(2, os.cpu_count() or 1))
 #: From this size on, the one-off (cached) kernel spectra use a second scipy FFT thread.
@@ -55,17 +55,35 @@ def stacked_spectra(spectra) -> np.ndarray:
     return stack
 
 
-def periodic_inverse_spectrum(normal: np.ndarray, n: int) -> np.ndarray:
-    """Reciprocal spectrum of a normal table wrapped onto a periodic ``2n`` grid.
+#: The preconditioner's period over the grid's side: the normal table truncated to offsets
+#: within half of it (see :func:`periodic_inverse_spectrum`).
+PRECONDITIONER_PERIOD_FACTOR = 1.5
 
-    The wrapped single-layer table has a positive real spectrum, so its reciprocal is a
-    symmetric positive definite approximate inverse of ``K``: the preconditioner of the
-    Krylov solves (it turns O(sqrt(n)) iterations into a nearly grid-independent count).
+
+def preconditioner_period(n: int) -> int:
+    """Side of the periodic grid of the preconditioner for ``n`` cells: a fast FFT length
+    of at least ``1.5 n`` (36 ... 576 for the grids 24 ... 384 of a refinement)."""
+    return scipy.fft.next_fast_len(int(np.ceil(PRECONDITIONER_PERIOD_FACTOR * n)), real=True)
+
+
+def periodic_inverse_spectrum(normal: np.ndarray, n: int) -> np.ndarray:
+    """Reciprocal spectrum of a normal table truncated and laid onto a periodic grid.
+
+    The table's offsets within half the period (:func:`preconditioner_period`, about
+    ``1.5 n``) are laid onto it; the truncated single-layer table keeps a positive real
+    spectrum (its smallest value, at the highest frequency, is the same 0.57 as the whole
+    table's wrapped onto ``2 n``), so its reciprocal is a symmetric positive definite
+    approximate inverse of ``K``: the preconditioner of the Krylov solves (it turns
+    O(sqrt(n)) iterations into a nearly grid-independent count). The period 1.5 n took the
+    same Krylov iterations as 2 n (308 over seven solves of five tips) with transforms on
+    0.56 of the points.
     """
-    size = 2 * n
+    size = preconditioner_period(n)
     wrapped = np.zeros((size, size))
-    idx = np.arange(-(n - 1), n) % size
-    wrapped[np.ix_(idx, idx)] = normal
+    offsets = np.arange(-(n - 1), n)
+    kept = np.flatnonzero(2 * np.abs(offsets) < size)
+    idx = offsets[kept] % size
+    wrapped[np.ix_(idx, idx)] = normal[np.ix_(kept, kept)]
     spectrum = scipy.fft.rfft2(wrapped, workers=_workers(size)).real
     inverse = 1.0 / spectrum
     inverse.setflags(write=False)

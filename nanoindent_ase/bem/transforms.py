@@ -73,8 +73,9 @@ class _NumpyTransforms:
         # Up to three kernels at once (normal and both tangential): one numpy call per
         # pass for all of them, where the call overhead (about 10 us) dominates on the
         # small grids of a refinement. The column pass runs in place on the product.
-        self.product = np.empty((KERNELS, size, half), dtype=complex)
-        self.real_output = np.empty((KERNELS, count, size))
+        # Sized for one kernel (the preconditioner's) until more are asked for.
+        self.product = np.empty((1, size, half), dtype=complex)
+        self.real_output = np.empty((1, count, size))
 
     def forward(self, u: np.ndarray, factor: float) -> np.ndarray:
         """The padded spectrum of ``factor * u`` (a view of an internal buffer)."""
@@ -87,6 +88,9 @@ class _NumpyTransforms:
         ``kernel`` of the stack ``kernels`` (shape ``(k, size, size // 2 + 1)``, ``k <= 3``):
         shape ``(k, count, count)``, a view."""
         k = kernels.shape[0]
+        if self.product.shape[0] < k:
+            self.product = np.empty((k, *self.product.shape[1:]), dtype=complex)
+            self.real_output = np.empty((k, *self.real_output.shape[1:]))
         product = self.product[:k]
         np.multiply(spectrum, kernels, out=product)
         np.fft.ifft(product, axis=1, out=product)
@@ -161,8 +165,9 @@ class _FFTWTransforms:
 
 
 _SCRATCH = threading.local()
-#: Transform buffer sets kept per thread (a refinement sequence uses about a dozen).
-_SCRATCH_SIZES = 16
+#: Transform buffer sets kept per thread: two per grid size (the padded convolution and
+#: the preconditioner's period), 20 for a refinement from 24 up to 384 cells.
+_SCRATCH_SIZES = 24
 
 
 def thread_transforms(count: int, size: int, backend: str = "numpy"):
@@ -171,8 +176,9 @@ def thread_transforms(count: int, size: int, backend: str = "numpy"):
     A cache of scratch memory, not state: results never depend on it. Reusing buffers
     across operators matters because a fresh set costs its page faults again (about 2 ms
     at 192^2), and an FFTW plan its planning, as often as a load curve or a screening run
-    builds an operator. The cost: a thread keeps the buffers of its last 16 sizes and
-    backends for its life (about 65 MB after a refinement up to 384^2; 8 MB up to 192^2).
+    builds an operator. The cost: a thread keeps the buffers of its last 24 sizes and
+    backends for its life (about 94 MB after a refinement up to 384^2, 29 MB up to 192^2;
+    the preconditioner's sets, on its 1.5 n period with one kernel, add a third).
     """
     cache = getattr(_SCRATCH, "transforms", None)
     if cache is None:
