@@ -17,9 +17,12 @@ The exact blunted Berkovich is screened with ``method="auto"`` when its shipped 
 stored error meets the default ``tol=1e-4`` (auto then takes the table), else with
 ``method="table"``, and the line says which.
 
-``--fresh`` also times one screen of the exact tip and one with a surface normal in a
-new Python process each (imports, numba's load of the compiled Vlassak-Nix quadrature
-and the first database included), as a user's first call sees them.
+``--fresh`` also times a first screen of the exact tip and one with a surface normal in
+a new Python process each, as a user's script sees them: the imports it needs
+(``numpy``, ``nanoindent_ase.materials``, ``nanoindent_ase.screening``), building the
+crystals, and ``screen()`` with every lazy import it triggers (ase.db; numba where the
+Vlassak-Nix batch takes it), a new database file and every row written; best of
+``--repeat`` processes each. The interpreter's own start-up is not counted.
 
 ``--lock-timeout`` times how long a screen waits on a database that another connection
 holds locked before :class:`~nanoindent_ase.screening.DatabaseLockedError`, as a ratio to
@@ -124,24 +127,62 @@ def bare_writes(source_db, target_db):
     return time.process_time() - start
 
 
+# A user's first screen: the imports a script needs, its crystals, one screen() into a new
+# database. The interpreter's own start (python -c pass, measured alongside) is not in it.
 FRESH = """
-import sys, time, tempfile
+import time
 start = time.process_time()
-from benchmarks.screening_throughput import random_cubic
+import numpy as np
+from nanoindent_ase.materials import ElasticConstants
 from nanoindent_ase.screening import screen
-items = random_cubic({n})
-with tempfile.TemporaryDirectory() as tmp:
-    screen(items, db=tmp + "/f.db", progress=False, workers=0, **{kwargs!r})
-print(time.process_time() - start)
+imported = time.process_time()
+rng = np.random.default_rng(0)
+c11 = rng.uniform(50, 500, {n})
+items = [ElasticConstants.cubic(a, a * r, c, name=f"r{{i}}") for i, (a, r, c) in
+         enumerate(zip(c11, rng.uniform(0.2, 0.7, {n}), rng.uniform(20, 200, {n})))]
+built = time.process_time()
+summary = screen(items, db={db!r}, progress=False, workers=0, **{kwargs!r})
+assert summary.n_done == {n}, summary.failures[:3]
+print(imported - start, built - imported, time.process_time() - built)
 """
 
 
-def fresh_process(n, kwargs) -> float:
-    """CPU seconds of a new interpreter that imports the package and screens ``n``."""
-    out = subprocess.run([sys.executable, "-c", FRESH.format(n=n, kwargs=kwargs)],
+def fresh_process(n, kwargs, db) -> tuple[float, float, float]:
+    """CPU seconds of a new interpreter: (imports, building ``n`` crystals, the screen with
+    its new database and writes)."""
+    if Path(db).exists():
+        Path(db).unlink()
+    out = subprocess.run([sys.executable, "-c", FRESH.format(n=n, kwargs=kwargs, db=str(db))],
                          capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parents[1])
-    return float(out.stdout.strip().splitlines()[-1])
+    imports, build, run = (float(x) for x in out.stdout.split())
+    return imports, build, run
+
+
+def fresh_variants():
+    """(label, screen keywords) of the first-screen variants."""
+    exact, _ = exact_tip_settings()
+    return [("exact tip", dict(SETTINGS, tip="berkovich-exact", **exact)),
+            ("surface normal (1,1,1)", dict(SETTINGS, surface_normal=NORMAL))]
+
+
+def print_fresh(n, repeat, tmp):
+    """Best of ``repeat`` new processes per variant, interleaved."""
+    cases = fresh_variants()
+    best = {label: (np.inf, 0.0, 0.0, 0.0) for label, _ in cases}
+    for _ in range(repeat):
+        for label, kwargs in cases:
+            parts = fresh_process(n, kwargs, _fresh(tmp, "fresh " + label))
+            if sum(parts) < best[label][0]:
+                best[label] = (sum(parts), *parts)
+    print(f"first screen in a new process, {n} crystals, best of {repeat}, CPU s: "
+          "imports (numpy, nanoindent_ase.materials and .screening; what screen() imports "
+          "later, ase.db included, is in the screen) + building the ElasticConstants + "
+          "screen() (new ase.db file, computation, every row written); the interpreter's "
+          "start is not included:")
+    for label, (total, imports, build, run) in best.items():
+        print(f"  {label:36s} {total:5.2f} s CPU  {n / total:6.0f} crystals/s  "
+              f"(imports {imports:.2f} + crystals {build:.2f} + screen {run:.2f})")
 
 
 def lock_wait(tmp, timeout_s: float) -> float:
@@ -198,14 +239,7 @@ def main():
                   f"{cpu / bare:5.2f}x its baseline ({args.n / bare:5.0f} rows/s)  "
                   f"wall {wall:5.2f} s ({args.n / wall:5.0f}/s)")
         if args.fresh:
-            exact, _ = exact_tip_settings()
-            for label, kwargs in (("new process, exact tip", dict(
-                    SETTINGS, tip="berkovich-exact", **exact)),
-                    ("new process, surface normal (1,1,1)", dict(SETTINGS,
-                                                                 surface_normal=NORMAL))):
-                cpu = fresh_process(args.n, kwargs)
-                print(f"  {label:36s} {cpu:5.2f} s CPU  {args.n / cpu:6.0f} crystals/s "
-                      "(imports and first calls included)")
+            print_fresh(args.n, args.repeat, tmp)
         if args.lock_timeout:
             for timeout in (0.3, 1.0):
                 waited = lock_wait(tmp, timeout)

@@ -281,3 +281,13 @@ def test_batch_refuses_bad_normals_and_backend():
         indentation_moduli(CU, [(0, 0, 1), (0, 0, 0)])
     with pytest.raises(ValueError, match="backend"):
         indentation_moduli(CU, backend="fortran")
+
+
+def test_backend_for_run_takes_numba_from_the_run_size_on(monkeypatch):
+    import nanoindent_ase.materials.anisotropic_batch as batch
+
+    assert batch.backend_for_run(batch.NUMBA_MIN_BATCH - 1) == "auto"
+    numba = pytest.importorskip("numba")
+    assert numba is not None and batch.backend_for_run(batch.NUMBA_MIN_BATCH) == "numba"
+    with pytest.raises(ValueError, match="total_crystals"):
+        batch.backend_for_run(-1)

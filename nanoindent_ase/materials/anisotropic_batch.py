@@ -20,7 +20,8 @@ from ..validation import MAX_MODULUS_GPA, as_int, check_modulus_GPa, check_vecto
 from .elastic import ElasticConstants, voigt_to_tensor
 from .moduli import plane_strain_modulus, vrh, youngs_and_poisson
 
-__all__ = ["indentation_moduli", "BACKENDS", "NUMBA_MIN_BATCH", "NUMBA_MIN_BATCH_LOADED"]
+__all__ = ["indentation_moduli", "backend_for_run", "BACKENDS", "NUMBA_MIN_BATCH",
+           "NUMBA_MIN_BATCH_LOADED"]
 
 DEFAULT_N_PHI = 48
 DEFAULT_N_OMEGA = 48
@@ -266,6 +267,21 @@ def indentation_moduli(
         kernel = _kernel(backend, todo.size, n_omega)
         closed[todo] = 2.0 / kernel(tensors[todo], vectors[todo], n_phi, n_omega)
     return closed
+
+
+def backend_for_run(total_crystals: int) -> str:
+    """The ``backend`` for one of many calls that together take ``total_crystals``.
+
+    A caller that splits a run into batches (screening: chunks of 1024) passes this to
+    each call: ``"numba"`` when the whole run reaches :data:`NUMBA_MIN_BATCH` and numba is
+    installed (the one-off load pays over the run, not over one batch), else ``"auto"``.
+    """
+    total_crystals = as_int(total_crystals, "total_crystals", minimum=0)
+    if total_crystals < NUMBA_MIN_BATCH:
+        return "auto"
+    from importlib.util import find_spec
+
+    return "numba" if find_spec("numba") is not None else "auto"
 
 
 def _kernel(backend: str, count: int, n_omega: int) -> Any:

@@ -180,7 +180,8 @@ def _covered(table, h_over_d, poisson) -> np.ndarray:
                        count=len(poisson))
 
 
-def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
+def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None,
+                        moduli_backend: str = "auto"):
     """The table method for many items at once, vectorised over items and depths.
 
     The moduli come from :func:`nanoindent_ase.materials.vrh` (and
@@ -190,6 +191,8 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
     Gives the numbers of :func:`compute_one` (checked in the tests to 1e-9); returns a
     list of ``(kv, data)`` or an error message per item. Items beyond the table run the
     BEM one by one with ``method="auto"`` and fail with ``method="table"``.
+    ``moduli_backend`` is the ``backend`` of ``indentation_moduli`` (the run's choice,
+    :func:`~nanoindent_ase.materials.anisotropic_batch.backend_for_run`).
     """
     tip = settings.tip
     table = table_for(tip)
@@ -201,7 +204,8 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
     if settings.surface_normal is None:
         M = plane_strain_modulus(E, nu)
     else:
-        M = np.atleast_1d(indentation_moduli(V, settings.surface_normal))
+        M = np.atleast_1d(indentation_moduli(V, settings.surface_normal,
+                                             backend=moduli_backend))
     Er = reduced_modulus_from_plane_strain(M, settings.indenter.compliance_term)
     depth = np.asarray(settings.curve_depths_nm)
     d = settings.bluntness_nm
@@ -247,7 +251,7 @@ def compute_table_batch(voigts, names, settings: ScreenSettings, zeners=None):
     return out
 
 
-def run_chunk(chunk, settings: ScreenSettings, batch: bool):
+def run_chunk(chunk, settings: ScreenSettings, batch: bool, moduli_backend: str = "auto"):
     """Worker entry point.
 
     Parameters
@@ -256,6 +260,8 @@ def run_chunk(chunk, settings: ScreenSettings, batch: bool):
     settings : ScreenSettings
     batch : bool
         Vectorised table path (:func:`compute_table_batch`) or one item at a time.
+    moduli_backend : str
+        The Vlassak-Nix backend of the batch (see :func:`compute_table_batch`).
 
     Returns
     -------
@@ -265,7 +271,7 @@ def run_chunk(chunk, settings: ScreenSettings, batch: bool):
     t0 = time.perf_counter()
     if batch:
         results = compute_table_batch([c[1] for c in chunk], [c[2] for c in chunk],
-                                      settings, [c[3] for c in chunk])
+                                      settings, [c[3] for c in chunk], moduli_backend)
     else:
         results = _one_by_one([c[1] for c in chunk], [c[2] for c in chunk], settings)
     return [(c[0], r) for c, r in zip(chunk, results)], time.perf_counter() - t0

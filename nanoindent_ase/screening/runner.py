@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ..materials.anisotropic_batch import backend_for_run
 from ..model.universal import table_for
 from ..validation import as_bool, as_int
 from . import pool
@@ -144,7 +145,7 @@ class _Run:
     """State of one :func:`screen` call (counts, the chunk being filled, futures)."""
 
     def __init__(self, store, settings, batch, executor, chunk_size, limit, resume, bar,
-                 on_chunk):
+                 on_chunk, total=None):
         self.store, self.settings, self.batch = store, settings, batch
         self.executor, self.chunk_size, self.limit = executor, chunk_size, limit
         self.resume, self.bar, self.on_chunk = resume, bar, on_chunk
@@ -154,6 +155,16 @@ class _Run:
         self.seen: dict = {}
         self.buffer: list = []
         self.pending: dict = {}
+        self.total = total  # items of the run when known in advance
+        self.n_sent = 0
+
+    def _moduli_backend(self, n_chunk: int) -> str:
+        """The Vlassak-Nix backend of the next chunk, chosen for the whole run (numba's
+        one-off load pays over all chunks, not over one)."""
+        self.n_sent += n_chunk
+        if self.settings.surface_normal is None or not self.batch:
+            return "auto"
+        return backend_for_run(self.n_sent if self.total is None else self.total)
 
     def add(self, item: ScreenItem) -> None:
         key = item_key(item, self.settings.text)
@@ -187,10 +198,13 @@ class _Run:
             if bad:
                 self.write(bad, meta)
         elif self.executor is None:
-            self.write(run_chunk(chunk, self.settings, self.batch)[0] + bad, meta)
+            backend = self._moduli_backend(len(chunk))
+            self.write(run_chunk(chunk, self.settings, self.batch, backend)[0] + bad, meta)
         else:
+            backend = self._moduli_backend(len(chunk))
             try:
-                future = self.executor.submit(run_chunk, chunk, self.settings, self.batch)
+                future = self.executor.submit(run_chunk, chunk, self.settings, self.batch,
+                                              backend)
             except BrokenProcessPool as error:  # a worker died before this submit
                 raise self._died() from error
             self.pending[future] = (chunk, meta, bad)
@@ -355,8 +369,10 @@ def screen(items, settings: ScreenSettings | None = None, *, db="screen.db", exe
         if workers > 0:
             own_pool = executor = pool.make_pool(workers)
     limit = 2 * max(1, workers or 2) if executor is not None else 0
-    bar = _progress_bar(progress, _count(items))
-    run = _Run(store, settings, batch, executor, chunk_size, limit, resume, bar, on_chunk)
+    total = _count(items)
+    bar = _progress_bar(progress, total)
+    run = _Run(store, settings, batch, executor, chunk_size, limit, resume, bar, on_chunk,
+               total)
     try:
         for item in iter_items(items):
             run.add(item)
