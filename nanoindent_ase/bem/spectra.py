@@ -57,12 +57,12 @@ def stacked_spectra(spectra) -> np.ndarray:
 
 #: The preconditioner's period over the grid's side: the normal table truncated to offsets
 #: within half of it (see :func:`periodic_inverse_spectrum`).
-PRECONDITIONER_PERIOD_FACTOR = 1.5
+PRECONDITIONER_PERIOD_FACTOR = 1.25
 
 
 def preconditioner_period(n: int) -> int:
     """Side of the periodic grid of the preconditioner for ``n`` cells: a fast FFT length
-    of at least ``1.5 n`` (36 ... 576 for the grids 24 ... 384 of a refinement)."""
+    of at least ``1.25 n`` (30 ... 480 for the grids 24 ... 384 of a refinement)."""
     return scipy.fft.next_fast_len(int(np.ceil(PRECONDITIONER_PERIOD_FACTOR * n)), real=True)
 
 
@@ -70,13 +70,14 @@ def periodic_inverse_spectrum(normal: np.ndarray, n: int) -> np.ndarray:
     """Reciprocal spectrum of a normal table truncated and laid onto a periodic grid.
 
     The table's offsets within half the period (:func:`preconditioner_period`, about
-    ``1.5 n``) are laid onto it; the truncated single-layer table keeps a positive real
+    ``1.25 n``) are laid onto it; the truncated single-layer table keeps a positive real
     spectrum (its smallest value, at the highest frequency, is the same 0.57 as the whole
     table's wrapped onto ``2 n``), so its reciprocal is a symmetric positive definite
     approximate inverse of ``K``: the preconditioner of the Krylov solves (it turns
-    O(sqrt(n)) iterations into a nearly grid-independent count). The period 1.5 n took the
-    same Krylov iterations as 2 n (308 over seven solves of five tips) with transforms on
-    0.56 of the points.
+    O(sqrt(n)) iterations into a nearly grid-independent count). Over 27 solves and a
+    50-depth curve the periods 2 n, 1.5 n, 1.25 n and 1.125 n took 1466, 1471, 1478 and
+    1493 Krylov iterations; 1.25 n (the preconditioner 0.5 of its time on 2 n at 128^2 and
+    160^2) moved P0 by at most 8.7e-8 relative.
     """
     size = preconditioner_period(n)
     wrapped = np.zeros((size, size))

@@ -177,8 +177,8 @@ def thread_transforms(count: int, size: int, backend: str = "numpy"):
     across operators matters because a fresh set costs its page faults again (about 2 ms
     at 192^2), and an FFTW plan its planning, as often as a load curve or a screening run
     builds an operator. The cost: a thread keeps the buffers of its last 24 sizes and
-    backends for its life (about 94 MB after a refinement up to 384^2, 29 MB up to 192^2;
-    the preconditioner's sets, on its 1.5 n period with one kernel, add a third).
+    backends for its life (about 87 MB after a refinement up to 384^2, 27 MB up to 192^2;
+    the preconditioner's sets, on its 1.25 n period with one kernel, add a quarter).
     """
     cache = getattr(_SCRATCH, "transforms", None)
     if cache is None:
