@@ -30,6 +30,19 @@ from .voigt import _STRUCTURE_RTOL, _validated_voigt, tensor_to_voigt, voigt_to_
 
 __all__ = ["ElasticConstants", "voigt_to_tensor", "tensor_to_voigt"]
 
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+# Where C11, C12 and C44 sit in a cubic Voigt matrix (0/1 masks): C11 * _C11_PLACES + ...
+# is the cubic matrix, entry by entry exactly.
+_C11_PLACES = _read_only(np.diag([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]))
+_C12_PLACES = _read_only(np.pad(1.0 - np.eye(3), ((0, 3), (0, 3))))
+_C44_PLACES = _read_only(np.diag([0.0, 0.0, 0.0, 1.0, 1.0, 1.0]))
+
+
 @dataclass(frozen=True, eq=False)
 class ElasticConstants:
     """Elastic stiffness of a crystal as an immutable 6x6 Voigt matrix in GPa.
@@ -305,9 +318,9 @@ class ElasticConstants:
         is not recognised (this is a check of form, not of symmetry group).
         """
         C = self.voigt_GPa
-        tol = _STRUCTURE_RTOL * float(np.max(np.abs(C)))
-        template = ElasticConstants._cubic_template(C[0, 0], C[0, 1], C[3, 3])
-        return bool(np.max(np.abs(C - template)) <= tol)
+        tol = _STRUCTURE_RTOL * float(np.abs(C).max())
+        template = C[0, 0] * _C11_PLACES + C[0, 1] * _C12_PLACES + C[3, 3] * _C44_PLACES
+        return bool(np.abs(C - template).max() <= tol)
 
     def is_isotropic(self, tol: float = 1e-8) -> bool:
         """True if C equals its isotropic (Voigt) projection to relative ``tol``.
@@ -344,10 +357,3 @@ class ElasticConstants:
 
         return indentation_modulus(self, normal, **kwargs)
 
-    @staticmethod
-    def _cubic_template(C11: float, C12: float, C44: float) -> np.ndarray:
-        template = np.zeros((6, 6))
-        template[:3, :3] = C12
-        template[np.arange(3), np.arange(3)] = C11
-        template[np.arange(3, 6), np.arange(3, 6)] = C44
-        return template

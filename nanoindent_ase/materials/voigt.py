@@ -56,23 +56,25 @@ def _validated_voigt(voigt: Any) -> np.ndarray:
         raise ValueError(f"elastic tensor must be a 6x6 array of numbers: {exc}") from None
     if matrix.shape != (6, 6):
         raise ValueError(f"elastic tensor must have Voigt shape (6, 6), got {matrix.shape}")
-    if not np.all(np.isfinite(matrix)):
+    # ndarray methods rather than np.all/np.max: the same reductions without the Python
+    # dispatch layer (this runs once per crystal of a screen)
+    if not np.isfinite(matrix).all():
         raise ValueError("elastic tensor has non-finite entries (nan or inf)")
-    scale = float(np.max(np.abs(matrix)))
+    scale = float(np.abs(matrix).max())
     if scale == 0.0:
         raise ValueError("elastic tensor is all zeros")
     if scale > MAX_MODULUS_GPA:
         row, col = np.unravel_index(int(np.argmax(np.abs(matrix))), matrix.shape)
         check_modulus_GPa(scale, f"elastic constant C{row + 1}{col + 1}")
-    asymmetry = float(np.max(np.abs(matrix - matrix.T)))
+    asymmetry = float(np.abs(matrix - matrix.T).max())
     if asymmetry > _SYMMETRY_RTOL * scale:
         raise ValueError(
             f"elastic tensor is not symmetric: max |C_IJ - C_JI| = {asymmetry:.3g} GPa "
             f"(tolerance {_SYMMETRY_RTOL * scale:.3g} GPa)"
         )
     matrix = 0.5 * (matrix + matrix.T)
-    diagonal = np.diag(matrix)
-    if np.any(diagonal <= 0.0):
+    diagonal = matrix.diagonal()
+    if (diagonal <= 0.0).any():
         index = int(np.argmin(diagonal))
         raise ValueError(
             f"elastic tensor has a non-positive diagonal modulus "
