@@ -65,7 +65,10 @@ def _child_cpu(argv: list[str], env: dict[str, str]) -> tuple[float, float, str]
     """CPU seconds (user + system) and wall seconds of a child process, and its stdout."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run(argv, capture_output=True, text=True, check=True, env=env)
+    done = subprocess.run(argv, capture_output=True, text=True, env=env)
+    if done.returncode != 0:  # name the command and show why, not a bare traceback
+        raise SystemExit(f"{' '.join(argv[3:]) or argv[-1]} failed "
+                         f"(exit {done.returncode}):\n{done.stderr[-2000:]}")
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
