@@ -125,3 +125,16 @@ def test_other_schema_versions_use_ase_db_write(tmp_path):
     assert writer.usable()
     db.version = KNOWN_SCHEMA_VERSION + 1
     assert not writer.usable()
+
+
+def test_flat_data_bytes_are_ase_db_object_to_bytes():
+    from ase.db.core import object_to_bytes
+
+    from nanoindent_ase.screening.ase_rows import _flat_data_bytes
+
+    rng = np.random.default_rng(5)
+    data = {"a": rng.normal(size=(3, 4)), "b": 1.5, "c": "text \u00e9", "d": True, "e": None,
+            "f": 3, "g": np.float64(2.25), "h": rng.normal(size=7)[::2], "i": np.zeros(0)}
+    assert _flat_data_bytes(data) == object_to_bytes(data)
+    for other in ({"x": [1, 2]}, {"x": {"y": 1}}, {"x": np.arange(3)}, {1: 2.0}):
+        assert _flat_data_bytes(other) is None  # left to ase.db's encoder

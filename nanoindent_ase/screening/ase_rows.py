@@ -25,6 +25,7 @@ atoms and rows that overwrite an existing id go through ``ase.db``'s ``write``.
 
 from __future__ import annotations
 
+import json
 import numbers
 import sqlite3
 import uuid
@@ -36,6 +37,9 @@ __all__ = ["EmptyAtomsRows", "KNOWN_SCHEMA_VERSION"]
 
 #: The ase.db SQLite schema version whose layout :class:`EmptyAtomsRows` writes.
 KNOWN_SCHEMA_VERSION = 9
+_MAX_CHECKED_TEXT = 4096  # texts remembered as checked (bounded: names are unique)
+_PLAIN = (float, int, bool, str, type(None), np.float64)
+_FLOAT64 = np.dtype(np.float64)
 
 
 class EmptyAtomsRows:
@@ -56,6 +60,7 @@ class EmptyAtomsRows:
         self._template: dict | None = None
         self._columns: list[str] = []
         self._checked_keys: set[tuple] = set()
+        self._checked_text: set[str] = set()
         self._text: list[tuple] = []
         self._numbers: list[tuple] = []
         self._keys: list[tuple] = []
@@ -83,12 +88,16 @@ class EmptyAtomsRows:
             kind = type(value)
             if kind is float or kind is bool or kind is int:
                 continue  # numbers.Real, without the ABC check
+            if kind is str and value in self._checked_text:
+                continue  # a text that passed below (a status, a method, settings)
             if not isinstance(value, (numbers.Real, str, np.bool_)):
                 raise ValueError(f"Bad value for {key!r}: {value}")
-            if isinstance(value, str) and not isinstance(
-                    convert_str_to_int_float_bool_or_str(value), str):
-                raise ValueError(f"Value {value} is put in as string but can be interpreted "
-                                 "as a number or boolean")
+            if isinstance(value, str):
+                if not isinstance(convert_str_to_int_float_bool_or_str(value), str):
+                    raise ValueError(f"Value {value} is put in as string but can be "
+                                     "interpreted as a number or boolean")
+                if len(self._checked_text) < _MAX_CHECKED_TEXT:
+                    self._checked_text.add(value)
 
     def insert(self, con: sqlite3.Connection, kv: dict, data: dict) -> int:
         """Write one row (empty structure, ``kv``, ``data``); returns its id."""
@@ -106,9 +115,10 @@ class EmptyAtomsRows:
         self._check(kv)
         kv = dict(kv)
         stamp = now()
+        blob = _flat_data_bytes(data)
         values = dict(self._template, unique_id=uuid.uuid4().hex, ctime=stamp, mtime=stamp,
                       key_value_pairs=self.db.encode(kv),
-                      data=self.db.encode(data, binary=True))
+                      data=self.db.encode(data, binary=True) if blob is None else blob)
         names = self._columns[1:]
         cursor = con.execute(
             f"INSERT INTO systems ({', '.join(names)}) VALUES "
@@ -133,3 +143,30 @@ class EmptyAtomsRows:
         """Forget pending key-table entries (their transaction was rolled back)."""
         self._text, self._numbers, self._keys = [], [], []
 
+
+
+def _flat_data_bytes(data: dict) -> bytes | None:
+    """``ase.db.core.object_to_bytes(data)`` for a flat dict of numbers, texts and float64
+    arrays (a screening row's data), the same bytes without its recursion; None for any
+    other content (then ase.db's encoder runs)."""
+    if not np.little_endian:
+        return None
+    parts = [b"12345678"]
+    offset = 8
+    encoded: dict = {}
+    for key, value in data.items():
+        kind = type(value)
+        if type(key) is not str:
+            return None
+        if kind in _PLAIN:
+            encoded[key] = value
+        elif kind is np.ndarray and value.dtype == _FLOAT64:
+            raw = value.tobytes()
+            encoded[key] = {"__ndarray__": [value.shape, "float64", offset]}
+            parts.append(raw)
+            offset += len(raw)
+        else:
+            return None
+    parts[0] = np.array(offset, np.int64).tobytes()
+    parts.append(json.dumps(encoded, separators=(",", ":")).encode())
+    return b"".join(parts)
