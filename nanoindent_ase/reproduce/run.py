@@ -37,7 +37,9 @@ STEPS: tuple[tuple[str, Callable[[RunContext], None]], ...] = (
 )
 
 
-#: Why ``quick`` draws no figures unless asked (the report's note and the CLI's help).
+#: BEM tolerance of the solves that need fields, by ``quick``.
+BEM_TOLERANCE = {False: 1e-4, True: 3e-4}
+#: Why ``quick`` draws no figures unless asked (the report's note).
 QUICK_FIGURES_NOTE = (
     "--quick draws no figures unless --figures is given: importing matplotlib and drawing "
     "the first figure alone take about a third of its 2 s budget on a 2-core machine "
@@ -97,7 +99,7 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ctx = RunContext(
-        out=out, quick=quick, from_scratch=from_scratch, tol=3e-4 if quick else 1e-4,
+        out=out, quick=quick, from_scratch=from_scratch, tol=BEM_TOLERANCE[bool(quick)],
         table1_grid=48 if quick else 128,
         table1_h=(0.1, 0.3, 0.6, 1.0) if quick and from_scratch
         else tuple(float(h) for h in np.round(np.linspace(0.1, 1, 10), 3)),
@@ -131,7 +133,7 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     if quick:
         ctx.notes.append(
             "--quick: the same numbers from shipped tables as a full run; the BEM to "
-            f"{ctx.tol:.0e} (a full run: 1e-04)"
+            f"{ctx.tol:.0e} (a full run: {BEM_TOLERANCE[False]:.0e})"
             + (f", Table 1 at {len(ctx.table1_h)} depths on {ctx.table1_grid} x "
                f"{ctx.table1_grid} cells" if from_scratch else "")
             + f"; Table 2 fitted at {table2_depths_nm(True).size} depths "
