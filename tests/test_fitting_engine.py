@@ -24,6 +24,19 @@ ER, NU = 309.1, 0.28
 #: The fast path reads P0 through a cubic Hermite table (errors below 2e-8 of P0 and 1e-6
 #: of its slope): fitted values move by less than 1e-6 of themselves.
 RELATIVE = 1e-6
+#: The recorded 95 % ends (and the errors, half-width / 1.96) came from a search that
+#: stopped once sqrt(rise / threshold) was within 2 % of 1 and kept that point, so they hold
+#: to 2 % of each end's distance from the best fit. Since the search interpolates its last
+#: step (fitting.uncertainty._crossing) the ends are within ~1e-3 of the interval's width of
+#: a tightly converged search (test_fitting_uncertainty.py); against the recording they may
+#: move by the old search's 2 %.
+PROFILE_END = 0.02
+
+
+def assert_interval(got, recorded, centre):
+    """Each end within PROFILE_END of its recorded distance from the best fit."""
+    for end, expected in zip(got, recorded, strict=True):
+        assert end == pytest.approx(expected, abs=PROFILE_END * abs(expected - centre))
 
 # (tip, drift, test index): d, d_err, 95 % interval, h0, pointwise d, all in nm (e3aa36e).
 RECORDED = {
@@ -82,8 +95,8 @@ def test_tungsten_fits_reproduce_the_recorded_numbers(tungsten_curves, tip, drif
         fit = fit_bluntness(tungsten_curves[index], reduced_modulus_GPa=ER, poisson=NU,
                             tip=tip, drift=drift)
     assert fit.d_nm == pytest.approx(d, rel=RELATIVE)
-    assert fit.d_err_nm == pytest.approx(d_err, rel=RELATIVE)
-    assert fit.d_ci95_nm == pytest.approx((lo, hi), rel=RELATIVE)
+    assert fit.d_err_nm == pytest.approx(d_err, rel=PROFILE_END)
+    assert_interval(fit.d_ci95_nm, (lo, hi), d)
     assert fit.contact_nm == pytest.approx(h0, rel=RELATIVE)
     assert fit.pointwise_d_nm == pytest.approx(pointwise, rel=RELATIVE)
 
@@ -95,8 +108,8 @@ def test_tungsten_modulus_fits_reproduce_the_recorded_numbers(tungsten_curves, i
         warnings.simplefilter("ignore")
         fit = fit_modulus(tungsten_curves[index], 8.5, poisson=NU)
     assert fit.reduced_modulus_GPa == pytest.approx(E, rel=RELATIVE)
-    assert fit.reduced_modulus_err_GPa == pytest.approx(E_err, rel=RELATIVE)
-    assert fit.reduced_modulus_ci95_GPa == pytest.approx((lo, hi), rel=RELATIVE)
+    assert fit.reduced_modulus_err_GPa == pytest.approx(E_err, rel=PROFILE_END)
+    assert_interval(fit.reduced_modulus_ci95_GPa, (lo, hi), E)
     assert fit.contact_nm == pytest.approx(h0, rel=RELATIVE)
 
 

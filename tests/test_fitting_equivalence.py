@@ -28,6 +28,12 @@ W = dict(reduced_modulus_GPa=309.1, poisson=0.28)
 #: progress. A degenerate joint fit of d and E* has a flat valley (only E* sqrt(d) is
 #: determined): there d moved 6e-7 and the E* error 6 %.
 VALUE, ERROR = 1e-8, 1e-6
+#: Errors from a profile interval (half-width / 1.96): recorded from a search that kept the
+#: first point with sqrt(rise / threshold) within 2 % of 1, so they hold to 2 %; the search
+#: now interpolates its last step (test_fitting_uncertainty.py checks it against a tightly
+#: converged one).
+PROFILE_ERROR = 0.02
+PROFILE_KEYS = ("d_err_nm", "global_d_err_nm", "reduced_modulus_err_GPa")
 DEGENERATE_VALUE, DEGENERATE_ERROR = 1e-5, 0.1
 #: The free Hertz exponent is a quality statistic (compared with 1.5 +- 0.15) from a
 #: least squares stopped at scipy's default tolerance; with its analytic Jacobian it stops
@@ -317,7 +323,8 @@ def _check(fit, reference):
             assert got == expected, key
             continue
         if "_err_" in key:
-            rel = DEGENERATE_ERROR if degenerate else ERROR
+            rel = DEGENERATE_ERROR if degenerate else (
+                PROFILE_ERROR if key in PROFILE_KEYS else ERROR)
         elif key == "hertz_exponent":
             rel = EXPONENT
         else:

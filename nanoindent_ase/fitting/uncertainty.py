@@ -150,27 +150,71 @@ def _inflation(J: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, in
     return hac, np.maximum(tau, 1.0), bandwidth, JtJ_inv
 
 
+#: An interval end is accepted when sqrt(profile rise / threshold) is within this of 1; the
+#: end returned is then the secant (or bracket) interpolation through the last two points,
+#: exact for a quadratic profile, so its error is second order in this tolerance.
+CROSSING_TOLERANCE = 0.05
+#: Profile evaluations per interval end before the search gives up (it never has on the
+#: shared data: a bracket at least halves every third step).
+CROSSING_EVALUATIONS = 60
+
+
 def _crossing(excess, center: float, sign: float, bound: float, guess: float):
     """``(value, open)``: where ``excess`` (profile rise over the threshold, minus 1) crosses
-    zero on one side of ``center``. Secant iterations on ``sqrt(rise)``, which is linear in
-    the distance for a quadratic profile, starting at the quadratic estimate ``guess``;
-    ``open`` when the bound is reached first."""
+    zero on one side of ``center``.
+
+    The search works on ``root = sqrt(rise / threshold)``, linear in the distance ``t`` from
+    the centre for a quadratic profile, so the secant through the centre (``root = 0``) and
+    the quadratic estimate ``guess`` usually lands on the end at once. Until a point lies
+    beyond the end it extrapolates by secant (at most 4x the distance); then it interpolates
+    inside the bracket (Illinois regula falsi, bisecting when one end stays three times, so a
+    flat-then-steep profile, as near a second minimum, or a step still converges). The end
+    returned is the interpolation through the last two
+    points once ``root`` is within ``CROSSING_TOLERANCE`` of 1. ``open`` when the bound is
+    reached with the rise still below the threshold; where the rise jumps across the
+    threshold the end is the jump.
+
+    Raises
+    ------
+    RuntimeError
+        When no end is found within ``CROSSING_EVALUATIONS`` evaluations.
+    """
     limit = abs(bound - center)
-    t, previous = min(guess, limit), None
-    for _ in range(10):
-        root = np.sqrt(max(excess(center + sign * t) + 1.0, 0.0))
-        if abs(root - 1.0) < 0.02:
-            return center + sign * t, False
-        if t >= limit and root < 1.0:
-            return float(bound), True
-        if previous is None or previous[1] == root:
-            t_new = t / root if root > 0 else 4.0 * t
+    t = min(guess, limit)
+    previous = (0.0, 0.0)  # (t, root) of the last point; the centre has no rise
+    inside = (0.0, 0.0)  # the farthest point known below the threshold
+    outside: tuple[float, float] | None = None  # the nearest point known beyond it
+    run = 0  # +n: the last n points were inside, -n: outside (Illinois)
+    for _ in range(CROSSING_EVALUATIONS):
+        root = math.sqrt(max(excess(center + sign * t) + 1.0, 0.0))
+        if root < 1.0:
+            inside, run = (t, root), max(run, 0) + 1
         else:
+            outside, run = (t, root), min(run, 0) - 1
+        if outside is None:
+            if t >= limit:
+                return float(bound), True
             t0, r0 = previous
-            t_new = t + (1.0 - root) * (t - t0) / (root - r0)
-        previous = (t, root)
-        t = float(min(max(t_new, 0.25 * t), 4.0 * t, limit))
-    return center + sign * t, False
+            secant = t + (1.0 - root) * (t - t0) / (root - r0) if root > r0 else 4.0 * t
+            estimate = t_next = min(secant, 4.0 * t, limit)
+        else:
+            (ta, ra), (tb, rb) = inside, outside
+            estimate = ta + (1.0 - ra) * (tb - ta) / (rb - ra)
+            # Illinois: the end kept twice running counts half, so both ends move; kept
+            # three times (a profile far from linear, or with a step), bisect.
+            fa = (ra - 1.0) * (0.5 if run <= -2 else 1.0)
+            fb = (rb - 1.0) * (0.5 if run >= 2 else 1.0)
+            t_next = 0.5 * (ta + tb) if abs(run) >= 3 else ta - fa * (tb - ta) / (fb - fa)
+        if abs(root - 1.0) < CROSSING_TOLERANCE:
+            return center + sign * float(estimate), False
+        if outside is not None and \
+                outside[0] - inside[0] <= 1e-7 * outside[0] + 1e-12 * max(abs(center), 1.0):
+            # The rise jumps across the threshold here (a profile with a step, or noise-free
+            # data whose threshold is at round-off): the end is the jump.
+            return center + sign * float(outside[0]), False
+        previous, t = (t, root), float(t_next)
+    raise RuntimeError(f"profile interval end not found in {CROSSING_EVALUATIONS} evaluations "
+                       f"(centre {center:.6g}, side {sign:+g}, last tried {center + sign * t:.6g})")
 
 
 def gauss_newton(residual, jac, x0, lower, upper, free=None, *, decrease_tol: float = 1e-12,
