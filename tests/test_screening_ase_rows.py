@@ -26,7 +26,8 @@ def _rows(n):
     for i in range(n):
         kv = {"screen_key": f"k{i:04d}x", "name": f"item {i}", "E_GPa": float(rng.uniform(1, 9)),
               "valid": bool(i % 2), "count": i, "flag": np.bool_(i % 3 == 0),
-              "dev": np.float64(rng.normal()), "status": "ok" if i % 5 else "failed"}
+              "dev": np.float64(rng.normal()), "status": "ok" if i % 5 else "failed",
+              "label": np.str_(f"L{i}")}
         data = {"curve": rng.normal(size=(7, 4)), "at_depths": rng.normal(size=(5, 2)),
                 "note": "x" * i, "P0": float(rng.normal()), "ok": True,
                 "voigt_GPa": np.eye(6) * i}

@@ -59,6 +59,7 @@ class EmptyAtomsRows:
         self.db = db
         self._template: dict | None = None
         self._columns: list[str] = []
+        self._insert = ""
         self._checked_keys: set[tuple] = set()
         self._checked_text: set[str] = set()
         self._text: list[tuple] = []
@@ -106,8 +107,11 @@ class EmptyAtomsRows:
 
             row_id = self.db.write(Atoms(), key_value_pairs=kv, data=data)
             cursor = con.execute("SELECT * FROM systems WHERE id=?", (row_id,))
-            self._columns = [c[0] for c in cursor.description]
-            self._template = dict(zip(self._columns, cursor.fetchone()))
+            names = [c[0] for c in cursor.description][1:]  # all but the id
+            self._template = dict(zip(names, cursor.fetchone()[1:]))
+            self._columns = names
+            self._insert = (f"INSERT INTO systems ({', '.join(names)}) VALUES "
+                            f"({', '.join('?' * len(names))})")
             self._checked_keys.add(tuple(kv))
             return int(row_id)
         from ase.db.core import now
@@ -119,17 +123,14 @@ class EmptyAtomsRows:
         values = dict(self._template, unique_id=uuid.uuid4().hex, ctime=stamp, mtime=stamp,
                       key_value_pairs=self.db.encode(kv),
                       data=self.db.encode(data, binary=True) if blob is None else blob)
-        names = self._columns[1:]
-        cursor = con.execute(
-            f"INSERT INTO systems ({', '.join(names)}) VALUES "
-            f"({', '.join('?' * len(names))})", [values[name] for name in names])
+        cursor = con.execute(self._insert, [values[name] for name in self._columns])
         row_id = int(cursor.lastrowid)  # type: ignore[arg-type]
-        for key, value in kv.items():
-            if type(value) is not str:  # checked above: a number or a boolean
-                self._numbers.append((key, float(value), row_id))
-            else:
-                self._text.append((key, value, row_id))
-            self._keys.append((key, row_id))
+        items = kv.items()
+        # checked above: a value is a text or else a number or a boolean (stored as REAL)
+        self._numbers += [(key, float(value), row_id) for key, value in items
+                          if not isinstance(value, str)]
+        self._text += [(key, value, row_id) for key, value in items if isinstance(value, str)]
+        self._keys += [(key, row_id) for key in kv]
         return row_id
 
     def finish(self, con: sqlite3.Connection) -> None:
