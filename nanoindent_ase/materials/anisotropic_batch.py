@@ -39,7 +39,8 @@ _CHUNK_ELEMENTS = 1 << 13
 #: compiler registries when it loads the cached kernel), which the 0.18 ms per crystal it
 #: saves (numpy 0.23, numba 0.053 ms per crystal) repay from about 2300 crystals
 #: (measured in new processes on the 2-core machine: 2000 crystals numpy 0.45 s, numba
-#: 0.51 s; 4000 numpy 1.00 s, numba 0.65 s).
+#: 0.51 s; 4000 numpy 1.00 s, numba 0.65 s; the LDL^T sandwich since took numpy ~12 %
+#: lower, moving the crossover nearer 2700).
 NUMBA_MIN_BATCH = 2500
 #: Once the kernel is loaded in this process, from this many crystals on.
 NUMBA_MIN_BATCH_LOADED = 16
