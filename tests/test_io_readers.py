@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import warnings
 from pathlib import Path
@@ -367,11 +368,22 @@ def test_legacy_xls_through_the_optional_extra():
 
 
 # ---------------------------------------------------------------------- tests=
+def _same(a, b) -> bool:
+    """Equal field by field (arrays with NaN where NaN, nested dataclasses)."""
+    if isinstance(a, np.ndarray):
+        return np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
+    if isinstance(a, (tuple, list)) and a and dataclasses.is_dataclass(a[0]):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=False))
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if dataclasses.is_dataclass(a) and not isinstance(a, type):
+        return all(_same(getattr(a, f.name), getattr(b, f.name))
+                   for f in dataclasses.fields(a))
+    return bool(a == b)
+
+
 def _same_curve(a: MeasuredCurve, b: MeasuredCurve) -> bool:
-    return (a.name == b.name and a.source == b.source and a.metadata == b.metadata
-            and a.info == b.info and a.segments == b.segments
-            and all(np.array_equal(getattr(a, f), getattr(b, f), equal_nan=True)
-                    for f in ("depth_nm", "load_mN", "time_s")))
+    return _same(a, b)
 
 
 def test_tests_reads_the_named_tests_as_a_full_read_does(tungsten):

@@ -151,12 +151,10 @@ def step_tungsten(ctx: RunContext) -> None:
     from ..io import read_curves
     from ..plotting import plot_measured_fits
     from ..resources import TUNGSTEN_XLSX, data_path
-    from .workbook import read_first_tests
 
-    if ctx.quick:  # the sheets of the 11 tests quick does not fit are not read
-        curves = read_first_tests(data_path(*TUNGSTEN_XLSX), QUICK_TUNGSTEN_TESTS)
-    else:
-        curves = read_curves(data_path(*TUNGSTEN_XLSX))
+    # --quick reads only the sheets of the tests it fits.
+    tests = [f"Test {k}" for k in range(1, QUICK_TUNGSTEN_TESTS + 1)] if ctx.quick else None
+    curves = read_curves(data_path(*TUNGSTEN_XLSX), tests=tests)
     td_fits, no_td_fits = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # h/d ~ 3-4, beyond the cap: noted in the report
