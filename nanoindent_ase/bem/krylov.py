@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dtrtrs
 
 from .operators import DenseOperator
 from .report import ConvergenceError
@@ -45,10 +46,35 @@ def _restriction(operator, index):
     return restrict
 
 
-def _accumulate(total, coefficient, parts):
-    """``total += coefficient * parts``, part by part, in place."""
-    for target, part in zip(total, parts):
-        target += coefficient * part
+def _combination(base, coefficients, fields, in_place: bool):
+    """``base + sum_j coefficients[j] * fields[j]``, part by part: written into ``base``
+    when ``in_place``, else into new arrays (``base`` then is the caller's, kept intact,
+    and not copied first). One scratch array per part for the products.
+
+    numpy, not BLAS ``daxpy``: OpenBLAS threads an axpy of a 160^2 field, and on a
+    loaded 2-core machine each call then waited up to 20 ms for its second thread.
+    """
+    combined = []
+    for index, part in enumerate(base):
+        scratch = np.empty(part.shape)
+        total = part if in_place else None
+        for coefficient, field_parts in zip(coefficients, fields):
+            np.multiply(field_parts[index], coefficient, out=scratch)
+            if total is None:
+                total = np.add(part, scratch)
+            else:
+                total += scratch
+        combined.append(part if total is None else total)
+    return tuple(combined)
+
+
+def _solve_upper(matrix, rhs):
+    """``matrix^-1 rhs`` for an upper-triangular ``matrix`` (LAPACK's trtrs directly: the
+    checking wrapper of scipy.linalg.solve_triangular took 20 us a Krylov restart)."""
+    solution, info = dtrtrs(matrix, rhs)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular Hessenberg matrix in GMRES (trtrs info={info})")
+    return solution
 
 
 def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=40,
@@ -73,7 +99,9 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
     run out.
     """
     x = np.array(x0, dtype=float)
-    parts = apply_parts(x) if x0_parts is None else tuple(np.array(q) for q in x0_parts)
+    # The caller's x0_parts are combined into new arrays (no copy up front).
+    own_parts = x0_parts is None
+    parts = apply_parts(x) if own_parts else tuple(x0_parts)
     b_norm = float(np.linalg.norm(b)) or 1.0
     target = rtol * b_norm
     iterations = 0
@@ -114,10 +142,11 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
                 break
             basis.append(w / c)
         k = len(directions)
-        y = scipy.linalg.solve_triangular(hessenberg[:k, :k], g[:k], check_finite=False)
-        for coefficient, z, w_parts in zip(y, directions, fields):
+        y = _solve_upper(hessenberg[:k, :k], g[:k])
+        for coefficient, z in zip(y, directions):
             x += coefficient * z
-            _accumulate(parts, coefficient, w_parts)
+        parts = _combination(parts, y, fields, in_place=own_parts)
+        own_parts = True
         residual = b - restrict(parts)
         beta = float(np.linalg.norm(residual))
     if beta <= target:

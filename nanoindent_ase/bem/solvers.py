@@ -214,11 +214,14 @@ def solve_contact_parts(
             operator, active, rhs, np.maximum(v, 0.0), inner, rtol, guess_parts=parts)
         krylov_total += krylov
         pressure = np.zeros_like(rhs)
-        pressure.ravel()[np.flatnonzero(active.ravel())] = p
+        pressure[active] = p  # C order, as the solve's flat index of the active set
         if displacement_parts is None:
             displacement_parts = operator.parts(pressure)
         displacement = operator.combine(displacement_parts)
-        v_new = np.where(active, pressure, (rhs - displacement) / mu)
+        gap = rhs - displacement
+        if mu != 1.0:
+            gap /= mu
+        v_new = np.where(active, pressure, gap)
         # The residual needs K max(v_new, 0): K p corrected on the cells where the two
         # differ (negative pressures, gaps that closed), few once the active set settles.
         positive_part = np.maximum(v_new, 0.0)
@@ -233,8 +236,12 @@ def solve_contact_parts(
         else:
             parts = operator.parts(positive_part)
             field = operator.combine(parts)
-        full = mu * np.minimum(v_new, 0.0) + field - rhs
-        new_residual = np.max(np.abs(full)) / scale
+        full = np.minimum(v_new, 0.0)  # mu v^- + K v^+ - rhs, in place
+        if mu != 1.0:
+            full *= mu
+        full += field
+        full -= rhs
+        new_residual = float(np.abs(full, out=full).max()) / scale
         # The semismooth Newton method is not a descent method for the residual: a full
         # step may raise it while cells cross the contact edge, and backtracking on every
         # rise stalled a 384^2 paraboloid in steps of 1e-3. Backtrack only when the full
@@ -242,8 +249,8 @@ def solve_contact_parts(
         # breaks.
         visited.add(np.packbits(active).tobytes())
         proposed = v_new > 0
-        if damping and np.any(proposed != active) \
-                and np.packbits(proposed).tobytes() in visited:
+        changed = int(np.count_nonzero(proposed != active))
+        if damping and changed and np.packbits(proposed).tobytes() in visited:
             # Shorter steps leave the cycle; take the first that lowers the residual's
             # max-norm, else the best of them.
             best: tuple[np.ndarray, float, tuple] | None = None
@@ -259,8 +266,9 @@ def solve_contact_parts(
                     break
             assert best is not None  # the loop runs at least once
             v_new, new_residual, parts = best
-        new_active = v_new > 0
-        changed = int(np.count_nonzero(new_active != active))
+            proposed = v_new > 0
+            changed = int(np.count_nonzero(proposed != active))
+        new_active = proposed
         changes.append(changed)
         residuals.append(float(new_residual))
         v, residual, active = v_new, new_residual, new_active
