@@ -279,7 +279,9 @@ REFERENCES = {
             'reduced_modulus_err_GPa': 6.898156996515787, 'rms_residual_mN': 0.0024903772557162067,
             'max_h_over_d': 6.069662822055323, 'limit_displacement_nm': 10.0, 'hertz_exponent':
             1.5860882493595674, 'hertz_radius_nm': 186.089711431888, 'points': 927, 'flags':
-            ('degenerate',)},
+            # The window reaches h/d = 6.07 past the P0 model's max_h_over_d = 6: recorded
+            # with the warning only; since the "beyond model" flag it is also flagged.
+            ('degenerate', 'beyond model')},
 }
 
 

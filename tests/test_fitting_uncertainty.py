@@ -101,3 +101,14 @@ def test_tungsten_ends_match_a_tightly_converged_search(tungsten_curves, index, 
     tolerance = 1e-2 if index == 10 else 1e-3
     assert np.allclose(default.d_ci95_nm, tight.d_ci95_nm, rtol=0, atol=tolerance * width)
     assert tight.d_ci95_nm[0] < tight.d_nm < tight.d_ci95_nm[1]
+
+
+def test_a_fit_reaching_past_its_p0_model_is_flagged_not_reliable(tungsten_curves):
+    # Test 11 with the exact tip lands at d = 0.76 nm, where its window reaches h/d = 50.5,
+    # past the table's 50 (P0 held at its last value): not a measurement of d.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = fit_bluntness(tungsten_curves[10], reduced_modulus_GPa=309.1, poisson=0.28,
+                            tip="berkovich-exact")
+    assert fit.d_nm == pytest.approx(0.7603157834588067, rel=1e-6)
+    assert "beyond model" in fit.flags and not fit.reliable

@@ -165,6 +165,7 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
     warns += list(fit.warnings)
     deepest = float(np.max(depth - fit.contact_nm) / fit.d_nm)
     if deepest > p0.h_over_d_range[1]:
+        flags.append("beyond model")
         warns.append(f"h/d reaches {deepest:.3g}, beyond the P0 model "
                      f"({p0.h_over_d_range[1]:.3g}): P0 held at its last value; raise "
                      "max_h_over_d")

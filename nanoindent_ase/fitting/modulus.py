@@ -103,7 +103,8 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
     message = tip_obj.validity_warning(max_x)
     if message:
         warns.append(message)
-    if max_x > p0.h_over_d_range[1]:
+    beyond_model = max_x > p0.h_over_d_range[1]
+    if beyond_model:
         warns.append(f"h/d reaches {max_x:.3g}, beyond the P0 model: P0 extrapolated")
     radius = getattr(tip_obj, "radius_nm", None)
     hertz = fit_hertz(depth, load, fit.reduced_modulus_GPa, h0=h0, fit_contact=fit_contact,
@@ -114,7 +115,7 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
         not_elastic=prep.not_elastic, exponent=exponent,
         hertz_like=tip_obj.hertzian_loading,
         rms_relative=rms_rel, max_h_over_d=None)
-    flags = list(fit.flags) + flags
+    flags = list(fit.flags) + flags + (["beyond model"] if beyond_model else [])
     for w in warns:
         warnings.warn(w, FitQualityWarning if w in fit.warnings else ModelValidityWarning,
                       stacklevel=2)

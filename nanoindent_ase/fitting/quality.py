@@ -11,6 +11,9 @@ Flags (strings, in every result and its table row):
 - ``"poor fit"``: relative rms residual above ``POOR_FIT``;
 - ``"shallow"``: the window ends below ``h/d = SHALLOW_H_OVER_D``, where TD is small and
   only ``E* sqrt(d)`` is well determined;
+- ``"beyond model"``: the fitted window reaches an ``h/d`` beyond the P0 model's range, where
+  P0 is held at its last value: the fit's d is not a measurement (raise ``max_h_over_d``
+  or use a model that covers the depth);
 - ``"<name> at bound"``, ``"<name> interval open"``, ``"degenerate"`` from the fit.
 
 :func:`check_indentation_curve` refuses (``ValueError``) what is no indentation curve at
@@ -145,7 +148,7 @@ class FitQualityWarning(UserWarning):
 
 #: Flags that make a fit unreliable (``reliable`` False).
 SERIOUS_FLAGS = ("not elastic", "poor fit", "d at bound", "E* at bound", "h0 at bound",
-                 "degenerate", "not hertzian")
+                 "degenerate", "not hertzian", "beyond model")
 
 
 def quality_flags(*, not_elastic: bool, exponent: float | None, hertz_like: bool,
