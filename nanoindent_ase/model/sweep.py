@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..bem import ConvergenceError
+from ..bem import ConvergenceError, Grid, transfer
 from ..tips import as_tip, check_h_over_d
 from ..validation import check_tol
 from .problem import ContactProblem
@@ -73,22 +73,52 @@ def predicted_parts(operator, known: list, depth: float, initial: np.ndarray):
     if not getattr(operator, "parts_reusable", False) \
             or any(entry[2] is None for entry in recent):
         return None
-    combined = np.zeros_like(initial)
-    for weight, (_, v, _) in zip(weights, recent):
-        combined += weight * np.maximum(v, 0.0)
-    difference = (np.maximum(initial, 0.0) - combined).ravel()
-    # Round-off of the combination is not a difference of the pressures.
-    cells = np.flatnonzero(np.abs(difference) > 1e-14 * max(float(np.abs(combined).max()), 1.0))
+    # Where the known solutions and the prediction all have one sign, max(initial, 0)
+    # is the combination of the known pressures (to round-off, or both 0): only cells
+    # where the signs differ can cross the contact edge.
+    signs = [entry[1] > 0 for entry in recent]
+    crossing = initial > 0
+    mixed = np.zeros_like(crossing)
+    for sign in signs:
+        mixed |= sign != crossing
+    candidates = np.flatnonzero(mixed.ravel())
+    if candidates.size:
+        combined = np.zeros(candidates.size)
+        for weight, (_, v, _) in zip(weights, recent):
+            combined += weight * np.maximum(v.ravel()[candidates], 0.0)
+        difference = np.maximum(initial.ravel()[candidates], 0.0) - combined
+        # Round-off of the combination is not a difference of the pressures (the scale
+        # bounds the combination's largest value).
+        bound = sum(abs(weight) * max(float(entry[1].max()), 0.0)
+                    for weight, entry in zip(weights, recent))
+        kept = np.abs(difference) > 1e-14 * max(bound, 1.0)
+        cells, values = candidates[kept], difference[kept]
+    else:
+        cells, values = candidates, np.zeros(0)
     if cells.size > _CARRIED_CORRECTION:
         return None
     parts = [weights[0] * part for part in recent[0][2]]
     for weight, (_, _, known_parts) in zip(weights[1:], recent[1:]):
         for total, part in zip(parts, known_parts):
-            total += weight * part
+            scratch = np.multiply(part, weight)
+            total += scratch
     if cells.size:
-        for total, column in zip(parts, operator.parts_columns(cells, difference[cells])):
+        for total, column in zip(parts, operator.parts_columns(cells, values)):
             total += column
     return tuple(parts)
+
+
+def _coarse_guess(coarse_then: np.ndarray, fine_now: np.ndarray, fine_then: np.ndarray,
+                  fine_grid: Grid, coarse_grid: Grid) -> np.ndarray:
+    """A coarse grid's initial guess at a depth the finest grid has just been solved at:
+    its own solution at an earlier depth plus the finest grid's change since that depth
+    (transferred). The coarse and fine solutions differ by the discretisation error, which
+    varies slowly with depth, so this is closer than extrapolating the coarse grid's own
+    solutions from depths half the curve away: at the two checked depths of the 50-depth
+    curve of benchmarks/core_speed.py the coarse grids (64-128) took 51 Krylov and 14
+    Newton iterations, not 64 and 19, for three more applications (their first inner
+    solves have no carried field); the finest grid's solves, so P0, are unchanged."""
+    return coarse_then + transfer(fine_now - fine_then, fine_grid, coarse_grid)
 
 
 @dataclass(frozen=True)
@@ -192,29 +222,41 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
     P0[order[0]] = levels[-1].P0
     errors[order[0]] = error_estimate(levels)[1]
     newton = sum(level.report.iterations for level in refined)
+    # The finest solution at the depth each grid was last solved at: a coarse grid at a
+    # checked depth starts from its own last solution moved by the finest grid's change
+    # since then (see _coarse_guess).
+    finest_then = [levels[-1].v] * len(grids)
     for index in order[1:]:
-        depth_problem = problem.at_depth(float(h[index]))
-        solved = range(len(grids)) if index in checked else (finest,)
-        history = []
+        depth = float(h[index])
+        depth_problem = problem.at_depth(depth)
+        # The finest grid first: the coarse grids of a checked depth start from it.
+        solved = [finest] + (list(range(finest)) if index in checked else [])
+        results = {}
         for k in solved:
-            depth = float(h[index])
-            initial = predict(previous[k], depth)
-            assert initial is not None  # every grid knows the deepest solution
+            if k == finest:
+                initial = predict(previous[k], depth)
+                assert initial is not None  # every grid knows the deepest solution
+            else:
+                initial = _coarse_guess(previous[k][-1][1], results[finest].v, finest_then[k],
+                                        grids[finest], grids[k])
             depth_fields = fields[k] or depth_problem.tip_fields(grids[k])
             operator = depth_problem.operator_on(grids[k], depth_fields[1])
+            carried = (predicted_parts(operator, previous[k], depth, initial) if k == finest
+                       else None)
             result = depth_problem.solve_on(
                 grids[k], initial, tol=tol, warm_start=True, fields=depth_fields,
-                operator=operator,
-                initial_parts=predicted_parts(operator, previous[k], depth, initial))
+                operator=operator, initial_parts=carried)
             if result.touches_edge():
                 raise ConvergenceError(
                     f"contact reached the domain edge at h/d = {h[index]:g} in a sweep")
             newton += result.report.iterations
-            history.append(result)
+            results[k] = result
             previous[k] = (previous[k] + [(depth, result.v, result.parts)])[-2:]
-        if len(history) > 1:
-            _, errors[index] = error_estimate(history)
-        P0[index] = history[-1].P0
+        for k in results:
+            finest_then[k] = results[finest].v
+        if len(results) > 1:
+            _, errors[index] = error_estimate([results[k] for k in sorted(results)])
+        P0[index] = results[finest].P0
     # Depths between the checked ones carry the largest estimate found.
     errors[np.isnan(errors)] = np.nanmax(errors)
     return SweepResult(h, P0, errors, tuple(g.cells for g in grids), grids[-1].half_width,
