@@ -11,7 +11,7 @@ import numpy as np
 from ..bem import ConvergenceError, Grid, transfer
 from ..tips import as_tip, check_h_over_d
 from ..validation import check_tol
-from .problem import ContactProblem
+from .problem import ContactProblem, GridSolution
 from .refinement import error_estimate, refine
 from .substrate import as_substrate
 
@@ -231,7 +231,7 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
         depth_problem = problem.at_depth(depth)
         # The finest grid first: the coarse grids of a checked depth start from it.
         solved = [finest] + (list(range(finest)) if index in checked else [])
-        results = {}
+        results: dict[int, GridSolution] = {}
         for k in solved:
             if k == finest:
                 initial = predict(previous[k], depth)
