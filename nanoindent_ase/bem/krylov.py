@@ -12,7 +12,7 @@ import scipy.linalg
 import scipy.sparse.linalg as spla
 from scipy.linalg.lapack import dtrtrs
 
-from .operators import DenseOperator
+from .operators import DenseOperator, FFTOperator
 from .report import ConvergenceError
 
 __all__ = ["restricted_solve"]
@@ -192,7 +192,13 @@ def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_parts=None
             extended[index] = values
             return operator.parts(extended.reshape(rhs.shape))
 
-        if hasattr(operator, "approximate_inverse"):
+        if isinstance(operator, FFTOperator):
+            cells = np.unravel_index(index, rhs.shape)
+
+            def precondition(values):
+                extended[index] = values
+                return operator.approximate_inverse(extended.reshape(rhs.shape), cells)
+        elif hasattr(operator, "approximate_inverse"):
             def precondition(values):
                 extended[index] = values
                 return operator.approximate_inverse(extended.reshape(rhs.shape)).ravel()[index]

@@ -210,8 +210,13 @@ class FFTOperator:
         elsewhere (see :meth:`parts_columns`)."""
         return self.combine(self.parts_columns(index, values))
 
-    def approximate_inverse(self, r: np.ndarray) -> np.ndarray:
-        """Apply the periodic approximate inverse of the normal part (a preconditioner)."""
+    def approximate_inverse(self, r: np.ndarray, cells: tuple | None = None) -> np.ndarray:
+        """Apply the periodic approximate inverse of the normal part (a preconditioner).
+
+        ``cells``: ``(rows, columns)`` index arrays (as from ``np.unravel_index``): only
+        those cells' values, gathered from the transform's buffer without a copy of the
+        whole field (what a Krylov solve on the active set needs).
+        """
         n = self.grid.cells
         inverse = (isotropic_periodic_inverse(n) if self.kernels is None
                    else self.kernels.periodic_inverse(n))
@@ -219,7 +224,8 @@ class FFTOperator:
         # 5x slower than its double one (numpy 2.4), which outweighs the halved data.
         transforms = self._transforms(period=inverse.shape[0])
         spectrum = transforms.forward(r, 1.0 / self.grid.spacing)
-        return transforms.inverse_cropped(spectrum, inverse[None], 0)[0].copy()
+        result = transforms.inverse_cropped(spectrum, inverse[None], 0)[0]
+        return result.copy() if cells is None else result[cells]
 
 
 @dataclass(frozen=True)
