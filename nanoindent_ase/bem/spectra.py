@@ -1,5 +1,5 @@
 """FFT spectra of the unit-cell tables: zero padded for the linear convolution of ``K``,
-and wrapped onto a periodic grid for its approximate inverse (the preconditioner)."""
+and truncated onto a periodic grid for its approximate inverse (the preconditioner)."""
 
 from __future__ import annotations
 
