@@ -139,3 +139,31 @@ def test_flat_data_bytes_are_ase_db_object_to_bytes():
     assert _flat_data_bytes(data) == object_to_bytes(data)
     for other in ({"x": [1, 2]}, {"x": {"y": 1}}, {"x": np.arange(3)}, {1: 2.0}):
         assert _flat_data_bytes(other) is None  # left to ase.db's encoder
+
+
+def test_a_key_rewritten_in_the_same_batch_keeps_only_its_new_entries(tmp_path):
+    # A failed row replaced within one batch goes through db.write(id=...), which deletes
+    # the row's key-table entries: those of the SQL insert must be in the tables by then.
+    path = tmp_path / "again.db"
+    rows = [("t0", None, {"screen_key": "t0", "status": "ok", "E": 0.5}, {}, "ok"),
+            ("k", None, {"screen_key": "k", "status": "failed", "E": 1.0}, {}, "failed"),
+            ("k", None, {"screen_key": "k", "status": "ok", "E": 2.0}, {}, "ok")]
+    with ScreenStore(path).open() as store:
+        assert store.write(rows) == [True, True, True]
+    db = ase.db.connect(str(path))
+    assert [r.id for r in db.select(E=1.0)] == []
+    assert [r.id for r in db.select(status="failed")] == []
+    assert [r.E for r in db.select(screen_key="k")] == [2.0]
+    numbers = [entry for entry in _table(path, "number_key_values") if entry[-1] == 2]
+    assert numbers == [("E", 2.0, 2)]
+    assert sorted(_table(path, "keys")) == sorted(set(_table(path, "keys")))
+
+
+def test_none_for_key_value_pairs_or_data_as_ase_db_takes_them(tmp_path):
+    path = tmp_path / "none.db"
+    rows = [("a", None, {"screen_key": "a"}, None, "ok"),
+            ("b", None, {"screen_key": "b"}, None, "ok"), ("c", None, None, {"x": 1.0}, "ok")]
+    with ScreenStore(path).open() as store:
+        assert store.write(rows) == [True, True, True]
+    db = ase.db.connect(str(path))
+    assert db.count() == 3 and db.get(id=3).data == {"x": 1.0}

@@ -101,7 +101,10 @@ class EmptyAtomsRows:
                     self._checked_text.add(value)
 
     def insert(self, con: sqlite3.Connection, kv: dict, data: dict) -> int:
-        """Write one row (empty structure, ``kv``, ``data``); returns its id."""
+        """Write one row (empty structure, ``kv``, ``data``; None for none, as ``db.write``
+        takes them); returns its id."""
+        kv = {} if kv is None else kv
+        data = {} if data is None else data
         if self._template is None:
             from ase import Atoms
 

@@ -272,6 +272,10 @@ class ScreenStore:
                     if sql is not None and atoms is None and row_id is None:
                         row_id = sql.insert(con, kv, data)
                     else:
+                        if sql is not None:
+                            # The key tables of the rows inserted so far first: db.write of
+                            # an id inserted in this batch deletes that row's entries.
+                            sql.finish(con)
                         row_id = self.db.write(atoms if atoms is not None else empty,
                                                key_value_pairs=kv, data=data, id=row_id)
                     current[key] = (row_id, status)
