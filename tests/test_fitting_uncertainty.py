@@ -77,10 +77,29 @@ def test_bound_reached_below_the_threshold_is_an_open_end(sign):
     assert uncertainty._crossing(excess, CENTRE, sign, bound, 0.5) == (bound, True)
 
 
-def test_no_end_and_no_bound_raises_with_its_diagnostics():
-    with pytest.raises(RuntimeError, match=r"profile interval end not found in \d+ "
-                                           r"evaluations \(centre 2, side \+1"):
-        uncertainty._crossing(lambda v: -0.5, CENTRE, 1.0, math.inf, 0.1)
+def test_no_end_and_no_bound_is_an_open_end():
+    # a flat profile: the previous search returned its last point, 32, as a closed end
+    assert uncertainty._crossing(lambda v: -0.5, CENTRE, 1.0, math.inf, 0.1) == (math.inf, True)
+
+
+def test_rise_jumping_to_infinity_is_the_end():
+    excess = lambda v: -0.5 if v - CENTRE < 2.0 else math.inf  # noqa: E731
+    value, is_open = uncertainty._crossing(excess, CENTRE, 1.0, 100.0, 0.3)
+    assert not is_open and value == pytest.approx(CENTRE + 2.0, rel=1e-6)
+
+
+def test_a_nan_profile_is_refused_naming_where():
+    excess = lambda v: -0.5 if v - CENTRE < 1.0 else math.nan  # noqa: E731
+    with pytest.raises(ValueError, match=r"profile is not a number at 3\.\d+"):
+        uncertainty._crossing(excess, CENTRE, 1.0, 100.0, 0.3)
+
+
+def test_a_search_that_cannot_end_raises_with_its_diagnostics(monkeypatch):
+    monkeypatch.setattr(uncertainty, "CROSSING_EVALUATIONS", 3)
+    skewed = lambda v: ((v - CENTRE) ** 3) - 1.0  # noqa: E731
+    with pytest.raises(RuntimeError, match=r"profile interval end not found in 3 "
+                                           r"evaluations \(centre 2, side \+1, last tried"):
+        uncertainty._crossing(skewed, CENTRE, 1.0, 100.0, 0.01)
 
 
 @pytest.mark.parametrize("index", [0, 3, 7, 10])

@@ -157,6 +157,8 @@ CROSSING_TOLERANCE = 0.05
 #: Profile evaluations per interval end before the search gives up (it never has on the
 #: shared data: a bracket at least halves every third step).
 CROSSING_EVALUATIONS = 60
+#: Without a finite bound, an end farther than this many quadratic estimates is open.
+FAR_BEYOND = 1e6
 
 
 def _crossing(excess, center: float, sign: float, bound: float, guess: float):
@@ -178,6 +180,8 @@ def _crossing(excess, center: float, sign: float, bound: float, guess: float):
     ------
     RuntimeError
         When no end is found within ``CROSSING_EVALUATIONS`` evaluations.
+    ValueError
+        When the profile is NaN at a point tried (its inner fit failed).
     """
     limit = abs(bound - center)
     t = min(guess, limit)
@@ -186,13 +190,17 @@ def _crossing(excess, center: float, sign: float, bound: float, guess: float):
     outside: tuple[float, float] | None = None  # the nearest point known beyond it
     run = 0  # +n: the last n points were inside, -n: outside (Illinois)
     for _ in range(CROSSING_EVALUATIONS):
-        root = math.sqrt(max(excess(center + sign * t) + 1.0, 0.0))
+        rise = excess(center + sign * t) + 1.0
+        if math.isnan(rise):
+            raise ValueError(f"the profile is not a number at {center + sign * t:.6g} (the "
+                             f"inner fit failed there)")
+        root = math.sqrt(max(rise, 0.0))
         if root < 1.0:
             inside, run = (t, root), max(run, 0) + 1
         else:
             outside, run = (t, root), min(run, 0) - 1
         if outside is None:
-            if t >= limit:
+            if t >= limit or (math.isinf(limit) and t > FAR_BEYOND * guess):
                 return float(bound), True
             t0, r0 = previous
             secant = t + (1.0 - root) * (t - t0) / (root - r0) if root > r0 else 4.0 * t
@@ -204,7 +212,8 @@ def _crossing(excess, center: float, sign: float, bound: float, guess: float):
             # three times (a profile far from linear, or with a step), bisect.
             fa = (ra - 1.0) * (0.5 if run <= -2 else 1.0)
             fb = (rb - 1.0) * (0.5 if run >= 2 else 1.0)
-            t_next = 0.5 * (ta + tb) if abs(run) >= 3 else ta - fa * (tb - ta) / (fb - fa)
+            t_next = 0.5 * (ta + tb) if abs(run) >= 3 or math.isinf(rb) \
+                else ta - fa * (tb - ta) / (fb - fa)
         if abs(root - 1.0) < CROSSING_TOLERANCE:
             return center + sign * float(estimate), False
         if outside is not None and \
