@@ -66,7 +66,8 @@ def predicted_parts(operator, known: list, depth: float, initial: np.ndarray):
     so the prediction's weights carry over; where ``max(initial, 0)`` differs from the
     same combination of the known pressures (cells crossing the contact edge), a few
     columns correct them. This saves each depth the application of ``K`` its first inner
-    solve would make.
+    solve would make. ``initial`` must be the prediction itself
+    (``predict(known, depth)``), as the sign test below assumes.
     """
     weights = prediction_weights(known, depth)
     recent = known[-len(weights):]
@@ -100,8 +101,7 @@ def predicted_parts(operator, known: list, depth: float, initial: np.ndarray):
     parts = [weights[0] * part for part in recent[0][2]]
     for weight, (_, _, known_parts) in zip(weights[1:], recent[1:]):
         for total, part in zip(parts, known_parts):
-            scratch = np.multiply(part, weight)
-            total += scratch
+            total += weight * part
     if cells.size:
         for total, column in zip(parts, operator.parts_columns(cells, values)):
             total += column
