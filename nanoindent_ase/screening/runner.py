@@ -159,8 +159,9 @@ class _Run:
         self.n_sent = 0
 
     def _moduli_backend(self, n_chunk: int) -> str:
-        """The Vlassak-Nix backend of the next chunk, chosen for the whole run (numba's
-        one-off load pays over all chunks, not over one)."""
+        """The Vlassak-Nix backend of the next chunk, chosen for the whole run when its
+        size is known (numba's one-off load pays over all chunks, not over one); for a
+        stream of unknown length, numba from the chunk where the run reaches its size."""
         self.n_sent += n_chunk
         if self.settings.surface_normal is None or not self.batch:
             return "auto"
