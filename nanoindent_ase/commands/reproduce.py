@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 __all__ = ["register", "run"]
 
 
@@ -23,7 +21,9 @@ def run(args) -> None:
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("reproduce", help="reproduce the paper's tables and figures")
-    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
+    # A str, not a Path: Path("") is ".", so `--out ""` (an unset shell variable) would
+    # write into the current folder instead of reaching check_output_path's empty check.
+    p.add_argument("--out", default="results", help="output folder")
     p.add_argument("--quick", action="store_true",
                    help="every number of the report at less cost: the same shipped converged "
                         "tables as a full run where their stored error is below the "
