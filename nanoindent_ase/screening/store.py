@@ -269,15 +269,22 @@ class ScreenStore:
                     if old == "ok" and not replace_ok:
                         written.append(False)
                         continue
-                    if sql is not None and atoms is None and row_id is None:
-                        row_id = sql.insert(con, kv, data)
-                    else:
-                        if sql is not None:
-                            # The key tables of the rows inserted so far first: db.write of
-                            # an id inserted in this batch deletes that row's entries.
-                            sql.finish(con)
-                        row_id = self.db.write(atoms if atoms is not None else empty,
-                                               key_value_pairs=kv, data=data, id=row_id)
+                    try:
+                        if sql is not None and atoms is None and row_id is None:
+                            row_id = sql.insert(con, kv, data)
+                        else:
+                            if sql is not None:
+                                # The key tables of the rows inserted so far first: db.write
+                                # of an id inserted in this batch deletes that row's entries.
+                                sql.finish(con)
+                            row_id = self.db.write(atoms if atoms is not None else empty,
+                                                   key_value_pairs=kv, data=data, id=row_id)
+                    except (ValueError, TypeError, AttributeError) as error:
+                        # ase.db's key/value check, or its encoder meeting an object it
+                        # cannot store (AttributeError 'ase_objtype'): name the row.
+                        raise ValueError(f"{self.path}: the row of {key!r} cannot be stored "
+                                         f"in an ase.db ({error}); none of its batch of "
+                                         f"{len(rows)} rows was written") from None
                     current[key] = (row_id, status)
                     guard.append((key, row_id, status))
                     written.append(True)
