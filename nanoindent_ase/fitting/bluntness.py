@@ -33,7 +33,7 @@ from .results import BluntnessFit, PreparationRecord
 
 __all__ = ["BluntnessFit", "PointwiseBluntness", "fit_bluntness", "pointwise_bluntness",
            "limit_displacement", "METHODS", "MATCH_TOLERANCE", "prepare_for_fit",
-           "check_fit_method"]
+           "check_fit_method", "beyond_model_warning"]
 
 METHODS = ("pointwise", "global")
 #: The paper's pointwise criterion: model and measured load agree better than 0.5 %.
@@ -45,6 +45,20 @@ def check_fit_method(method) -> str:
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose {' or '.join(METHODS)}")
     return method
+
+
+def beyond_model_warning(h_over_d: float, p0) -> str:
+    """The warning of a window reaching ``h_over_d``, past the range of the P0 model
+    ``p0``, where :func:`~.p0.p0_and_slope` holds P0 at its last value. Its advice is one
+    that moves the range: ``max_h_over_d`` sets a BEM spline's, not a shipped table's."""
+    end = p0.h_over_d_range[1]
+    if p0.method == "spline":
+        advice = "raise max_h_over_d (or the h_over_d_max of the p0_model given)"
+    else:
+        advice = (f"the {p0.method} of this tip ends there whatever max_h_over_d says: shorten "
+                  "the window (max_depth_nm) or use a tip whose model covers the depth")
+    return (f"h/d reaches {h_over_d:.3g}, beyond the P0 model ({end:.3g}): P0 held at its "
+            f"last value; {advice}")
 
 
 def prepare_for_fit(curve, options: CurveOptions, contact_nm: float | None, tip=None):
@@ -166,9 +180,7 @@ def fit_bluntness(curve, material=None, *, tangential: bool = True, method: str 
     deepest = float(np.max(depth - fit.contact_nm) / fit.d_nm)
     if deepest > p0.h_over_d_range[1]:
         flags.append("beyond model")
-        warns.append(f"h/d reaches {deepest:.3g}, beyond the P0 model "
-                     f"({p0.h_over_d_range[1]:.3g}): P0 held at its last value; raise "
-                     "max_h_over_d")
+        warns.append(beyond_model_warning(deepest, p0))
     if not fit.success:
         warns.append("least squares did not converge")
     h_rel = depth - fit.contact_nm

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..model.contact import ModelValidityWarning
 from ..validation import check_length_nm, check_tip_length
-from .bluntness import prepare_for_fit, record_of
+from .bluntness import beyond_model_warning, prepare_for_fit, record_of
 from .core import fit_hertz, model_load, resolve_moduli
 from .engine import run_fit
 from .options import CurveOptions, check_tangential, resolve_curve_options
@@ -105,7 +105,7 @@ def fit_modulus(curve, bluntness_nm: float | None = None, material=None, *,
         warns.append(message)
     beyond_model = max_x > p0.h_over_d_range[1]
     if beyond_model:
-        warns.append(f"h/d reaches {max_x:.3g}, beyond the P0 model: P0 extrapolated")
+        warns.append(beyond_model_warning(max_x, p0))
     radius = getattr(tip_obj, "radius_nm", None)
     hertz = fit_hertz(depth, load, fit.reduced_modulus_GPa, h0=h0, fit_contact=fit_contact,
                       radius_nm=radius)
