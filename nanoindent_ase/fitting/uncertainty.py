@@ -181,9 +181,15 @@ def _crossing(excess, center: float, sign: float, bound: float, guess: float):
     RuntimeError
         When no end is found within ``CROSSING_EVALUATIONS`` evaluations.
     ValueError
-        When the profile is NaN at a point tried (its inner fit failed).
+        When the profile is NaN at a point tried (its inner fit failed), or ``guess`` is
+        not positive (or infinite without a finite bound: no point to start from).
     """
     limit = abs(bound - center)
+    # A zero guess stalled at the centre for every evaluation, a NaN one was reported as a
+    # NaN profile, and an infinite one without a bound returned an infinite closed end.
+    if not guess > 0 or (math.isinf(guess) and math.isinf(limit)):
+        raise ValueError(f"the profile end search needs a positive first step (the quadratic "
+                         f"estimate of the interval's half-width), got {guess!r}")
     t = min(guess, limit)
     previous = (0.0, 0.0)  # (t, root) of the last point; the centre has no rise
     inside = (0.0, 0.0)  # the farthest point known below the threshold
