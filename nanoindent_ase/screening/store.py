@@ -47,6 +47,7 @@ _SCHEMA = (f"CREATE TABLE IF NOT EXISTS {GUARD_TABLE} (key TEXT PRIMARY KEY, "
            "row_id INTEGER NOT NULL, status TEXT NOT NULL)")
 _UPSERT = (f"INSERT INTO {GUARD_TABLE} (key, row_id, status) VALUES (?, ?, ?) "
            "ON CONFLICT(key) DO UPDATE SET row_id = excluded.row_id, status = excluded.status")
+_WRITE_PROBE = "nanoindent_write_probe"  # created and rolled back by ScreenStore.open
 _MAX_VARIABLES = 500  # keys per IN (...) query, well below SQLite's variable limit
 #: Rows per write transaction: about 0.1 s on a quiet core, so that a second writer's
 #: wait for the lock stays far below the timeout even on a loaded machine.
@@ -132,6 +133,10 @@ class ScreenStore:
             f"for more than {self.lock_timeout_s:g} s; retry when it is done (a second "
             "screen on the same file waits its turn, chunk by chunk)")
 
+    def _unwritable(self, error: sqlite3.Error) -> OSError:
+        return OSError(f"cannot write the database {self.path}: {error} (a read-only file or "
+                       "folder, or a full disk?); what was committed before stays")
+
     def open(self) -> "ScreenStore":
         """Check that the file can be written, create the ase.db tables and the guard.
 
@@ -144,6 +149,10 @@ class ScreenStore:
             probe = sqlite3.connect(str(self.path), timeout=self.lock_timeout_s)
             try:
                 probe.execute("BEGIN IMMEDIATE")
+                # A write, rolled back: SQLite opens a file it may not write (read-only file,
+                # folder without room for the journal) read-only without a word, and BEGIN
+                # IMMEDIATE alone passes there.
+                probe.execute(f"CREATE TABLE IF NOT EXISTS {_WRITE_PROBE} (x)")
                 probe.rollback()
             finally:
                 probe.close()
@@ -158,7 +167,7 @@ class ScreenStore:
         except sqlite3.OperationalError as error:
             if _is_lock_error(error):
                 raise self._locked() from None
-            raise OSError(f"cannot open the database {self.path}: {error}") from None
+            raise self._unwritable(error) from None
         except sqlite3.DatabaseError as error:
             raise ValueError(f"{self.path} is not an SQLite ase.db ({error})") from None
         with self.transaction():
@@ -196,7 +205,7 @@ class ScreenStore:
         except sqlite3.OperationalError as error:
             if _is_lock_error(error):
                 raise self._locked() from None
-            raise
+            raise self._unwritable(error) from None
         if checking:
             self._guard_checked = True  # committed
 
