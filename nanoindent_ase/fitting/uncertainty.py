@@ -468,6 +468,12 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
         j = names.index(name)
         others = [k for k in range(p) if k != j]
         threshold = CHI2_95 * s2 * tau[j]
+        if threshold == 0.0:
+            # Exact data (every residual zero, s^2 = 0): any other value raises the sum of
+            # squares past the threshold, so the interval is the point (the search divided
+            # by zero, with numpy's RuntimeWarning, and stopped at round-off).
+            intervals[name], open_ends[name] = (float(x[j]), float(x[j])), []
+            continue
         start = {"x": x.copy(), "v": x[j]}
         # Along the profile the nuisances follow their regression on x_j (exact for a
         # linear model): the inner fits start there, from the previous point.
