@@ -463,7 +463,8 @@ def fit_with_profile(residual, names, x0, lower, upper, *, jac, profile=(), x_sc
     near = 1e-6 * np.where(np.isfinite(span), span, np.abs(x) + 1.0)
     at_bound = tuple(nm for nm, v, a, b in zip(names, x, lo, hi)
                      if v - a <= near[names.index(nm)] or b - v <= near[names.index(nm)])
-    intervals, open_ends = {}, {}
+    intervals: dict[str, tuple[float, float]] = {}
+    open_ends: dict[str, list[str]] = {}
     for name in profile:
         j = names.index(name)
         others = [k for k in range(p) if k != j]
