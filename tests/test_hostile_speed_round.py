@@ -89,20 +89,25 @@ def test_every_kind_of_file_selects_by_name_in_any_case(path):
 
 
 def _broken_workbook(tmp_path):
-    """The tungsten workbook with one cell of Test 2 turned into text."""
-    openpyxl = pytest.importorskip("openpyxl")
-    book = openpyxl.load_workbook(TUNGSTEN)
-    sheet = book["Test 2"]
-    for row in sheet.iter_rows(min_row=5, max_row=40):
-        for cell in row:
-            if isinstance(cell.value, (int, float)):
-                cell.value = "garbage"
-                break
-        else:
-            continue
-        break
+    """The tungsten workbook with one data cell of Test 2 (sheet9.xml) turned into text."""
+    import re
+    import zipfile
+
+    member = "xl/worksheets/sheet9.xml"
+    with zipfile.ZipFile(TUNGSTEN) as book:
+        assert re.search(r'<sheet name="Test 2"[^>]*r:id="rId9"',
+                         book.read("xl/workbook.xml").decode())
+        parts = {info: book.read(info.filename) for info in book.infolist()}
     path = tmp_path / "broken.xlsx"
-    book.save(path)
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as out:
+        for info, data in parts.items():
+            if info.filename == member:
+                text, n = re.subn(r'<c r="C10" s="0"><v>[^<]*</v></c>',
+                                  '<c r="C10" s="0" t="inlineStr"><is><t>garbage</t></is></c>',
+                                  data.decode("utf-8-sig"))
+                assert n == 1
+                data = text.encode()
+            out.writestr(info, data)
     return path
 
 
