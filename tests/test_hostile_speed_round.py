@@ -624,3 +624,27 @@ def test_profile_end_search_on_a_flat_profile_is_open():
 def test_profile_end_search_names_the_point_of_a_nan_profile():
     raises_one_line(lambda: uncertainty._crossing(lambda v: math.nan, 2.0, 1.0, 100.0, 0.5),
                     "2.5")
+
+
+# ---------------------------------------------------------------------- empty output folders
+def test_build_table_out_dir_empty_is_refused_not_the_package_data(capsys):
+    # `--out-dir ""` was falsy, so the table went to the package's own data folder
+    cli_fails_in_one_line(capsys, ["build-table", "cone:70.3", "--out-dir", ""],
+                          "--out-dir", "empty")
+
+
+@pytest.mark.parametrize("bad", ["", "   ", None, 3])
+def test_reproduce_api_refuses_an_empty_or_odd_folder(bad):
+    from nanoindent_ase.reproduce.run import reproduce
+
+    raises_one_line(lambda: reproduce(bad, quick=True, progress=False), "out_dir must be")
+
+
+def test_reproduce_api_refuses_a_file_and_an_uncreatable_folder(tmp_path):
+    from nanoindent_ase.reproduce.run import reproduce
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    raises_one_line(lambda: reproduce(blocker, quick=True, progress=False), "is a file")
+    raises_one_line(lambda: reproduce(blocker / "sub", quick=True, progress=False),
+                    "cannot create the output folder", OSError)

@@ -68,8 +68,8 @@ def _run(args):
     names = list(TABLE_NAMES) if requested == "all" else [table_name(requested)]
     if args.nodes is not None and len(names) > 1:
         raise ValueError("--nodes needs one table name, not 'all'")
-    out_dir = check_output_path(args.out_dir, "--out-dir", folder=True) if args.out_dir \
-        else None
+    out_dir = None if args.out_dir is None else check_output_path(args.out_dir, "--out-dir",
+                                                                   folder=True)
     targets = {name: (out_dir / TABLE_FILES[name] if out_dir else data_path(TABLE_FILES[name]))
                for name in names}
     summary = []
@@ -87,8 +87,6 @@ def _run(args):
 
 
 def register(subparsers):
-    from pathlib import Path
-
     from ..cli.options import tol
 
     p = subparsers.add_parser("build-table", help="rebuild the shipped P0 tables by BEM")
@@ -104,6 +102,8 @@ def register(subparsers):
                    help="BEM tolerance of the check points between nodes (default: --tol)")
     p.add_argument("--workers", type=_workers, default=1,
                    help="processes for the BEM solves (default 1)")
-    p.add_argument("--out-dir", type=Path, default=None, help="default: the package data")
+    # A str, not a Path: Path("") is ".", and `--out-dir ""` (an unset shell variable)
+    # must reach check_output_path's empty check, not the current folder or the package.
+    p.add_argument("--out-dir", default=None, help="default: the package data")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_run)

@@ -12,8 +12,9 @@ Flags (strings, in every result and its table row):
 - ``"shallow"``: the window ends below ``h/d = SHALLOW_H_OVER_D``, where TD is small and
   only ``E* sqrt(d)`` is well determined;
 - ``"beyond model"``: the fitted window reaches an ``h/d`` beyond the P0 model's range, where
-  P0 is held at its last value: the fit's d is not a measurement (raise ``max_h_over_d``
-  or use a model that covers the depth);
+  P0 is held at its last value: the fit's d is not a measurement (shorten the window with
+  ``max_depth_nm``, use a tip whose model covers the depth, or for a BEM spline raise
+  ``max_h_over_d``);
 - ``"<name> at bound"``, ``"<name> interval open"``, ``"degenerate"`` from the fit.
 
 :func:`check_indentation_curve` refuses (``ValueError``) what is no indentation curve at

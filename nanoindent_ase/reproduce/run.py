@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import os
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -46,6 +47,22 @@ QUICK_FIGURES_NOTE = (
     "(benchmarks/reproduce_speed.py); a full run draws them all")
 
 
+def _output_folder(out_dir) -> Path:
+    """``out_dir`` as a folder that exists, refused in one line when it cannot be one (an
+    empty string is not the current folder: an unset variable in a script)."""
+    if not isinstance(out_dir, (str, os.PathLike)) or not os.fspath(out_dir).strip():
+        raise ValueError(f"out_dir must be a folder path, got {out_dir!r}")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out_dir {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OSError(f"{out}: cannot create the output folder ({error.strerror or error})") \
+            from None
+    return out
+
+
 def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = False,
               figures: bool | None = None, progress: bool = True,
               extra_steps: Sequence[tuple[str, Callable[[RunContext], None]]] = ()
@@ -87,7 +104,12 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
     ------
     ModuleNotFoundError
         ``figures`` and matplotlib is not installed (before any work).
+    ValueError
+        ``out_dir`` is empty, not a path, or a file.
+    OSError
+        ``out_dir`` cannot be created (its path in the message).
     """
+    out = _output_folder(out_dir)
     figures = (not quick) if figures is None else bool(figures)
     if figures and importlib.util.find_spec("matplotlib") is None:
         # refused before any work (the figures are drawn late in the run)
@@ -96,8 +118,6 @@ def reproduce(out_dir="results", *, quick: bool = False, from_scratch: bool = Fa
             "'nanoindent_ase[plot]'), or pass figures=False (--no-figures)",
             name="matplotlib")
     start, cpu_start = time.perf_counter(), time.process_time()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     ctx = RunContext(
         out=out, quick=quick, from_scratch=from_scratch, tol=BEM_TOLERANCE[bool(quick)],
         table1_grid=48 if quick else 128,
