@@ -648,3 +648,11 @@ def test_reproduce_api_refuses_a_file_and_an_uncreatable_folder(tmp_path):
     raises_one_line(lambda: reproduce(blocker, quick=True, progress=False), "is a file")
     raises_one_line(lambda: reproduce(blocker / "sub", quick=True, progress=False),
                     "cannot create the output folder", OSError)
+
+
+def test_a_truncated_micromaterials_zip_is_not_called_an_xlsx(shared_data, tmp_path):
+    whole = (shared_data / "instruments" / "micromaterials" / "multipleIndentations.zip")
+    cut = tmp_path / "cut.zip"
+    cut.write_bytes(whole.read_bytes()[:30000])
+    raises_one_line(lambda: read_curves(cut), "zip archive that is broken or truncated",
+                    CurveReadError)

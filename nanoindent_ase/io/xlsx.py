@@ -69,8 +69,8 @@ class XlsxWorkbook:
             self._zip = zipfile.ZipFile(self.path)
         except _BROKEN_ARCHIVE_ERRORS as exc:
             raise CurveReadError(
-                f"{self.path}: not a readable .xlsx file (the zip archive is broken or "
-                f"truncated: {exc})"
+                f"{self.path}: a zip archive that is broken or truncated ({exc}), so "
+                f"neither an .xlsx workbook nor a Micromaterials export can be read from it"
             ) from None
         try:
             self._sheet_parts = self._read_sheet_parts()
