@@ -382,15 +382,11 @@ def _same(a, b) -> bool:
     return bool(a == b)
 
 
-def _same_curve(a: MeasuredCurve, b: MeasuredCurve) -> bool:
-    return _same(a, b)
-
-
 def test_tests_reads_the_named_tests_as_a_full_read_does(tungsten):
     chosen = read_curves(TUNGSTEN, tests=["test 3", " Test 1 "])
     # the file's order, not the request's; any case and surrounding blanks
     assert [c.name for c in chosen] == ["Test 1", "Test 3"]
-    assert _same_curve(chosen[0], tungsten[0]) and _same_curve(chosen[1], tungsten[2])
+    assert _same(chosen[0], tungsten[0]) and _same(chosen[1], tungsten[2])
     assert [c.name for c in read_curves(TUNGSTEN, tests="Test 14")] == ["Test 14"]
 
 
@@ -420,7 +416,7 @@ def test_tests_on_every_multi_and_single_test_format(shared_data, name, test):
         test = test or everything[7].name
         chosen = read_curves(path, tests=[test])
     assert [c.name for c in chosen] == [test]
-    assert _same_curve(chosen[0], next(c for c in everything if c.name == test))
+    assert _same(chosen[0], next(c for c in everything if c.name == test))
     with pytest.raises(ValueError, match=f"{path}: no test named 'nope'"):
         read_curves(path, tests="nope")
 
