@@ -16,6 +16,7 @@ __all__ = [
     "ZIP_MAGIC",
     "collect_tests",
     "decode_text",
+    "ends_in_line_break",
     "leading_number",
     "parse_key_value",
     "read_text",
@@ -50,6 +51,16 @@ def read_text(path: Path) -> str:
         return decode_text(path.read_bytes())
     except OSError as exc:
         raise CurveReadError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def ends_in_line_break(text: str) -> bool:
+    """Whether the last line of `text` is terminated (CR, LF or CR LF).
+
+    Instrument software writes every row with its line end, so an export whose last
+    row has none was cut inside that row, possibly in the middle of a number. Only
+    the formats whose writers are known to do so use this (not generic text).
+    """
+    return text.endswith(("\n", "\r"))
 
 
 def leading_number(text: str) -> float | None:

@@ -6,6 +6,28 @@ result block (``Block : 1   Value : 3``, ``EIT/(1-vs^2) [GPa]``, ``HIT [N/mm²]`
 followed by an ``F<TAB>h<TAB>t`` table: force in mN, depth in µm, time in s (the
 program's fixed units; the table header carries none). A test may load and unload
 several times (the ``R = ... Cycles`` parameter); segments are detected from the data.
+
+Truncated exports (a file cut short, e.g. a copy that stopped) are refused curve by
+curve, from what the export states about each indent; the complete indents of the
+same file are still read. The evidence used:
+
+- The last row has no line end: the program ends every row with one, so the file
+  was cut inside that row, possibly in the middle of a number.
+- The ``HM  F/t/tc= value`` line written before each block (ISO 14577 designation:
+  maximum force in N, loading time and creep time in s, measured by the instrument
+  over the whole indent): the table must reach that force and last at least the
+  loading plus creep time.
+- The unloading fit range (``20.95%  -  95.33% Fmax``, data-derived bounds of the
+  power-law fit of the unloading) and, for cyclic tests, ``R = 10% 8 Cycles`` (each
+  cycle unloads to that fraction of its peak): the unloading after the peak must
+  come down that far.
+- The statistics at the top of the file count the values of each block
+  (``10<TAB>n<TAB>Statistics of block``): a declared indent missing from the file is
+  reported as a failure of that indent.
+
+The times of the ``F = ESP n 300.000mN/120s/37s`` parameter are not used: in cyclic
+(ESP) tests they do not add up to the recorded schedule (the sample's 120 s table
+has no 37 s hold), so they cannot tell a complete curve from a cut one.
 """
 
 from __future__ import annotations
@@ -18,7 +40,7 @@ import numpy as np
 from ..curves import CurveReadError, MeasuredCurve
 from ..info import InstrumentInfo
 from ..registry import ReaderOptions, ReadResult
-from .base import collect_tests, decode_text, read_text
+from .base import collect_tests, decode_text, ends_in_line_break, read_text
 
 __all__ = ["read_fischerscope", "sniff_fischerscope"]
 
@@ -28,6 +50,25 @@ _PARAMETER = re.compile(r"^\s*([A-Z])\s*=\s*(.*?)\s*$")
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+(,\d+)?([eE][+-]?\d+)?$")
 # Fixed units of the F / h / t columns: mN, µm, s.
 _UNITS = {"load": ("mN", 1.0), "depth": ("um", 1e3), "time": ("s", 1.0)}
+_DECIMAL = r"\d+(?:[.,]\d+)?"
+# "HM  0.299995/    117.0/      0.0=   3928.6": force (N) / loading time / creep time (s).
+_HM = re.compile(rf"^\s*HM\s+(?P<force>{_DECIMAL})\s*/\s*(?P<load>{_DECIMAL})\s*/\s*"
+                 rf"(?P<creep>{_DECIMAL})\s*=")
+# "20.95%  -  95.33% Fmax     Epsilon = 0.750": the unloading fit's force range.
+_FIT_RANGE = re.compile(rf"^\s*(?P<low>{_DECIMAL})\s*%\s*-\s*(?P<high>{_DECIMAL})\s*%\s*Fmax",
+                        re.IGNORECASE)
+# "R = 10% 8 Cycles": each cycle unloads to 10 % of its peak force.
+_CYCLES = re.compile(rf"^\s*(?P<percent>{_DECIMAL})\s*%\s+(?P<cycles>\d+)\s+Cycles?\b",
+                     re.IGNORECASE)
+_BLOCK_NUMBER = re.compile(r"^\s*(\d+)\s*\t\s*Number of block\s*$", re.IGNORECASE)
+_VALUE_COUNT = re.compile(r"^\s*(\d+)\s*\t\s*n\s*\t\s*Statistics of block\s*$",
+                          re.IGNORECASE)
+# Tolerances of the truncation checks, as fractions of the peak force. Force control
+# holds the peak to 1e-4 and the cycles unload to R within 0.3 % in the sample; the
+# margins are far wider, so only a curve missing a real part of its schedule is refused.
+_PEAK_TOLERANCE = 0.01
+_FIT_BOTTOM_TOLERANCE = 0.01
+_CYCLE_BOTTOM_TOLERANCE = 0.02
 
 
 def sniff_fischerscope(path: Path, head: bytes) -> bool:
@@ -90,9 +131,107 @@ def _table(lines: list[str], start: int, source: str) -> tuple[np.ndarray, int]:
     return np.array(values, dtype=float).reshape(-1, 3), number
 
 
+def _float(text: str) -> float:
+    return float(text.replace(",", "."))
+
+
+def _designation(lines: list[str], block: int) -> re.Match[str] | None:
+    """The ``HM F/t/tc=`` line of the indent whose ``Block`` line is `block`.
+
+    The program writes it just above the ``Block : b Value : v`` line (after the file
+    name and date); look back over those few lines only, not into the previous table.
+    """
+    for number in range(block - 1, max(block - 8, -1), -1):
+        line = lines[number]
+        if _BLOCK.match(line) or _TABLE_HEADER.match(line) or len(line.split("\t")) >= 3:
+            return None
+        match = _HM.match(line)
+        if match:
+            return match
+    return None
+
+
+def _elapsed(time_s: np.ndarray) -> float:
+    """Time the table spans, counting across a reset of the clock (one step per reset)."""
+    if time_s.size < 2:
+        return float(time_s[0]) if time_s.size else 0.0
+    steps = np.diff(time_s)
+    forward = steps[steps > 0]
+    step = float(np.median(forward)) if forward.size else 0.0
+    return float(time_s[0] + forward.sum() + step * np.count_nonzero(steps <= 0))
+
+
+def _truncation(
+    table: np.ndarray, lines: list[str], block: int, header: int, parameters: dict[str, str],
+) -> str | None:
+    """Why the table of one indent stops before the schedule its block declares, or None.
+
+    `table` holds F (mN), h, t (s) rows; `block` and `header` are the line indices of
+    the ``Block`` line and of the ``F h t`` header.
+    """
+    load, time = table[:, 0], table[:, 2]
+    peak_at = int(np.argmax(load))
+    peak = float(load[peak_at])
+    end = f"ends at t = {time[-1]:g} s, F = {load[-1]:g} mN"
+    designation = _designation(lines, block)
+    if designation is not None:
+        force_mN = 1e3 * _float(designation.group("force"))
+        loading, creep = _float(designation.group("load")), _float(designation.group("creep"))
+        stated = "'" + " ".join(designation.group(0).rstrip("= ").split()) + "'"
+        if peak < force_mN * (1 - _PEAK_TOLERANCE):
+            return (f"the table {end} and never reaches the maximum force of the block's "
+                    f"{stated} ({force_mN:g} mN; highest in the table {peak:g} mN)")
+        step = float(np.median(np.abs(np.diff(time)))) if time.size > 1 else 0.0
+        needed = (loading + creep) * (1 - _PEAK_TOLERANCE) - 2 * step
+        if _elapsed(time) < needed:
+            return (f"the table spans {_elapsed(time):g} s but the block's {stated} declares "
+                    f"{loading:g} s of loading and {creep:g} s of creep ({end})")
+    bottoms = []
+    for line in lines[block:header]:
+        fit = _FIT_RANGE.match(line)
+        if fit:
+            low = _float(fit.group("low")) / 100
+            bottoms.append((low + _FIT_BOTTOM_TOLERANCE,
+                            f"down to {100 * low:g} % of Fmax (the block's unloading fit "
+                            f"range {fit.group(0).strip()!r})"))
+            break
+    cycles = _CYCLES.match(parameters.get("R", ""))
+    if cycles:
+        fraction = _float(cycles.group("percent")) / 100
+        bottoms.append((fraction + _CYCLE_BOTTOM_TOLERANCE,
+                        f"down to {100 * fraction:g} % of Fmax (R = {parameters['R']})"))
+    if bottoms:
+        bottom, reason = min(bottoms)
+        lowest = float(load[peak_at:].min())
+        if lowest > bottom * peak:
+            return (f"the unloading stops at {lowest:g} mN ({100 * lowest / peak:.3g} % of the "
+                    f"peak {peak:g} mN; the table {end}) but should come {reason}")
+    return None
+
+
+def _declared_values(lines: list[str]) -> dict[int, int]:
+    """Block number -> number of values, from the statistics at the top of the file."""
+    declared: dict[int, int] = {}
+    block = None
+    for line in lines:
+        if _BLOCK.match(line):
+            break  # the statistics come before the first indent
+        number = _BLOCK_NUMBER.match(line)
+        if number:
+            block = int(number.group(1))
+            continue
+        count = _VALUE_COUNT.match(line)
+        if count and block is not None and block not in declared:
+            declared[block] = int(count.group(1))
+    return declared
+
+
 def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
     """One curve per indent (``Block b Value v``)."""
-    lines = read_text(path).splitlines()
+    text = read_text(path)
+    lines = text.splitlines()
+    # The program ends every row with CR LF: no line end means the last row was cut.
+    cut_row = None if ends_in_line_break(text) else len(lines) - 1
     parameters: dict[str, str] = {}
     for line in lines[:40]:
         match = _PARAMETER.match(line)
@@ -113,9 +252,19 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
             header = next((i for i in range(begin, end) if _TABLE_HEADER.match(lines[i])), None)
             if header is None:
                 raise CurveReadError(f"{source}: no 'F<TAB>h<TAB>t' table after line {begin + 1}")
-            table, _ = _table(lines, header + 1, source)
+            table, stop = _table(lines, header + 1, source)
+            if cut_row is not None and header < cut_row <= stop:
+                raise CurveReadError(
+                    f"{source}: truncated: the file ends inside a row of the table (line "
+                    f"{cut_row + 1}, {lines[cut_row].strip()[:40]!r}, has no line end, so its "
+                    f"numbers may be cut); the export was cut short"
+                )
             if table.shape[0] == 0:
                 raise CurveReadError(f"{source}: the table after line {header + 1} is empty")
+            reason = _truncation(table, lines, begin, header, parameters)
+            if reason is not None:
+                raise CurveReadError(f"{source}: truncated: {reason}; the export was cut "
+                                     f"short (table lines {header + 2}..{header + 1 + len(table)})")
             results = _results(lines[begin:header])
             metadata = {"format": "fischerscope-txt", "parameters": dict(parameters),
                         "results": results, "block": lines[begin].strip(),
@@ -132,4 +281,30 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
                 raise CurveReadError(f"{source}: {exc}") from None
 
         attempts.append((source, name, attempt))
+    attempts.extend(_missing_values(path, lines, block_at))
     return collect_tests(path, attempts, options)
+
+
+def _missing_values(path: Path, lines: list[str], block_at: list[int]):
+    """Attempts that fail for the indents the statistics declare but the file lacks."""
+    found: dict[int, set[int]] = {}
+    for begin in block_at:
+        match = _BLOCK.match(lines[begin])
+        found.setdefault(int(match.group(1)), set()).add(int(match.group(2)))  # type: ignore[union-attr]
+    last = _BLOCK.match(lines[block_at[-1]])
+    last_name = f"Block {last.group(1)} Value {last.group(2)}"  # type: ignore[union-attr]
+    for block, count in _declared_values(lines).items():
+        for value in range(1, count + 1):
+            if value in found.get(block, set()):
+                continue
+            name = f"Block {block} Value {value}"
+            source = f"{path.name}#{name}"
+            message = (f"{source}: missing: the statistics at the top of the file count "
+                       f"{count} values in block {block} (line 'n  Statistics of block') "
+                       f"but the file holds {len(found.get(block, ()))}, the last "
+                       f"{last_name!r}; the export was cut short")
+
+            def attempt(message=message) -> MeasuredCurve:
+                raise CurveReadError(message)
+
+            yield source, name, attempt
