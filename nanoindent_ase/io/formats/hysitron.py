@@ -4,6 +4,11 @@ The header holds the tip-area coefficients (``Tip C0`` ... ``Tip C5``), the drif
 and the load-function segments (begin/end time and demand); the sections are the
 sample approach, the drift measurement and the test (``Test Data Points: N`` followed
 by a ``Time_s<TAB>Disp_nm<TAB>Force_uN ...`` header).
+
+Truncated files are refused: each section declares its number of rows, and a cut
+inside the last row (which the count cannot see) shows as a row with fewer fields
+than its section's column header or, the software ending every row with CR LF, as a
+last line without a line end.
 """
 
 from __future__ import annotations
@@ -20,7 +25,14 @@ from ..info import InstrumentInfo
 from ..registry import ReaderOptions
 from ..segments import Segment
 from ..tables import curve_from_rows, resolve_columns, role_of, split_name_and_unit, unit_factor
-from .base import decode_text, leading_number, number_and_rest, parse_key_value, read_text
+from .base import (
+    decode_text,
+    ends_in_line_break,
+    leading_number,
+    number_and_rest,
+    parse_key_value,
+    read_text,
+)
 
 __all__ = ["read_hld", "sniff_hld"]
 
@@ -149,7 +161,12 @@ def _area_coefficients(header: Mapping[str, str]) -> tuple[float, ...] | None:
     return tuple(coefficients) or None
 
 
-def _sections(lines: list[str], source: str):
+def _sections(lines: list[str], source: str, terminated: bool = True):
+    """The ``key: value`` header and the counted data sections.
+
+    `terminated` tells whether the file's last line has its line end; a section whose
+    rows run to a last line without one was cut inside that row.
+    """
     header: list[tuple[str, str]] = []
     sections: list[tuple[str, int, list[str], list[tuple[int, list[str]]]]] = []
     number = 0
@@ -172,7 +189,18 @@ def _sections(lines: list[str], source: str):
                         f"{source}: truncated: section {section.group('label')!r} (line "
                         f"{number + 1}) announces {count} rows but only {offset} follow"
                     )
-                rows.append((line_number + 1, lines[line_number].strip().split("\t")))
+                cells = lines[line_number].strip().split("\t")
+                cut = len(cells) < len(names) or (not terminated
+                                                  and line_number == len(lines) - 1)
+                if cut and line_number == len(lines) - 1:
+                    raise CurveReadError(
+                        f"{source}: truncated: the last row of section "
+                        f"{section.group('label')!r} (line {line_number + 1}, "
+                        f"{lines[line_number].strip()[:40]!r}) is cut: "
+                        f"{len(cells)} of {len(names)} fields"
+                        f"{'' if terminated else ', no line end'}; the file ends inside it"
+                    )
+                rows.append((line_number + 1, cells))
             sections.append((section.group("label"), number + 1, names, rows))
             number += 2 + count
             continue
@@ -185,9 +213,10 @@ def _sections(lines: list[str], source: str):
 
 def read_hld(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
     """One curve from the test section, with the header's segments and tip area."""
-    lines = read_text(path).splitlines()
+    text = read_text(path)
+    lines = text.splitlines()
     source = path.name
-    header, sections = _sections(lines, source)
+    header, sections = _sections(lines, source, ends_in_line_break(text))
     test = next(
         (s for s in sections if any(role_of(split_name_and_unit(n)[0]) == "load" for n in s[2])),
         None,

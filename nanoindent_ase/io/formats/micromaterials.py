@@ -3,6 +3,12 @@
 Each member is a headerless three-column table: time (s), depth (nm), load (mN), as
 exported by the NanoTest software (the column order and units micromechanics reads).
 Members are read one at a time with size and ratio limits (see :mod:`..xlsx`).
+
+Truncation: a cut archive cannot be opened, or its members fail their CRC (both
+reported). Inside a member nothing declares the number of rows, so a member that
+was itself cut shows only in its last row: fewer than three numbers, or no line end
+(the NanoTest software ends every row with CR LF); such a member is refused, the
+others are read. A member cut exactly at a line end leaves no evidence.
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ from ..info import InstrumentInfo
 from ..registry import ReaderOptions, ReadResult
 from ..tables import is_number
 from ..ziplimits import read_member_limited
-from .base import EMPTY_ZIP_MAGIC, ZIP_MAGIC, collect_tests, decode_text
+from .base import EMPTY_ZIP_MAGIC, ZIP_MAGIC, collect_tests, decode_text, ends_in_line_break
 
 __all__ = ["read_micromaterials", "sniff_micromaterials"]
 
@@ -49,15 +55,22 @@ def sniff_micromaterials(path: Path, head: bytes) -> bool:
 
 def _parse(text: str, source: str) -> np.ndarray:
     rows: list[list[float]] = []
-    for number, line in enumerate(text.splitlines(), 1):
+    lines = text.splitlines()
+    for number, line in enumerate(lines, 1):
         fields = line.split()
         if not fields:
             continue
+        last = number == len(lines)
         if len(fields) < 3 or not all(is_number(field) for field in fields[:3]):
             if not rows:
                 continue  # a header line, if a version writes one
+            cut = " (the member ends inside this row: truncated)" if last else ""
             raise CurveReadError(f"{source}: line {number} is not three numbers: "
-                                 f"{line.strip()[:60]!r}")
+                                 f"{line.strip()[:60]!r}{cut}")
+        if last and not ends_in_line_break(text):
+            raise CurveReadError(f"{source}: truncated: the last row (line {number}, "
+                                 f"{line.strip()[:40]!r}) has no line end, so the member was "
+                                 f"cut inside it and its last number may be short")
         rows.append([float(field) for field in fields[:3]])
     return np.array(rows, dtype=float).reshape(-1, 3)
 

@@ -4,6 +4,17 @@
   (optionally a second header row of units, KLA-style), ``#``/``%`` comment lines.
 - TriboScan: date line, ``Number of Points = N``, a tab-separated table with units in
   the header (``Depth (nm)``, ``Load (µN)``), often CR line endings and Latin-1.
+
+Truncated files (cut short, e.g. by a copy that stopped) are refused, as far as the
+format gives evidence:
+
+- Any table: a last data row with fewer fields than the row before it was cut inside
+  (a cut that leaves the field count whole, in the middle of the last number, or one
+  exactly at a line end leaves no trace in generic text: nothing declares the number
+  of rows, and text written by hand or by scripts often lacks a final line end).
+- TriboScan: the header declares ``Number of Points``, which must match the rows; the
+  software ends every row with a line end, so a last row without one was cut, maybe
+  in the middle of a number (which the count alone cannot see).
 """
 
 from __future__ import annotations
@@ -23,7 +34,14 @@ from ..tables import (
     split_name_and_unit,
     unit_factor,
 )
-from .base import decode_text, leading_number, number_and_rest, parse_key_value, read_text
+from .base import (
+    decode_text,
+    ends_in_line_break,
+    leading_number,
+    number_and_rest,
+    parse_key_value,
+    read_text,
+)
 
 __all__ = ["read_delimited", "read_triboscan", "sniff_text", "sniff_triboscan", "split_fields"]
 
@@ -140,13 +158,21 @@ def parse_delimited(
         locate_column=lambda column: f"line {header_at + 1 + line_offset} field {column + 1}",
     )
     last_needed = max(columns.index.values())
+    data_at = [index for index in range(first_data, len(lines))
+               if lines[index].strip() and not lines[index].strip().startswith(_COMMENT)]
 
     def data_rows():
-        for index in range(first_data, len(lines)):
-            stripped = lines[index].strip()
-            if not stripped or stripped.startswith(_COMMENT):
-                continue
-            fields = split_fields(stripped, delimiter)
+        previous: list[str] = []
+        for index in data_at:
+            fields = split_fields(lines[index].strip(), delimiter)
+            if index == data_at[-1] and previous and len(fields) < len(previous):
+                # Rows of one table have one width; only a cut makes the last one shorter.
+                raise CurveReadError(
+                    f"{source}: truncated: the last row (line {index + 1 + line_offset}) has "
+                    f"{len(fields)} fields, the row before it {len(previous)}; the file ends "
+                    f"inside that row (cut short)"
+                )
+            previous = fields
             if len(fields) < len(names) and len(fields) <= last_needed:
                 raise CurveReadError(
                     f"{source}: line {index + 1 + line_offset} has {len(fields)} fields, "
@@ -177,7 +203,8 @@ def read_delimited(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
 
 def read_triboscan(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
     """A TriboScan export: one curve; a stated preload is added back (optionally)."""
-    lines = read_text(path).splitlines()
+    text = read_text(path)
+    lines = text.splitlines()
     header_at = next(
         (i for i, line in enumerate(lines)
          if "depth (" in line.lower() and "load (" in line.lower()),
@@ -227,6 +254,13 @@ def read_triboscan(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
         raise CurveReadError(
             f"{path.name}: header declares Number of Points = {declared_points} but "
             f"{len(curve)} data rows follow (truncated or edited file)"
+        )
+    if not ends_in_line_break(text):
+        # The count cannot see a cut inside the last row; its missing line end can.
+        raise CurveReadError(
+            f"{path.name}: truncated: the last row (line {len(lines)}, "
+            f"{lines[-1].strip()[:40]!r}) has no line end, so the file was cut inside it and "
+            f"its last number may be short; the TriboScan software ends every row"
         )
     info = InstrumentInfo(instrument="Hysitron TriboScan")
     if preload_mN is not None:

@@ -1,0 +1,191 @@
+"""Truncated instrument exports are refused, not read as shorter curves.
+
+Every truncated file is a copy of a real sample file cut in tmp_path (the data files are
+never edited). The facts asserted were read from the files: FS1.txt holds 10 indents
+("10<TAB>n<TAB>Statistics of block"), each a 1200-row F/h/t table from t = 0.1 s to
+120 s in 0.1 s steps, peaking at ~300 mN at t = 117.0 s ("HM 0.2999../117.0/0.0") and
+unloading to 10 % ("R = 10% 8 Cycles"); the TriboScan, .hld and NanoTest exports end
+every row with a line end.
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+import zipfile
+
+import pytest
+
+from nanoindent_ase.io import read_curves
+from nanoindent_ase.io.curves import CurveReadError
+
+FS1 = "fischerscope/FS1.txt"
+LAST = "Block 1 Value 10"
+
+
+@pytest.fixture(scope="module")
+def instruments(shared_data):
+    return shared_data / "instruments"
+
+
+def _quiet(call):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return call()
+
+
+def _fs1(instruments) -> bytes:
+    return (instruments / FS1).read_bytes()
+
+
+def _row_end_after(data: bytes, time_field: bytes) -> int:
+    """Byte offset just past the row of the last block whose time field is `time_field`."""
+    block = data.rindex(b"Block : 1   Value : 10")
+    row = data.index(b"\t" + time_field + b"\r\n", block)
+    return row + len(time_field) + 3
+
+
+def _check_only_last_refused(path, complete):
+    curves, failures = _quiet(lambda: read_curves(path, errors="collect"))
+    assert [c.name for c in curves] == [f"Block 1 Value {v}" for v in range(1, 10)]
+    assert all(len(c) == 1200 for c in curves)  # the complete indents are untouched
+    for curve, whole in zip(curves, complete):
+        assert (curve.load_mN == whole.load_mN).all() and (curve.depth_nm == whole.depth_nm).all()
+    (failure,) = failures
+    assert failure.source == f"{path.name}#{LAST}"
+    assert "\n" not in failure.message
+    return failure.message
+
+
+@pytest.fixture(scope="module")
+def fs1_complete(instruments):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        return read_curves(instruments / FS1)
+
+
+def test_complete_fischerscope_reads_without_a_warning(fs1_complete):
+    assert len(fs1_complete) == 10
+    assert all(len(c) == 1200 and c.time_s[-1] == 120.0 for c in fs1_complete)
+
+
+def test_complete_fischerscope_with_lf_line_ends_is_not_flagged(instruments, tmp_path):
+    # A copy whose line ends were converted (CR LF -> LF) is still complete.
+    path = tmp_path / "lf.txt"
+    path.write_bytes(_fs1(instruments).replace(b"\r\n", b"\n"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert [len(c) for c in read_curves(path)] == [1200] * 10
+
+
+def test_fischerscope_cut_mid_row_refuses_the_last_indent(instruments, tmp_path, fs1_complete):
+    # `head -c N` cutting the last table inside a number: the brief's 1156-of-1200 case.
+    data = _fs1(instruments)
+    end = _row_end_after(data, b"115,6")
+    path = tmp_path / "cut.txt"
+    path.write_bytes(data[: end - 4])  # "...\t115" with the ",6\r\n" gone
+    message = _check_only_last_refused(path, fs1_complete)
+    assert "truncated" in message and "no line end" in message
+    with pytest.raises(CurveReadError, match=rf"^cut\.txt#{LAST}: truncated"):
+        read_curves(path, errors="raise")
+    with pytest.warns(UserWarning, match=rf"skipping cut\.txt#{LAST}: .*truncated"):
+        assert len(read_curves(path)) == 9
+
+
+@pytest.mark.parametrize("last_time, expected", [
+    (b"60,1", "never reaches the maximum force"),   # mid-schedule, 5th cycle
+    (b"115,6", "never reaches the maximum force"),  # last loading, 1156 rows
+    (b"117,1", "unloading stops"),                  # just past the peak
+    (b"119,4", "unloading stops"),                  # at 21 % of Fmax, above R = 10 %
+])
+def test_fischerscope_cut_at_a_row_end_refuses_the_last_indent(
+        instruments, tmp_path, fs1_complete, last_time, expected):
+    # Whole rows only (no cut number): the block's own HM line and R tell it is short.
+    data = _fs1(instruments)
+    path = tmp_path / "cut.txt"
+    path.write_bytes(data[: _row_end_after(data, last_time)])
+    message = _check_only_last_refused(path, fs1_complete)
+    assert "truncated" in message and expected in message, message
+
+
+def test_fischerscope_cut_before_the_last_block_reports_it_missing(
+        instruments, tmp_path, fs1_complete):
+    data = _fs1(instruments)
+    path = tmp_path / "cut.txt"
+    path.write_bytes(data[: data.rindex(b"Block : 1   Value : 10")])
+    message = _check_only_last_refused(path, fs1_complete)
+    assert "missing" in message and "10 values" in message
+    curves, failures = _quiet(lambda: read_curves(path, errors="collect", tests=[LAST]))
+    assert curves == [] and [f.source for f in failures] == [f"cut.txt#{LAST}"]
+
+
+def _cut_last_number(data: bytes, keep_end: int) -> bytes:
+    """`data` without its final line end and the last `keep_end` characters before it."""
+    body = data.rstrip(b"\r\n")
+    return body[: len(body) - keep_end]
+
+
+@pytest.mark.parametrize("name", ["triboscan/grain1_6um_indent01_HL_QS_LC.txt",
+                                  "hysitron/RobinSteel0000LC.txt"])
+def test_triboscan_cut_inside_the_last_number_is_refused(instruments, tmp_path, name):
+    complete = instruments / name
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (whole,) = read_curves(complete)
+    path = tmp_path / "cut.txt"
+    # The row count still matches "Number of Points": only the missing line end tells.
+    path.write_bytes(_cut_last_number(complete.read_bytes(), 2))
+    with pytest.raises(CurveReadError, match=r"^cut\.txt: truncated: the last row"):
+        read_curves(path)
+    assert whole.metadata["Number of Points"]
+
+
+def test_generic_text_last_row_shorter_than_the_others_is_refused(instruments, tmp_path):
+    # RobinSteel's five columns read as generic text; the cut leaves the last row four
+    # fields, all the used ones (depth, load, time) still there.
+    data = (instruments / "hysitron/RobinSteel0000LC.txt").read_bytes()
+    last = data.rstrip(b"\n").rsplit(b"\n", 1)[1]
+    fourth_tab = [i for i, c in enumerate(last) if c == 9][3]
+    path = tmp_path / "cut.txt"
+    path.write_bytes(data[: len(data) - 1 - len(last) + fourth_tab])
+    with pytest.raises(CurveReadError, match=r"^cut\.txt: truncated: the last row .* 4 fields, "
+                                             r"the row before it 5"):
+        read_curves(path, format="text")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert len(read_curves(instruments / "hysitron/RobinSteel0000LC.txt",
+                               format="text")[0]) == 5304
+
+
+@pytest.mark.parametrize("keep_end, fragment", [(3, "no line end"), (14, "fields")])
+def test_hld_cut_inside_the_last_row_is_refused(instruments, tmp_path, keep_end, fragment):
+    # experiment_c's test section is the file's end and declares 2604 rows: cut inside
+    # the last row, the count still holds.
+    complete = instruments / "hysitron/experiment_c.hld"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert len(read_curves(complete)[0]) == 2604
+    path = tmp_path / "cut.hld"
+    path.write_bytes(_cut_last_number(complete.read_bytes(), keep_end))
+    with pytest.raises(CurveReadError, match=rf"^cut\.hld: truncated: the last row .*{fragment}"):
+        read_curves(path)
+
+
+def test_micromaterials_member_cut_inside_its_last_row_is_refused_alone(instruments, tmp_path):
+    source = instruments / "micromaterials/multipleIndentations.zip"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert len(read_curves(source)) == 39
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(source) as archive, zipfile.ZipFile(buffer, "w") as out:
+        members = [info for info in archive.infolist() if info.filename.endswith(".txt")]
+        for number, info in enumerate(members):
+            data = archive.read(info)
+            out.writestr(info.filename, _cut_last_number(data, 2) if number == 5 else data)
+    path = tmp_path / "cut.zip"
+    path.write_bytes(buffer.getvalue())
+    curves, failures = _quiet(lambda: read_curves(path, errors="collect"))
+    assert len(curves) == 38
+    (failure,) = failures
+    assert failure.source == f"cut.zip#{members[5].filename}"
+    assert "truncated" in failure.message and "no line end" in failure.message
