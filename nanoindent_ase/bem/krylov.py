@@ -78,7 +78,7 @@ def _solve_upper(matrix, rhs):
 
 
 def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=40,
-                      max_restarts=20, x0_parts=None):
+                      max_restarts=20, x0_parts=None, max_residual=None):
     """Right-preconditioned restarted GMRES for ``(K p)_A = b`` that also returns ``K p``
     over the grid, in parts.
 
@@ -95,6 +95,12 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
     ``x0_parts``, if given, is the parts of ``K x0`` (the Newton iteration has them from
     its residual), which saves the first application.
 
+    ``max_residual``, if given, is a bound on the residual's largest entry that must hold
+    too (the Newton test is a max-norm, which the 2-norm bound does not imply): the
+    iteration goes on until both hold. The residual vector comes from the search
+    directions' images already computed (``b - sum y_j K z_j``, no application), and only
+    once the 2-norm allows it (``|r|_2 <= sqrt(m) max_residual``).
+
     Returns ``(p, parts of K p, iterations)``; raises ConvergenceError if the restarts
     run out.
     """
@@ -107,11 +113,18 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
     iterations = 0
     residual = b - restrict(parts)
     beta = float(np.linalg.norm(residual))
+    # The 2-norm at or below which the max-norm bound may hold (|r|_inf >= |r|_2/sqrt(m)).
+    max_gate = np.inf if max_residual is None else np.sqrt(b.size) * max_residual
+
+    def met(residual, norm):
+        return norm <= target and (max_residual is None or norm <= max_residual
+                                   or float(np.abs(residual).max()) <= max_residual)
+
     for _ in range(max_restarts):
-        if beta <= target:
+        if met(residual, beta):
             return x, parts, iterations
         basis = [residual / beta]
-        directions, fields = [], []
+        directions, fields, images = [], [], []
         hessenberg = np.zeros((restart + 1, restart))
         cosines, sines = np.zeros(restart), np.zeros(restart)
         g = np.zeros(restart + 1)
@@ -122,6 +135,8 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
             w = restrict(w_parts)
             directions.append(z)
             fields.append(w_parts)
+            if max_residual is not None:
+                images.append(w.copy())
             iterations += 1
             for i, v in enumerate(basis):  # modified Gram-Schmidt
                 hessenberg[i, j] = w @ v
@@ -138,8 +153,16 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
             g[j + 1] = -sines[j] * g[j]
             g[j] = cosines[j] * g[j]
             breakdown = abs(c) <= 1e-14 * radius
-            if abs(g[j + 1]) <= target or breakdown:
+            if breakdown:
                 break
+            if abs(g[j + 1]) <= target:
+                if max_residual is None or abs(g[j + 1]) <= max_residual:
+                    break
+                if abs(g[j + 1]) <= max_gate:
+                    y = _solve_upper(hessenberg[: j + 1, : j + 1], g[: j + 1])
+                    estimate = residual - np.asarray(images).T @ y
+                    if float(np.abs(estimate).max()) <= max_residual:
+                        break
             basis.append(w / c)
         k = len(directions)
         y = _solve_upper(hessenberg[:k, :k], g[:k])
@@ -149,21 +172,26 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
         own_parts = True
         residual = b - restrict(parts)
         beta = float(np.linalg.norm(residual))
-    if beta <= target:
+    if met(residual, beta):
         return x, parts, iterations
+    bound = "" if max_residual is None else f" and largest entry <= {max_residual:.3g}"
     raise ConvergenceError(
-        f"inner gmres solve did not reach rtol={rtol:g} on {b.size} contact cells "
-        f"(relative residual {beta / b_norm:.3g} after {iterations} iterations)"
+        f"inner gmres solve did not reach rtol={rtol:g}{bound} on {b.size} contact cells "
+        f"(relative residual {beta / b_norm:.3g}, largest entry "
+        f"{float(np.abs(residual).max()):.3g}, after {iterations} iterations)"
     )
 
 
-def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_parts=None):
+def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_parts=None,
+                     max_residual=None):
     """Solve ``K_AA p = rhs_A``; returns ``(p, parts of K p over the grid or None,
     krylov_iterations)`` (parts: see :meth:`.FFTOperator.parts`; None from the direct
     and scipy solvers).
 
     ``guess`` must vanish off the active set; ``guess_parts`` is the parts of ``K guess``
-    if known.
+    if known. ``max_residual``: a bound on the residual's largest entry that the library's
+    GMRES meets as well as ``rtol`` (see :func:`_gmres_with_field`); the other solvers
+    ignore it.
     """
     index = np.flatnonzero(active.ravel())
     m = index.size
@@ -206,7 +234,7 @@ def restricted_solve(operator, active, rhs, guess, inner, rtol, guess_parts=None
             def precondition(values):
                 return values
         return _gmres_with_field(apply_parts, _restriction(operator, index), precondition, b,
-                                 x0, rtol, x0_parts=guess_parts)
+                                 x0, rtol, x0_parts=guess_parts, max_residual=max_residual)
 
     linear = _restricted(operator.apply, index, rhs.shape)
     preconditioner = None

@@ -37,6 +37,9 @@ _LOOSE_RTOL = 1e-4
 #: Up to this many cells, K max(v, 0) is corrected column by column rather than
 #: recomputed (a column costs about 1/20 of an FFT application at 128^2 and 192^2).
 _SPARSE_CORRECTION = 16
+#: The share of the Newton tolerance a tight inner solve holds the residual's largest
+#: entry to (a margin for the round-off between its estimate and the Newton residual).
+_MAX_NORM_SHARE = 0.9
 #: An active set that changed in at most this fraction of its cells counts as settled:
 #: the next inner solve is the tight one (a few changes at the edge seldom repeat).
 _SETTLED_FRACTION = 0.01
@@ -210,8 +213,12 @@ def solve_contact_parts(
         # (nearly) settled, so that the last iteration is usually also the tight one.
         tight = settled
         rtol = inner_rtol if tight else max(inner_rtol, _LOOSE_RTOL)
+        # The tight solve also holds the residual's largest entry under the Newton test
+        # (on a repeated active set it is that test's residual): otherwise a 2-norm that
+        # met inner_rtol with one entry above tol cost another Newton iteration.
         p, displacement_parts, krylov = restricted_solve(
-            operator, active, rhs, np.maximum(v, 0.0), inner, rtol, guess_parts=parts)
+            operator, active, rhs, np.maximum(v, 0.0), inner, rtol, guess_parts=parts,
+            max_residual=_MAX_NORM_SHARE * tol * scale if tight else None)
         krylov_total += krylov
         pressure = np.zeros_like(rhs)
         pressure[active] = p  # C order, as the solve's flat index of the active set
