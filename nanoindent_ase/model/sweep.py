@@ -23,6 +23,12 @@ __all__ = ["SweepResult", "solve_sweep", "predict", "prediction_weights"]
 #: limits of 6-16 timed alike on the 50-depth curve of benchmarks/core_speed.py, 6-8 %
 #: faster than no carried parts).
 _CARRIED_CORRECTION = 8
+#: Solved depths whose pressures span the least-squares start (see least_squares_start).
+_HISTORY = 2
+#: Most cells, summed over the known pressures, that are in contact at a known depth but
+#: not in the start's contact, whose columns are taken out of the known fields (each
+#: costs 1/35 of an application at 160^2).
+_LEAST_SQUARES_CORRECTION = 24
 
 
 def prediction_weights(known: list, depth: float) -> tuple[float, ...]:
@@ -108,6 +114,60 @@ def predicted_parts(operator, known: list, depth: float, initial: np.ndarray):
     return tuple(parts)
 
 
+def least_squares_start(operator, known: list, initial: np.ndarray, rhs: np.ndarray):
+    """A start on the contact of ``initial`` with the least inner-solve residual among
+    the combinations of the last known pressures ``[(depth, v, parts), ...]``, with the
+    parts of its field; or None.
+
+    The known parts (convolutions, independent of the coupling) give ``K`` of every
+    combination of the known pressures at this depth without applying it, so the
+    combination with the least residual ``|rhs - K p|`` on the contact (the inner solve's
+    own measure) is a small least-squares problem. Where the known pressures are positive
+    on the whole contact (a contact that shrinks with depth, as along a sweep from the
+    deepest point) the span holds the linear extrapolation of :func:`predict`, so the
+    start is no worse than it. On the 50-depth curve of ``benchmarks/core_speed.py`` it
+    left 0.5-3e-6 of ``|rhs|`` where the extrapolation left 4e-6-1e-4, and most depths
+    needed one Krylov iteration instead of two (a third known depth lowered the residual
+    by a few per cent only, for more columns). Known pressures outside this contact are
+    taken out of their fields column by column first. None where fewer than two depths
+    carry parts, where too many columns would be needed, or where the combination is not
+    positive on the whole contact (the contact would change).
+    """
+    recent = known[-_HISTORY:]
+    if len(recent) < 2 or not getattr(operator, "parts_reusable", False) \
+            or any(entry[2] is None for entry in recent):
+        return None
+    active = initial.ravel() > 0
+    index = np.flatnonzero(active)
+    if index.size == 0:
+        return None
+    pressures, known_parts, outside = [], [], []
+    for _, v, parts in recent:
+        pressure = np.where(active, np.maximum(v.ravel(), 0.0), 0.0)
+        cells = np.flatnonzero((v.ravel() > 0) & ~active)
+        pressures.append(pressure)
+        known_parts.append(parts)
+        outside.append(cells)
+    if sum(cells.size for cells in outside) > _LEAST_SQUARES_CORRECTION:
+        return None
+    for j, (cells, (_, v, _)) in enumerate(zip(outside, recent)):
+        if cells.size:
+            columns = operator.parts_columns(cells, v.ravel()[cells])
+            known_parts[j] = tuple(part - column for part, column in zip(known_parts[j], columns))
+    fields = np.stack([operator.combine(parts).ravel()[index] for parts in known_parts], axis=1)
+    coefficients = np.linalg.lstsq(fields, rhs.ravel()[index], rcond=None)[0]
+    start = coefficients[0] * pressures[0]
+    for coefficient, pressure in zip(coefficients[1:], pressures[1:]):
+        start += coefficient * pressure
+    if not np.all(start[index] > 0.0):
+        return None
+    parts = [coefficients[0] * part for part in known_parts[0]]
+    for coefficient, others in zip(coefficients[1:], known_parts[1:]):
+        for total, part in zip(parts, others):
+            total += coefficient * part
+    return np.where(active, start, initial.ravel()).reshape(initial.shape), tuple(parts)
+
+
 def _coarse_guess(coarse_then: np.ndarray, fine_now: np.ndarray, fine_then: np.ndarray,
                   fine_grid: Grid, coarse_grid: Grid) -> np.ndarray:
     """A coarse grid's initial guess at a depth the finest grid has just been solved at:
@@ -181,9 +241,11 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
     P0 then scales with its Vlassak-Nix modulus, see :func:`~.refinement.solve`).
     ``fft_backend``: the FFT operator's transforms, as in :func:`~.refinement.solve`.
 
-    Each depth's first inner solve starts from the predicted pressure's field, made of
-    the two previous depths' normal and tangential convolutions (with this depth's TD
-    coupling) rather than a new application of the operator.
+    Each depth's first inner solve starts from the combination of the two previous
+    depths' pressures with the least residual (:func:`least_squares_start`), or else
+    from the extrapolated pressure; its field is made of those depths' normal and
+    tangential convolutions (with this depth's TD coupling) rather than a new
+    application of the operator.
     """
     start = time.perf_counter()
     tip = as_tip(tip)
@@ -241,8 +303,13 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
                                         grids[finest], grids[k])
             depth_fields = fields[k] or depth_problem.tip_fields(grids[k])
             operator = depth_problem.operator_on(grids[k], depth_fields[1])
-            carried = (predicted_parts(operator, previous[k], depth, initial) if k == finest
-                       else None)
+            carried = None
+            if k == finest:
+                fitted = least_squares_start(operator, previous[k], initial, depth_fields[0])
+                if fitted is not None:
+                    initial, carried = fitted
+                else:
+                    carried = predicted_parts(operator, previous[k], depth, initial)
             result = depth_problem.solve_on(
                 grids[k], initial, tol=tol, warm_start=True, fields=depth_fields,
                 operator=operator, initial_parts=carried)
@@ -251,7 +318,7 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
                     f"contact reached the domain edge at h/d = {h[index]:g} in a sweep")
             newton += result.report.iterations
             results[k] = result
-            previous[k] = (previous[k] + [(depth, result.v, result.parts)])[-2:]
+            previous[k] = (previous[k] + [(depth, result.v, result.parts)])[-_HISTORY:]
         for k in results:
             finest_then[k] = results[finest].v
         if len(results) > 1:

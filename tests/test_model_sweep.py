@@ -1,0 +1,67 @@
+"""Starts of a load-curve sweep (``model/sweep.py``): the least-squares start from the
+known depths' pressures must carry the exact field of the pressure it returns, and never
+start worse than the linear extrapolation it contains."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nanoindent_ase.bem import Grid
+from nanoindent_ase.model import ContactProblem
+from nanoindent_ase.model.sweep import least_squares_start, predict
+from nanoindent_ase.tips import BluntedBerkovich
+
+
+def _known_depths(depths, cells=48, poisson=0.3):
+    problem = ContactProblem.create(BluntedBerkovich(), depths[0], poisson)
+    grid = Grid(cells, 2.0)
+    known, v = [], None
+    for depth in depths:
+        solution = problem.at_depth(depth).solve_on(grid, v, tol=1e-6)
+        known.append((depth, solution.v, solution.parts))
+        v = solution.v
+    return problem, grid, known
+
+
+def _inner_residual(operator, rhs, start):
+    """``|rhs - K max(start, 0)|_2`` on the start's contact, over ``|rhs|_2`` there."""
+    active = start > 0
+    field = operator.apply(np.maximum(start, 0.0))
+    return np.linalg.norm((rhs - field)[active]) / np.linalg.norm(rhs[active])
+
+
+@pytest.mark.parametrize("step", [0.02, 0.1])
+def test_least_squares_start_carries_the_field_of_its_own_pressure(step):
+    depths = [1.0, 1.0 - step, 1.0 - 2 * step]
+    problem, grid, known = _known_depths(depths[:2])
+    target = problem.at_depth(depths[2])
+    rhs, gradient = target.tip_fields(grid)
+    operator = target.operator_on(grid, gradient)
+    initial = predict(known, depths[2])
+    fitted = least_squares_start(operator, known, initial, rhs)
+    assert fitted is not None
+    start, parts = fitted
+    # Same contact as the extrapolation it was fitted on.
+    np.testing.assert_array_equal(start > 0, initial > 0)
+    for carried, fresh in zip(parts, operator.parts(np.maximum(start, 0.0))):
+        np.testing.assert_allclose(carried, fresh, rtol=0, atol=1e-12)
+    # Never worse than the linear extrapolation on the same contact (a shrinking
+    # contact: the known pressures reach outside it, which the start must not).
+    assert _inner_residual(operator, rhs, start) <= _inner_residual(operator, rhs, initial)
+
+
+def test_least_squares_start_needs_two_known_depths():
+    problem, grid, known = _known_depths([1.0])
+    target = problem.at_depth(0.95)
+    rhs, gradient = target.tip_fields(grid)
+    operator = target.operator_on(grid, gradient)
+    assert least_squares_start(operator, known, predict(known, 0.95), rhs) is None
+
+
+def test_least_squares_start_is_refused_by_an_operator_without_reusable_parts():
+    problem, grid, known = _known_depths([1.0, 0.97])
+    dense = ContactProblem.create(BluntedBerkovich(), 0.94, 0.3, operator="dense")
+    rhs, gradient = dense.tip_fields(grid)
+    operator = dense.operator_on(grid, gradient)
+    assert least_squares_start(operator, known, predict(known, 0.94), rhs) is None
