@@ -310,8 +310,12 @@ def solve_sweep(tip: Any, h_over_d: Any, poisson: float | None = None, *,
                     initial, carried = fitted
                 else:
                     carried = predicted_parts(operator, previous[k], depth, initial)
+            # A coarse grid's start (moved by the finest grid's change) misses more cells
+            # at the contact edge than the finest grid's own prediction: a loose first
+            # inner solve decides them at less cost (42 Krylov iterations on the coarse
+            # grids of the 50-depth curve, not 51).
             result = depth_problem.solve_on(
-                grids[k], initial, tol=tol, warm_start=True, fields=depth_fields,
+                grids[k], initial, tol=tol, warm_start=(k == finest), fields=depth_fields,
                 operator=operator, initial_parts=carried)
             if result.touches_edge():
                 raise ConvergenceError(
