@@ -28,6 +28,15 @@ same file are still read. The evidence used:
 The times of the ``F = ESP n 300.000mN/120s/37s`` parameter are not used: in cyclic
 (ESP) tests they do not add up to the recorded schedule (the sample's 120 s table
 has no 37 s hold), so they cannot tell a complete curve from a cut one.
+
+Broken rows: the program writes each table as one unbroken run of ``F<TAB>h<TAB>t``
+rows (no empty line, no text, no row with a field missing) up to the next indent's
+header (file name and date, ``HM`` line, ``Block`` line) or the end of the file. A
+line that is not such a row ends the table only if no further row follows before
+the next ``Block`` line and the line does not look like a damaged row (three or fewer
+fields holding digits); otherwise the indent is refused, naming the line, instead of
+being read as a curve that silently stops there. A line of words in place of the
+very last row of a table cannot be told from a header line of the next indent.
 """
 
 from __future__ import annotations
@@ -129,6 +138,68 @@ def _table(lines: list[str], start: int, source: str) -> tuple[np.ndarray, int]:
         values.append(parsed)
         number += 1
     return np.array(values, dtype=float).reshape(-1, 3), number
+
+
+_NOT_FINITE = {"nan", "-nan", "inf", "+inf", "-inf", "infinity", "-infinity"}
+
+
+def _row(line: str) -> list[float] | None:
+    """F, h, t of a table row (three numbers in the first three tab fields), or None."""
+    fields = line.split("\t")
+    if len(fields) < 3 or not line.strip():
+        return None
+    parsed = [_number(field) for field in fields[:3]]
+    return None if None in parsed else parsed  # type: ignore[return-value]
+
+
+def _damaged_row(line: str) -> bool:
+    """A line that is a table row with a field missing or spoilt, not a header line.
+
+    At most the table's three fields, at least one a number, and every field empty,
+    holding a digit, or a not-a-number token: ``29,99<TAB><TAB>120``, ``29,99<TAB>120``,
+    ``29,9x9<TAB>0,89<TAB>120``, ``29,99<TAB>NaN<TAB>120``. The lines that follow a table
+    (``FS1.hap   26.05.2020  15:20:59``, ``HM  0.29/117.0/0.0= 3928.6``) are one field
+    that is not a number; result lines (``Wt<TAB>[µJ]<TAB>0.1``) hold words.
+    """
+    fields = [field.strip() for field in line.split("\t")]
+    return (len(fields) <= 3 and any(_number(field) is not None for field in fields)
+            and all(not field or field.lower() in _NOT_FINITE
+                    or any(c.isdigit() for c in field) for field in fields))
+
+
+def _why_not_a_row(line: str) -> str:
+    """What keeps `line` from being an ``F<TAB>h<TAB>t`` row, as a predicate."""
+    fields = line.split("\t")
+    if not line.strip():
+        return "is empty"
+    if len(fields) < 3:
+        return f"has {len(fields)} field{'s' if len(fields) > 1 else ''}, not the three F, h, t"
+    bad = next((field.strip() for field in fields[:3] if _number(field) is None), "")
+    return f"has {bad[:20]!r} where a number belongs" if bad else "has an empty field"
+
+
+def _broken_row(lines: list[str], stop: int, end: int) -> str | None:
+    """Why the table that stops at line `stop` (0-based) was broken there, or None.
+
+    `end` is the next indent's ``Block`` line (or the end of the file): the table may
+    only be followed by that indent's header lines (or nothing). A row that comes
+    after `stop` before `end`, or a `stop` line that is itself a damaged row, means
+    the table was broken in the middle rather than finished.
+    """
+    if stop >= end:
+        return None
+    resumed = next((number for number in range(stop + 1, end) if _row(lines[number])), None)
+    if resumed is None and not _damaged_row(lines[stop]):
+        return None  # the header of the next indent, or a footer
+    text = lines[stop].strip()
+    shown = f"{text[:40]!r}" + ("..." if len(text) > 40 else "")
+    if resumed is None:
+        where = "it is the last row of the table, damaged"
+    else:
+        after = sum(1 for number in range(resumed, end) if _row(lines[number]))
+        where = (f"the table goes on at line {resumed + 1} ({after} more row"
+                 f"{'s' if after > 1 else ''}), which would be dropped from the curve")
+    return f"line {stop + 1} ({shown}) {_why_not_a_row(lines[stop])}; {where}"
 
 
 def _float(text: str) -> float:
@@ -259,6 +330,9 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
                     f"{cut_row + 1}, {lines[cut_row].strip()[:40]!r}, has no line end, so its "
                     f"numbers may be cut); the export was cut short"
                 )
+            broken = _broken_row(lines, stop, end)
+            if broken is not None:
+                raise CurveReadError(f"{source}: broken row in the F/h/t table: {broken}")
             if table.shape[0] == 0:
                 raise CurveReadError(f"{source}: the table after line {header + 1} is empty")
             reason = _truncation(table, lines, begin, header, parameters)
