@@ -9,6 +9,12 @@ Truncated files are refused: each section declares its number of rows, and a cut
 inside the last row (which the count cannot see) shows as a row with fewer fields
 than its section's column header or, the software ending every row with CR LF, as a
 last line without a line end.
+
+Broken rows inside a section are refused too, naming the line: the software writes
+every row with all the header's fields and no empty line inside a section, so an
+empty line there, or a row with fewer fields (a field lost, or a row split in two),
+is damage. Without this a row short of its depth and load fields was skipped without
+a word, and an empty line was reported as the section being cut short.
 """
 
 from __future__ import annotations
@@ -184,12 +190,21 @@ def _sections(lines: list[str], source: str, terminated: bool = True):
             rows = []
             for offset in range(count):
                 line_number = number + 2 + offset
+                label = section.group("label")
                 if line_number >= len(lines) or not lines[line_number].strip():
+                    if any(line.strip() for line in lines[line_number + 1:number + 2 + count]):
+                        raise CurveReadError(
+                            f"{source}: broken row: line {line_number + 1}, row {offset + 1} "
+                            f"of the {count} that section {label!r} (line {number + 1}) "
+                            f"announces, is empty; the software writes none inside a section"
+                        )
                     raise CurveReadError(
-                        f"{source}: truncated: section {section.group('label')!r} (line "
+                        f"{source}: truncated: section {label!r} (line "
                         f"{number + 1}) announces {count} rows but only {offset} follow"
                     )
-                cells = lines[line_number].strip().split("\t")
+                # Split before stripping: an empty first or last field stays in its
+                # column (stripping first shifted the row's numbers one column left).
+                cells = [cell.strip() for cell in lines[line_number].split("\t")]
                 cut = len(cells) < len(names) or (not terminated
                                                   and line_number == len(lines) - 1)
                 if cut and line_number == len(lines) - 1:
@@ -199,6 +214,14 @@ def _sections(lines: list[str], source: str, terminated: bool = True):
                         f"{lines[line_number].strip()[:40]!r}) is cut: "
                         f"{len(cells)} of {len(names)} fields"
                         f"{'' if terminated else ', no line end'}; the file ends inside it"
+                    )
+                if len(cells) < len(names):
+                    text = lines[line_number].strip()
+                    raise CurveReadError(
+                        f"{source}: broken row: line {line_number + 1} ("
+                        f"{text[:40]!r}{'...' if len(text) > 40 else ''}) of section "
+                        f"{label!r} has {len(cells)} of the {len(names)} fields of its "
+                        f"header (line {number + 2})"
                     )
                 rows.append((line_number + 1, cells))
             sections.append((section.group("label"), number + 1, names, rows))
