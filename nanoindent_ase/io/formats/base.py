@@ -20,6 +20,7 @@ __all__ = [
     "leading_number",
     "parse_key_value",
     "read_text",
+    "without_file",
 ]
 
 ZIP_MAGIC = b"PK\x03\x04"
@@ -87,6 +88,19 @@ def parse_key_value(line: str) -> tuple[str, str] | None:
     return None
 
 
+def without_file(message: str, path: Path, source: str = "") -> str:
+    """`message` without the leading ``file#test: `` or ``file: `` that names the file.
+
+    Per-test messages start with their place (``FS1.txt#Block 1 Value 3: ...``, or the
+    full path for a damaged zip member); a line that already names the file once (a
+    warning about that test, the summary of all failed tests) shows only the rest.
+    """
+    for prefix in (source, str(path), path.name):
+        if prefix and message.startswith(prefix + ": "):
+            return message[len(prefix) + 2:]
+    return message
+
+
 def collect_tests(
     path: Path,
     attempts: Iterable[tuple[str, str, Callable[[], MeasuredCurve]]],
@@ -97,6 +111,7 @@ def collect_tests(
     curves: list[MeasuredCurve] = []
     failures: list[ReadFailure] = []
     offered: list[str] = []
+    reasons: list[tuple[str, str]] = []
     for source, name, attempt in attempts:
         offered.append(name)
         if not options.wants(name):
@@ -107,8 +122,11 @@ def collect_tests(
             if options.errors == "raise":
                 raise
             failures.append(ReadFailure(source=source, message=str(exc)))
-            warnings.warn(f"skipping {source}: {exc}", stacklevel=4)
+            place = source.split("#", 1)[1] if "#" in source else name  # member, sheet
+            reasons.append((place, without_file(str(exc), path, source)))
+            warnings.warn(f"skipping {source}: {reasons[-1][1]}", stacklevel=4)
     if not curves and options.errors != "collect" and (failures or options.tests is None):
-        details = "; ".join(failure.message for failure in failures) or "no test found"
+        # The path once, then each test by its name (their messages named the file too).
+        details = "; ".join(f"{place}: {reason}" for place, reason in reasons) or "no test found"
         raise CurveReadError(f"{path}: no curve could be read ({details})")
     return ReadResult(tuple(curves), tuple(failures), tuple(offered))

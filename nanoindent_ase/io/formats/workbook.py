@@ -14,7 +14,7 @@ from ..curves import CurveReadError, MeasuredCurve
 from ..registry import ReaderOptions, ReadResult
 from ..tables import curve_from_columns, curve_from_rows, resolve_columns
 from ..xlsx import column_index_to_letters
-from .base import collect_tests
+from .base import collect_tests, without_file
 from .kla import SUMMARY_SHEETS, TEST_SHEET, info_for_test, metadata_for_test, per_test_table
 
 __all__ = ["curve_from_table", "read_kla_workbook", "sheet_curve"]
@@ -118,8 +118,8 @@ def read_kla_workbook(
     for sheet in sheet_names:
         try:
             curves.append(attempt(sheet)())
-        except CurveReadError as exc:
-            reasons.append(str(exc))
+        except CurveReadError as exc:  # named by its sheet: the message names the path once
+            reasons.append(f"{sheet}: {without_file(str(exc), path, f'{path.name}#{sheet}')}")
     if not curves:
         raise CurveReadError(
             f"{path}: no 'Test N' sheet and no sheet with depth and load columns "
