@@ -286,3 +286,15 @@ def test_interrupt_exits_130(capsys, monkeypatch):
     monkeypatch.setattr(solve, "run", interrupted)
     assert main(SOLVE) == 130
     assert capsys.readouterr().err.strip() == "nanoindent solve: error: interrupted"
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_an_output_folder_that_cannot_be_created_is_named_once():
+    # /proc refuses new folders even to root (a read-only folder would not stop root).
+    from nanoindent_ase.cli.output import check_output_path
+
+    with pytest.raises(OSError) as caught:
+        check_output_path("/proc/nanoindent_no_such/sub/curve.csv", "--csv")
+    text = one_line("curve", caught.value)
+    assert "\n" not in text and "--csv" in text
+    assert text.count("/proc/nanoindent_no_such") == 1

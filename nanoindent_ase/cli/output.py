@@ -129,5 +129,7 @@ def _make_folder(folder: Path, option: str, path: Path) -> None:
                        folder)
         raise ValueError(f"{option} {path}: {blocker} is a file, not a folder") from None
     except OSError as error:
-        raise OSError(error.errno, f"{option}: cannot create the folder {folder} "
-                      f"({error.strerror})", str(path)) from None
+        # The folder is named once, as the error's filename: the path it was asked for
+        # contains it (naming both repeated it).
+        raise OSError(error.errno, f"{option}: cannot create the folder ({error.strerror})",
+                      str(folder)) from None
