@@ -1,4 +1,6 @@
-"""Truncated instrument exports are refused, not read as shorter curves.
+"""Truncated instrument exports are refused, not read as shorter curves; a last row
+that only lacks its line end (everything the export declares still holding) is left
+out with a warning, kept in the curve's notes, rather than refusing a complete file.
 
 Every truncated file is a copy of a real sample file cut in tmp_path (the data files are
 never edited). The facts asserted were read from the files: FS1.txt holds 10 indents
@@ -125,19 +127,48 @@ def _cut_last_number(data: bytes, keep_end: int) -> bytes:
     return body[: len(body) - keep_end]
 
 
+def _left_out(path, whole, **read):
+    """Read `path` (a copy of `whole`'s file without its last row's end): one warning
+    naming the row, the same curve without that row, and the warning in its notes."""
+    with pytest.warns(UserWarning, match=r"has no line end, so the file may have been cut "
+                                         r"inside it; that row is left out") as caught:
+        (curve,) = read_curves(path, **read)
+    assert len(caught) == 1 and "\n" not in str(caught[0].message)
+    assert len(curve) == len(whole) - 1
+    assert (curve.load_mN == whole.load_mN[:-1]).all()
+    assert (curve.depth_nm == whole.depth_nm[:-1]).all()
+    assert str(caught[0].message) in curve.notes
+    return str(caught[0].message)
+
+
 @pytest.mark.parametrize("name", ["triboscan/grain1_6um_indent01_HL_QS_LC.txt",
                                   "hysitron/RobinSteel0000LC.txt"])
-def test_triboscan_cut_inside_the_last_number_is_refused(instruments, tmp_path, name):
+@pytest.mark.parametrize("keep_end", [0, 2])
+def test_triboscan_last_row_without_its_line_end_is_left_out_with_a_warning(
+        instruments, tmp_path, name, keep_end):
+    # The row count still matches "Number of Points": only the missing line end tells,
+    # and it cannot tell a cut last number (keep_end=2) from a lost line end (0).
     complete = instruments / name
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         (whole,) = read_curves(complete)
-    path = tmp_path / "cut.txt"
-    # The row count still matches "Number of Points": only the missing line end tells.
-    path.write_bytes(_cut_last_number(complete.read_bytes(), 2))
-    with pytest.raises(CurveReadError, match=r"^cut\.txt: truncated: the last row"):
-        read_curves(path)
     assert whole.metadata["Number of Points"]
+    path = tmp_path / "cut.txt"
+    path.write_bytes(_cut_last_number(complete.read_bytes(), keep_end))
+    assert _left_out(path, whole).startswith("cut.txt: the last row (line ")
+
+
+def test_complete_fischerscope_without_its_final_line_end_keeps_every_indent(
+        instruments, tmp_path, fs1_complete):
+    # Everything the export declares still holds (peak, schedule, unloading to R): only
+    # the last row is in doubt.
+    path = tmp_path / "noend.txt"
+    path.write_bytes(_fs1(instruments).rstrip(b"\r\n"))
+    with pytest.warns(UserWarning, match=rf"noend\.txt#{LAST}: the last row .* left out"):
+        curves = read_curves(path)
+    assert [len(c) for c in curves] == [1200] * 9 + [1199]
+    assert (curves[-1].load_mN == fs1_complete[-1].load_mN[:-1]).all()
+    assert len(curves[-1].notes) == 1 and not any(c.notes for c in curves[:-1])
 
 
 def test_generic_text_last_row_shorter_than_the_others_is_refused(instruments, tmp_path):
@@ -157,35 +188,73 @@ def test_generic_text_last_row_shorter_than_the_others_is_refused(instruments, t
                                format="text")[0]) == 5304
 
 
-@pytest.mark.parametrize("keep_end, fragment", [(3, "no line end"), (14, "fields")])
-def test_hld_cut_inside_the_last_row_is_refused(instruments, tmp_path, keep_end, fragment):
+def test_hld_cut_inside_the_last_row_is_refused(instruments, tmp_path):
     # experiment_c's test section is the file's end and declares 2604 rows: cut inside
-    # the last row, the count still holds.
+    # the last row, the count still holds; the row's missing fields tell.
     complete = instruments / "hysitron/experiment_c.hld"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert len(read_curves(complete)[0]) == 2604
     path = tmp_path / "cut.hld"
-    path.write_bytes(_cut_last_number(complete.read_bytes(), keep_end))
-    with pytest.raises(CurveReadError, match=rf"^cut\.hld: truncated: the last row .*{fragment}"):
+    path.write_bytes(_cut_last_number(complete.read_bytes(), 14))
+    with pytest.raises(CurveReadError, match=r"^cut\.hld: truncated: the last row .*fields"):
         read_curves(path)
 
 
+@pytest.mark.parametrize("keep_end", [0, 3])
+def test_hld_last_row_without_its_line_end_is_left_out_with_a_warning(
+        instruments, tmp_path, keep_end):
+    complete = instruments / "hysitron/experiment_c.hld"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (whole,) = read_curves(complete)
+    path = tmp_path / "cut.hld"
+    path.write_bytes(_cut_last_number(complete.read_bytes(), keep_end))
+    _left_out(path, whole)
+
+
+def _rezipped(source, number, change):
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(source) as archive, zipfile.ZipFile(buffer, "w") as out:
+        members = [info for info in archive.infolist() if info.filename.endswith(".txt")]
+        for index, info in enumerate(members):
+            data = archive.read(info)
+            out.writestr(info.filename, change(data) if index == number else data)
+    return buffer.getvalue(), members
+
+
 def test_micromaterials_member_cut_inside_its_last_row_is_refused_alone(instruments, tmp_path):
+    # Cut into the last row's fields: fewer than three numbers, that member refused.
     source = instruments / "micromaterials/multipleIndentations.zip"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert len(read_curves(source)) == 39
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(source) as archive, zipfile.ZipFile(buffer, "w") as out:
-        members = [info for info in archive.infolist() if info.filename.endswith(".txt")]
-        for number, info in enumerate(members):
-            data = archive.read(info)
-            out.writestr(info.filename, _cut_last_number(data, 2) if number == 5 else data)
+
+    def cut_fields(data):
+        body = data.rstrip(b"\r\n")
+        return body[: body.rindex(b"\t") if b"\t" in body[-40:] else body.rindex(b" ")]
+
     path = tmp_path / "cut.zip"
-    path.write_bytes(buffer.getvalue())
+    data, members = _rezipped(source, 5, cut_fields)
+    path.write_bytes(data)
     curves, failures = _quiet(lambda: read_curves(path, errors="collect"))
     assert len(curves) == 38
     (failure,) = failures
     assert failure.source == f"cut.zip#{members[5].filename}"
-    assert "truncated" in failure.message and "no line end" in failure.message
+    assert "not three numbers" in failure.message and "truncated" in failure.message
+
+
+def test_micromaterials_member_without_its_last_line_end_loses_that_row_only(
+        instruments, tmp_path):
+    source = instruments / "micromaterials/multipleIndentations.zip"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        wholes = read_curves(source)
+    path = tmp_path / "cut.zip"
+    data, members = _rezipped(source, 5, lambda data: _cut_last_number(data, 2))
+    path.write_bytes(data)
+    with pytest.warns(UserWarning, match=r"that row is left out") as caught:
+        curves = read_curves(path)
+    assert len(caught) == 1 and members[5].filename in str(caught[0].message)
+    assert [len(c) for c in curves] == [len(w) - (i == 5) for i, w in enumerate(wholes)]
+    assert curves[5].notes == (str(caught[0].message),)

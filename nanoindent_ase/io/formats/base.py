@@ -17,6 +17,7 @@ __all__ = [
     "collect_tests",
     "decode_text",
     "ends_in_line_break",
+    "unterminated_last_row",
     "leading_number",
     "parse_key_value",
     "read_text",
@@ -62,6 +63,21 @@ def ends_in_line_break(text: str) -> bool:
     the formats whose writers are known to do so use this (not generic text).
     """
     return text.endswith(("\n", "\r"))
+
+
+def unterminated_last_row(source: str, line_number: int, line: str) -> str:
+    """Warn that the last row of `source` is left out because it has no line end, and
+    return the warning's text (for the curve's ``notes``).
+
+    Used where everything the export declares (row counts, schedule) still holds: the
+    file may only have lost its final line end (an editor, a copy tool), or been cut
+    inside that one row, possibly in the middle of a number. One row left out costs
+    nothing; a complete file refused, or a cut number kept, would.
+    """
+    text = (f"{source}: the last row (line {line_number}, {line.strip()[:40]!r}) has no line "
+            f"end, so the file may have been cut inside it; that row is left out")
+    warnings.warn(text, UserWarning, stacklevel=3)
+    return text
 
 
 def leading_number(text: str) -> float | None:

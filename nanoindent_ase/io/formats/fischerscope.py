@@ -49,7 +49,13 @@ import numpy as np
 from ..curves import CurveReadError, MeasuredCurve
 from ..info import InstrumentInfo
 from ..registry import ReaderOptions, ReadResult
-from .base import collect_tests, decode_text, ends_in_line_break, read_text
+from .base import (
+    collect_tests,
+    decode_text,
+    ends_in_line_break,
+    read_text,
+    unterminated_last_row,
+)
 
 __all__ = ["read_fischerscope", "sniff_fischerscope"]
 
@@ -324,21 +330,25 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
             if header is None:
                 raise CurveReadError(f"{source}: no 'F<TAB>h<TAB>t' table after line {begin + 1}")
             table, stop = _table(lines, header + 1, source)
-            if cut_row is not None and header < cut_row <= stop:
-                raise CurveReadError(
-                    f"{source}: truncated: the file ends inside a row of the table (line "
-                    f"{cut_row + 1}, {lines[cut_row].strip()[:40]!r}, has no line end, so its "
-                    f"numbers may be cut); the export was cut short"
-                )
-            broken = _broken_row(lines, stop, end)
+            # The file's last line has no line end and belongs to this table: leave it
+            # out (its numbers may be cut), and let the declared schedule decide whether
+            # more than that row is missing.
+            cut = cut_row if cut_row is not None and header < cut_row <= stop else None
+            if cut is not None and cut < stop:
+                table = table[:-1]
+            broken = None if cut == stop else _broken_row(lines, stop, end)
             if broken is not None:
                 raise CurveReadError(f"{source}: broken row in the F/h/t table: {broken}")
             if table.shape[0] == 0:
                 raise CurveReadError(f"{source}: the table after line {header + 1} is empty")
             reason = _truncation(table, lines, begin, header, parameters)
             if reason is not None:
-                raise CurveReadError(f"{source}: truncated: {reason}; the export was cut "
-                                     f"short (table lines {header + 2}..{header + 1 + len(table)})")
+                unended = "" if cut is None else f"; its last row (line {cut + 1}) has no line end"
+                raise CurveReadError(
+                    f"{source}: truncated: {reason}{unended}; the export was cut short "
+                    f"(table lines {header + 2}..{header + 1 + len(table)})")
+            notes = (() if cut is None
+                     else (unterminated_last_row(source, cut + 1, lines[cut]),))
             results = _results(lines[begin:header])
             metadata = {"format": "fischerscope-txt", "parameters": dict(parameters),
                         "results": results, "block": lines[begin].strip(),
@@ -350,6 +360,7 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
                     load_mN=table[:, 0] * _UNITS["load"][1],
                     time_s=table[:, 2] * _UNITS["time"][1],
                     metadata=metadata, source=source, name=name, info=_info(results),
+                    notes=notes,
                 )
             except ValueError as exc:
                 raise CurveReadError(f"{source}: {exc}") from None

@@ -7,8 +7,9 @@ by a ``Time_s<TAB>Disp_nm<TAB>Force_uN ...`` header).
 
 Truncated files are refused: each section declares its number of rows, and a cut
 inside the last row (which the count cannot see) shows as a row with fewer fields
-than its section's column header or, the software ending every row with CR LF, as a
-last line without a line end.
+than its section's column header. A last row with every field but no line end (the
+software ends every row with CR LF) may have lost the end of its last number, or only
+the line end (an editor): it is left out with a warning, kept in the curve's ``notes``.
 
 Broken rows inside a section are refused too, naming the line: the software writes
 every row with all the header's fields and no empty line inside a section, so an
@@ -19,6 +20,7 @@ a word, and an empty line was reported as the section being cut short.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -38,6 +40,7 @@ from .base import (
     number_and_rest,
     parse_key_value,
     read_text,
+    unterminated_last_row,
 )
 
 __all__ = ["read_hld", "sniff_hld"]
@@ -168,11 +171,13 @@ def _area_coefficients(header: Mapping[str, str]) -> tuple[float, ...] | None:
 
 
 def _sections(lines: list[str], source: str, terminated: bool = True):
-    """The ``key: value`` header and the counted data sections.
+    """The ``key: value`` header, the counted data sections and the notes on them.
 
     `terminated` tells whether the file's last line has its line end; a section whose
-    rows run to a last line without one was cut inside that row.
+    rows run to a last line without one may have been cut inside that row, which is
+    then left out (with a warning, and its note returned).
     """
+    notes: list[str] = []
     header: list[tuple[str, str]] = []
     sections: list[tuple[str, int, list[str], list[tuple[int, list[str]]]]] = []
     number = 0
@@ -205,9 +210,8 @@ def _sections(lines: list[str], source: str, terminated: bool = True):
                 # Split before stripping: an empty first or last field stays in its
                 # column (stripping first shifted the row's numbers one column left).
                 cells = [cell.strip() for cell in lines[line_number].split("\t")]
-                cut = len(cells) < len(names) or (not terminated
-                                                  and line_number == len(lines) - 1)
-                if cut and line_number == len(lines) - 1:
+                last = line_number == len(lines) - 1
+                if last and len(cells) < len(names):
                     raise CurveReadError(
                         f"{source}: truncated: the last row of section "
                         f"{section.group('label')!r} (line {line_number + 1}, "
@@ -215,6 +219,12 @@ def _sections(lines: list[str], source: str, terminated: bool = True):
                         f"{len(cells)} of {len(names)} fields"
                         f"{'' if terminated else ', no line end'}; the file ends inside it"
                     )
+                if last and not terminated:
+                    # Every field there and the count met: at most this row's last
+                    # number is cut (or only the final line end was lost). Left out.
+                    notes.append(unterminated_last_row(source, line_number + 1,
+                                                       lines[line_number]))
+                    continue
                 if len(cells) < len(names):
                     text = lines[line_number].strip()
                     raise CurveReadError(
@@ -231,7 +241,7 @@ def _sections(lines: list[str], source: str, terminated: bool = True):
         if pair and not sections:
             header.append(pair)
         number += 1
-    return header, sections
+    return header, sections, notes
 
 
 def read_hld(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
@@ -239,7 +249,7 @@ def read_hld(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
     text = read_text(path)
     lines = text.splitlines()
     source = path.name
-    header, sections = _sections(lines, source, ends_in_line_break(text))
+    header, sections, notes = _sections(lines, source, ends_in_line_break(text))
     test = next(
         (s for s in sections if any(role_of(split_name_and_unit(n)[0]) == "load" for n in s[2])),
         None,
@@ -295,7 +305,7 @@ def read_hld(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
         metadata=metadata, info=info, file_segments=file_segments,
     )
     if markers:
-        import dataclasses
-
         curve = dataclasses.replace(curve, markers=markers)
+    if notes:
+        curve = dataclasses.replace(curve, notes=curve.notes + tuple(notes))
     return [curve]

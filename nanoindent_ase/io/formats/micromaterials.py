@@ -6,9 +6,11 @@ Members are read one at a time with size and ratio limits (see :mod:`..xlsx`).
 
 Truncation: a cut archive cannot be opened, or its members fail their CRC (both
 reported). Inside a member nothing declares the number of rows, so a member that
-was itself cut shows only in its last row: fewer than three numbers, or no line end
-(the NanoTest software ends every row with CR LF); such a member is refused, the
-others are read. A member cut exactly at a line end leaves no evidence.
+was itself cut shows only in its last row: fewer than three numbers (the member is
+refused, the others are read), or three numbers without a line end (the NanoTest
+software ends every row with CR LF): the last number may be cut, or only the line end
+lost, so that row is left out with a warning kept in the curve's ``notes``. A member
+cut exactly at a line end leaves no evidence.
 """
 
 from __future__ import annotations
@@ -23,7 +25,14 @@ from ..info import InstrumentInfo
 from ..registry import ReaderOptions, ReadResult
 from ..tables import is_number
 from ..ziplimits import read_member_limited
-from .base import EMPTY_ZIP_MAGIC, ZIP_MAGIC, collect_tests, decode_text, ends_in_line_break
+from .base import (
+    EMPTY_ZIP_MAGIC,
+    ZIP_MAGIC,
+    collect_tests,
+    decode_text,
+    ends_in_line_break,
+    unterminated_last_row,
+)
 
 __all__ = ["read_micromaterials", "sniff_micromaterials"]
 
@@ -53,7 +62,8 @@ def sniff_micromaterials(path: Path, head: bytes) -> bool:
                for line in first)
 
 
-def _parse(text: str, source: str) -> np.ndarray:
+def _parse(text: str, source: str, notes: list[str]) -> np.ndarray:
+    """The (time, depth, load) rows of a member; a note on a left-out row goes to `notes`."""
     rows: list[list[float]] = []
     lines = text.splitlines()
     for number, line in enumerate(lines, 1):
@@ -68,9 +78,10 @@ def _parse(text: str, source: str) -> np.ndarray:
             raise CurveReadError(f"{source}: line {number} is not three numbers: "
                                  f"{line.strip()[:60]!r}{cut}")
         if last and not ends_in_line_break(text):
-            raise CurveReadError(f"{source}: truncated: the last row (line {number}, "
-                                 f"{line.strip()[:40]!r}) has no line end, so the member was "
-                                 f"cut inside it and its last number may be short")
+            # Three numbers there: at most the last one is cut (or only the final line
+            # end is missing). Left out, with a warning kept in the curve's notes.
+            notes.append(unterminated_last_row(source, number, line))
+            continue
         rows.append([float(field) for field in fields[:3]])
     return np.array(rows, dtype=float).reshape(-1, 3)
 
@@ -90,7 +101,8 @@ def read_micromaterials(path: Path, options: ReaderOptions) -> ReadResult:
             def read() -> MeasuredCurve:
                 source = f"{path.name}#{info.filename}"
                 data = read_member_limited(archive, info, path)
-                table = _parse(decode_text(data), source)
+                notes: list[str] = []
+                table = _parse(decode_text(data), source, notes)
                 try:
                     return MeasuredCurve(
                         time_s=table[:, 0], depth_nm=table[:, 1], load_mN=table[:, 2],
@@ -99,6 +111,7 @@ def read_micromaterials(path: Path, options: ReaderOptions) -> ReadResult:
                                   "units_in_file": {"time": "s", "depth": "nm", "load": "mN"}},
                         source=source, name=Path(info.filename).stem,
                         info=InstrumentInfo(instrument="Micromaterials NanoTest"),
+                        notes=tuple(notes),
                     )
                 except ValueError as exc:
                     raise CurveReadError(f"{source}: {exc}") from None

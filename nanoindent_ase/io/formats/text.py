@@ -13,8 +13,10 @@ format gives evidence:
   exactly at a line end leaves no trace in generic text: nothing declares the number
   of rows, and text written by hand or by scripts often lacks a final line end).
 - TriboScan: the header declares ``Number of Points``, which must match the rows; the
-  software ends every row with a line end, so a last row without one was cut, maybe
-  in the middle of a number (which the count alone cannot see).
+  software ends every row with a line end, so a last row without one may have been cut,
+  maybe in the middle of a number (which the count alone cannot see). With the count
+  holding, at most that row is damaged (or only the final line end was lost, as an
+  editor may do): it is left out with a warning, kept in the curve's ``notes``.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from .base import (
     number_and_rest,
     parse_key_value,
     read_text,
+    unterminated_last_row,
 )
 
 __all__ = ["read_delimited", "read_triboscan", "sniff_text", "sniff_triboscan", "split_fields"]
@@ -256,12 +259,11 @@ def read_triboscan(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
             f"{len(curve)} data rows follow (truncated or edited file)"
         )
     if not ends_in_line_break(text):
-        # The count cannot see a cut inside the last row; its missing line end can.
-        raise CurveReadError(
-            f"{path.name}: truncated: the last row (line {len(lines)}, "
-            f"{lines[-1].strip()[:40]!r}) has no line end, so the file was cut inside it and "
-            f"its last number may be short; the TriboScan software ends every row"
-        )
+        # The count holds, so at most the last row is damaged: a cut inside it (maybe in
+        # the middle of a number) or a lost final line end. It is left out, with a warning.
+        note = unterminated_last_row(path.name, len(lines), lines[-1])
+        curve = curve.take(0, len(curve) - 1)
+        curve = dataclasses.replace(curve, notes=curve.notes + (note,))
     info = InstrumentInfo(instrument="Hysitron TriboScan")
     if preload_mN is not None:
         updated = dict(curve.metadata, preload_mN=preload_mN, preload_added=options.add_preload)
