@@ -182,19 +182,23 @@ class FFTOperator:
         # One copy for all parts; each part is a contiguous slice of it.
         return tuple(transforms.inverse_cropped(spectrum_u, kernels, start).copy())
 
-    def parts_columns(self, index: np.ndarray, values: np.ndarray) -> Parts:
+    def parts_columns(self, index: np.ndarray, values: np.ndarray,
+                      into: Parts | None = None) -> Parts:
         """:meth:`parts` of a ``u`` that is ``values`` on the flat cell ``index`` and zero
         elsewhere, summed column by column from the kernel tables.
 
         Cheaper than :meth:`parts` for a handful of cells (each costs one table slice of
         ``n^2`` per part): the Newton iteration uses it to correct ``K p`` where a few
-        cells enter or leave the contact.
+        cells enter or leave the contact. ``into``: parts to add the columns to, in place
+        (returned), instead of new zero arrays.
         """
         n = self.grid.cells
         tables = _tables(self.kernels, n)
         kernels = (tables.normal,) if self.coupling is None else (
             tables.normal, tables.tangential_x, tables.tangential_y)
-        sums = tuple(np.zeros((n, n)) for _ in kernels)
+        if into is not None and len(into) != len(kernels):
+            raise ValueError(f"into must hold {len(kernels)} parts, got {len(into)}")
+        sums = tuple(np.zeros((n, n)) for _ in kernels) if into is None else tuple(into)
         h = self.grid.spacing
         for flat, value in zip(np.asarray(index), np.asarray(values, dtype=float)):
             jx, jy = divmod(int(flat), n)

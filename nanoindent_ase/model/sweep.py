@@ -114,6 +114,28 @@ def predicted_parts(operator, known: list, depth: float, initial: np.ndarray):
     return tuple(parts)
 
 
+def _least_squares(columns: list, target: np.ndarray) -> np.ndarray | None:
+    """Coefficients of the combination of ``columns`` nearest ``target`` (2-norm), by
+    Gram-Schmidt twice (a 2-3 column problem: numpy's SVD-based lstsq cost 0.4 ms a call,
+    a third of a start); None if the columns are (numerically) dependent."""
+    basis: list[np.ndarray] = []
+    triangle = np.zeros((len(columns), len(columns)))
+    for j, column in enumerate(columns):
+        w = np.array(column, dtype=float)
+        for _ in range(2):  # reorthogonalised: consecutive depths are nearly parallel
+            for i, q in enumerate(basis):
+                overlap = float(q @ w)
+                triangle[i, j] += overlap
+                w -= overlap * q
+        norm = float(np.linalg.norm(w))
+        if not norm > 1e-12 * max(float(np.linalg.norm(column)), np.finfo(float).tiny):
+            return None
+        triangle[j, j] = norm
+        basis.append(w / norm)
+    projections = np.array([float(q @ target) for q in basis])
+    return np.linalg.solve(triangle, projections)
+
+
 def least_squares_start(operator, known: list, initial: np.ndarray, rhs: np.ndarray):
     """A start on the contact of ``initial`` with the least inner-solve residual among
     the combinations of the last known pressures ``[(depth, v, parts), ...]``, with the
@@ -151,11 +173,13 @@ def least_squares_start(operator, known: list, initial: np.ndarray, rhs: np.ndar
     if sum(cells.size for cells in outside) > _LEAST_SQUARES_CORRECTION:
         return None
     for j, (cells, (_, v, _)) in enumerate(zip(outside, recent)):
-        if cells.size:
-            columns = operator.parts_columns(cells, v.ravel()[cells])
-            known_parts[j] = tuple(part - column for part, column in zip(known_parts[j], columns))
-    fields = np.stack([operator.combine(parts).ravel()[index] for parts in known_parts], axis=1)
-    coefficients = np.linalg.lstsq(fields, rhs.ravel()[index], rcond=None)[0]
+        if cells.size:  # into copies: the known parts stay as they are
+            known_parts[j] = operator.parts_columns(
+                cells, -v.ravel()[cells], into=tuple(part.copy() for part in known_parts[j]))
+    fields = [operator.combine(parts).ravel()[index] for parts in known_parts]
+    coefficients = _least_squares(fields, rhs.ravel()[index])
+    if coefficients is None:
+        return None
     start = coefficients[0] * pressures[0]
     for coefficient, pressure in zip(coefficients[1:], pressures[1:]):
         start += coefficient * pressure
