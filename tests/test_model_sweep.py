@@ -65,3 +65,31 @@ def test_least_squares_start_is_refused_by_an_operator_without_reusable_parts():
     rhs, gradient = dense.tip_fields(grid)
     operator = dense.operator_on(grid, gradient)
     assert least_squares_start(operator, known, predict(known, 0.94), rhs) is None
+
+
+def test_least_squares_coefficients_are_numpys_and_dependent_columns_give_none():
+    from nanoindent_ase.model.sweep import _least_squares
+
+    rng = np.random.default_rng(7)
+    a = rng.random(500)
+    # Nearly parallel columns, as consecutive depths give.
+    columns = [a, a + 1e-4 * rng.random(500)]
+    target = 0.3 * columns[0] + 0.7 * columns[1] + 1e-6 * rng.random(500)
+    reference = np.linalg.lstsq(np.stack(columns, axis=1), target, rcond=None)[0]
+    np.testing.assert_allclose(_least_squares(columns, target), reference, rtol=1e-7)
+    assert _least_squares([a, 2.0 * a], target) is None
+
+
+def test_columns_added_into_given_parts_equal_new_columns_added():
+    problem, grid, known = _known_depths([1.0])
+    operator = problem.operator_on(grid)
+    parts = known[0][2]
+    cells, values = np.array([5, 400, 1000]), np.array([0.5, -1.0, 0.25])
+    fresh = operator.parts_columns(cells, values)
+    copies = tuple(part.copy() for part in parts)
+    added = operator.parts_columns(cells, values, into=copies)
+    assert all(a is c for a, c in zip(added, copies))
+    for total, part, column in zip(added, parts, fresh):
+        np.testing.assert_allclose(total, part + column, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="into must hold 3 parts"):
+        operator.parts_columns(cells, values, into=copies[:1])
