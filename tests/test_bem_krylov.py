@@ -69,3 +69,15 @@ def test_a_bound_already_met_takes_no_iteration():
                                             max_residual=1e-6 * float(np.abs(rhs).max()))
     assert iterations == 0
     np.testing.assert_array_equal(again, p)
+
+
+def test_a_newton_tolerance_below_round_off_returns_unconverged_when_asked_to():
+    # The tight inner solve's max-norm bound then cannot be met; that must not turn into
+    # an inner ConvergenceError escaping raise_on_failure=False (found in review).
+    from nanoindent_ase.bem import solve_contact
+
+    operator, rhs, _ = _td_problem()
+    v, report = solve_contact(operator, rhs, tol=1e-16, inner_rtol=1e-14,
+                              raise_on_failure=False, max_iterations=8)
+    assert not report.converged and report.iterations == 8
+    assert np.all(np.isfinite(v)) and report.residual < 1e-12

@@ -95,11 +95,13 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
     ``x0_parts``, if given, is the parts of ``K x0`` (the Newton iteration has them from
     its residual), which saves the first application.
 
-    ``max_residual``, if given, is a bound on the residual's largest entry that must hold
-    too (the Newton test is a max-norm, which the 2-norm bound does not imply): the
-    iteration goes on until both hold. The residual vector comes from the search
-    directions' images already computed (``b - sum y_j K z_j``, no application), and only
-    once the 2-norm allows it (``|r|_2 <= sqrt(m) max_residual``).
+    ``max_residual``, if given, is a bound on the residual's largest entry to meet too
+    (the Newton test is a max-norm, which the 2-norm bound does not imply): the iteration
+    goes on until both hold, or to the end of the cycle in which the 2-norm bound was met
+    (a largest entry still above its bound is then the caller's to handle; it is no
+    failure). The residual vector comes from the search directions' images already
+    computed (``b - sum y_j K z_j``, no application), and only once the 2-norm allows it
+    (``|r|_2 <= sqrt(m) max_residual``).
 
     Returns ``(p, parts of K p, iterations)``; raises ConvergenceError if the restarts
     run out.
@@ -172,6 +174,11 @@ def _gmres_with_field(apply_parts, restrict, precondition, b, x0, rtol, restart=
         own_parts = True
         residual = b - restrict(parts)
         beta = float(np.linalg.norm(residual))
+        if beta <= target and not met(residual, beta):
+            # The 2-norm bound holds and a whole cycle did not bring the largest entry
+            # under its bound (round-off, or a bound too tight for this system): no
+            # restart for it. The bound only saves the caller a Newton iteration.
+            return x, parts, iterations
     if met(residual, beta):
         return x, parts, iterations
     bound = "" if max_residual is None else f" and largest entry <= {max_residual:.3g}"

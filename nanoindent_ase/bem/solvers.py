@@ -40,6 +40,9 @@ _SPARSE_CORRECTION = 16
 #: The share of the Newton tolerance a tight inner solve holds the residual's largest
 #: entry to (a margin for the round-off between its estimate and the Newton residual).
 _MAX_NORM_SHARE = 0.9
+#: ... but never below round-off (relative to max |rhs|): a tol below it is the Newton
+#: test's to miss, not the inner solve's to chase.
+_ROUND_OFF = 1e3 * np.finfo(float).eps
 #: An active set that changed in at most this fraction of its cells counts as settled:
 #: the next inner solve is the tight one (a few changes at the edge seldom repeat).
 _SETTLED_FRACTION = 0.01
@@ -218,7 +221,7 @@ def solve_contact_parts(
         # met inner_rtol with one entry above tol cost another Newton iteration.
         p, displacement_parts, krylov = restricted_solve(
             operator, active, rhs, np.maximum(v, 0.0), inner, rtol, guess_parts=parts,
-            max_residual=_MAX_NORM_SHARE * tol * scale if tight else None)
+            max_residual=max(_MAX_NORM_SHARE * tol, _ROUND_OFF) * scale if tight else None)
         krylov_total += krylov
         pressure = np.zeros_like(rhs)
         pressure[active] = p  # C order, as the solve's flat index of the active set
