@@ -4,9 +4,15 @@ The values below were computed by ``oliver_pharr`` and ``calibrate`` as they wer
 commit 5605235 (before the option objects and the ``hf_nm`` -> ``final_depth_nm``
 rename), on synthetic cone curves made by the package's own model (fast) and on
 ``FS_Calibration.xls`` (slow). The new paths (keywords, ``options=``, ``options=`` with
-keyword overrides) must give them back. Tolerances: 1e-9 relative (numerical noise of
-the same arithmetic); 1e-3 where a value goes through the exact blunted Berkovich's
-table, which is being refined in this session (its stored error is about 1e-4).
+keyword overrides) must give them back. Tolerances: 1e-4 relative (and 1e-6 absolute, for
+final depths of a fraction of a nm). The values were recorded on another CPU, where numpy's
+vectorised functions differ by a few ulps, and the fits stop at their own tolerances: the
+compliance iteration of ``calibrate`` stops once a step is below 1e-6 (1 + C_f) + 1e-4
+median(1/S), a relative 2e-5 or more here, so round-off that changes the step it stops at
+moves the compliance and the area coefficients by that much (2.4e-5 for the small C1 on
+an AVX-512 EPYC). A change of method moves them far more. 1e-3 where a value goes through
+the exact blunted Berkovich's table, which was being refined when they were recorded (its
+stored error is about 1e-4).
 """
 
 # Recorded rows are kept one a line, at full precision.
@@ -96,18 +102,25 @@ def cones():
     return [_cone(h, f"ref {h:g}") for h in (100.0, 200.0, 300.0, 400.0)]
 
 
-def _check_rows(result, reference, rel=1e-9):
+#: See the module docstring.
+REL, ABS = 1e-4, 1e-6
+
+
+def _check_rows(result, reference, rel=REL):
     assert len(result.cycles) >= len(reference)
     for row, expected in zip(result.cycles, reference):
         assert row.ok, row.error
         got = [getattr(row, key) for key in KEYS]
-        assert got == pytest.approx(list(expected), rel=rel), row.test
+        assert got == pytest.approx(list(expected), rel=rel, abs=ABS), row.test
 
 
-def _check_calibration(calibration, reference, rel=1e-9):
+def _check_calibration(calibration, reference, rel=REL):
     cf, cf_err, cf_iter, coefficients, depth_range = reference[:5]
     assert calibration.frame_compliance_nm_per_mN == pytest.approx(cf, rel=rel)
-    assert calibration.frame_compliance_err_nm_per_mN == pytest.approx(cf_err, rel=rel)
+    # A standard error from the fit's residuals: on the synthetic cones they are the
+    # model's small misfit, differences of nearly equal numbers, which moved by 0.14 %
+    # between CPUs; on measured data (FS_Calibration) they are the scatter, stable.
+    assert calibration.frame_compliance_err_nm_per_mN == pytest.approx(cf_err, rel=max(rel, 1e-2))
     assert calibration.frame_compliance_iterative_nm_per_mN == pytest.approx(cf_iter, rel=rel)
     assert list(calibration.area_coefficients) == pytest.approx(coefficients, rel=rel)
     assert list(calibration.depth_range_nm) == pytest.approx(depth_range, rel=rel)
@@ -156,8 +169,8 @@ def test_fused_silica_calibration_and_analysis_as_recorded(fused_silica):
     assert profiles == pytest.approx(FS_PROFILES, rel=1e-3)
     iterative = calibrate(fused_silica, modulus_GPa=72.0, poisson=0.18, gamma=1.0, beta=1.0,
                           compliance_method="iterative", n_terms=4)
-    assert iterative.frame_compliance_nm_per_mN == pytest.approx(FS_CAL_ITERATIVE[0], rel=1e-9)
-    assert list(iterative.area_coefficients) == pytest.approx(FS_CAL_ITERATIVE[1], rel=1e-9)
+    assert iterative.frame_compliance_nm_per_mN == pytest.approx(FS_CAL_ITERATIVE[0], rel=REL)
+    assert list(iterative.area_coefficients) == pytest.approx(FS_CAL_ITERATIVE[1], rel=REL)
 
 
 def test_the_options_object_gives_the_keyword_paths_numbers(cones):
