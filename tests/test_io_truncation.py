@@ -180,7 +180,7 @@ def test_generic_text_last_row_shorter_than_the_others_is_refused(instruments, t
     path = tmp_path / "cut.txt"
     path.write_bytes(data[: len(data) - 1 - len(last) + fourth_tab])
     with pytest.raises(CurveReadError, match=r"^cut\.txt: truncated: the last row .* 4 fields, "
-                                             r"the row before it 5"):
+                                             r"the table's rows 5"):
         read_curves(path, format="text")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -258,3 +258,113 @@ def test_micromaterials_member_without_its_last_line_end_loses_that_row_only(
     assert len(caught) == 1 and members[5].filename in str(caught[0].message)
     assert [len(c) for c in curves] == [len(w) - (i == 5) for i, w in enumerate(wholes)]
     assert curves[5].notes == (str(caught[0].message),)
+
+
+# ------------------------------------------- complete files the checks once refused
+def _generic(tmp_path, text: str):
+    path = tmp_path / "table.txt"
+    path.write_bytes(text.encode())
+    return path
+
+
+def test_generic_text_marker_on_some_rows_is_not_a_cut(tmp_path):
+    # A marker field (" *") on row 39 of 40: the last row has the header's 3 fields, one
+    # fewer than the row before it. The old check called the file cut inside its last row.
+    rows = "\n".join(f"{i * 0.1:.3f} {i * 1.5:.3f} {i * 0.01:.4f}" + (" *" if i == 39 else "")
+                     for i in range(1, 41))
+    path = _generic(tmp_path, f"Time(s) Depth(nm) Load(mN)\n{rows}\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (curve,) = read_curves(path, format="text")
+    assert len(curve) == 40 and curve.depth_nm[-1] == 60.0 and curve.load_mN[-1] == 0.4
+
+
+def test_generic_text_footer_is_refused_without_calling_the_file_cut(tmp_path):
+    rows = "\n".join(f"{i * 0.1:.3f}\t{i * 1.5:.3f}\t{i * 0.01:.4f}" for i in range(1, 41))
+    path = _generic(tmp_path, f"Time (s)\tDepth (nm)\tLoad (mN)\n{rows}\nEND\n")
+    with pytest.raises(CurveReadError, match=r"^table\.txt: line 42 ") as error:
+        read_curves(path, format="text")
+    assert "truncated" not in str(error.value) and "cut" not in str(error.value)
+
+
+def test_generic_text_cut_inside_the_last_row_is_still_refused(tmp_path):
+    rows = "\n".join(f"{i * 0.1:.3f}\t{i * 1.5:.3f}\t{i * 0.01:.4f}" for i in range(1, 41))
+    path = _generic(tmp_path, f"Time (s)\tDepth (nm)\tLoad (mN)\n{rows}"[:-7])
+    with pytest.raises(CurveReadError, match=r"^table\.txt: truncated: the last row \(line 41\) "
+                                             r"has 2 fields"):
+        read_curves(path, format="text")
+
+
+# Left after a complete file's last line end by editors and copy tools: not a row.
+PADDING = [b" ", b"\t", b"\x0c", b"\x0b", b"\x1a", b"\x00", b"\x1c", b"\r\n\x1a", b" \r\n \x1a"]
+
+
+@pytest.mark.parametrize("padding", PADDING)
+@pytest.mark.parametrize("name", ["triboscan/grain1_6um_indent01_HL_QS_LC.txt",
+                                  "hysitron/RobinSteel0000LC.txt", "hysitron/experiment_c.hld"])
+def test_padding_after_the_last_row_keeps_every_row(instruments, tmp_path, name, padding):
+    # The old TriboScan reader dropped the complete last row with a warning quoting an
+    # empty line (or, for Ctrl-Z, called the file cut inside its last row).
+    complete = instruments / name
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (whole,) = read_curves(complete)
+        path = tmp_path / ("padded" + complete.suffix)
+        path.write_bytes(complete.read_bytes() + padding)
+        (curve,) = read_curves(path)
+    assert len(curve) == len(whole)
+    assert (curve.depth_nm == whole.depth_nm).all() and (curve.load_mN == whole.load_mN).all()
+
+
+@pytest.mark.parametrize("padding", PADDING + [b"End of report", b"\r\nEnd of report"])
+def test_padding_or_a_footer_after_the_last_fischerscope_row_keeps_every_indent(
+        instruments, tmp_path, fs1_complete, padding):
+    # The old reader took the padding (or the unended footer) for a cut last row and
+    # warned that it was left out.
+    path = tmp_path / "padded.txt"
+    path.write_bytes(_fs1(instruments) + padding)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        curves = read_curves(path)
+    assert [len(c) for c in curves] == [1200] * 10
+    assert (curves[-1].load_mN == fs1_complete[-1].load_mN).all()
+
+
+@pytest.mark.parametrize("padding", [b"\x1a", b"\r\n\x1a", b" ", b"\x0c"])
+def test_padding_after_a_nanotest_member_keeps_every_row(instruments, tmp_path, padding):
+    # Ctrl-Z after the last row was "not three numbers ... (truncated)" before.
+    source = instruments / "micromaterials/multipleIndentations.zip"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        wholes = read_curves(source)
+        path = tmp_path / "padded.zip"
+        data, _ = _rezipped(source, 5, lambda data: data + padding)
+        path.write_bytes(data)
+        curves = read_curves(path)
+    assert [len(c) for c in curves] == [len(w) for w in wholes]
+    assert (curves[5].depth_nm == wholes[5].depth_nm).all()
+
+
+def test_unended_last_row_before_padding_is_still_left_out(instruments, tmp_path):
+    # The last row's line end is gone and a Ctrl-Z follows: the row may still be cut.
+    complete = instruments / "triboscan/grain1_6um_indent01_HL_QS_LC.txt"
+    (whole,) = _quiet(lambda: read_curves(complete))
+    path = tmp_path / "cut.txt"
+    path.write_bytes(_cut_last_number(complete.read_bytes(), 2) + b"\x1a")
+    assert "'424.401623\\t2113.936634\\t84.5745'" in _left_out(path, whole)
+
+
+@pytest.mark.parametrize("name, column", [
+    ("triboscan/grain1_6um_indent01_HL_QS_LC.txt", 0),  # Depth (nm), Load (uN), Time (s)
+    ("hysitron/RobinSteel0000LC.txt", 0),
+    ("hysitron/experiment_c.hld", 1),                   # Time_s, Disp_nm, Force_uN, ...
+    ("hysitron/Exp-50mN_0000.hld", 1),
+])
+def test_complete_files_keep_their_last_row(instruments, name, column):
+    # The depth of the file's last line (read here by splitting it) ends the curve.
+    path = instruments / name
+    last = path.read_bytes().rstrip(b"\r\n").replace(b"\r", b"\n").rsplit(b"\n", 1)[1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (curve,) = read_curves(path)
+    assert curve.depth_nm[-1] == float(last.split(b"\t")[column])

@@ -16,11 +16,12 @@ __all__ = [
     "ZIP_MAGIC",
     "collect_tests",
     "decode_text",
-    "ends_in_line_break",
-    "unterminated_last_row",
     "leading_number",
     "parse_key_value",
     "read_text",
+    "split_lines",
+    "text_lines",
+    "unterminated_last_row",
     "without_file",
 ]
 
@@ -30,6 +31,10 @@ OLE2_MAGIC = bytes.fromhex("D0CF11E0A1B11AE1")
 #: Text files larger than this are refused (instrument exports are a few MB).
 MAX_TEXT_BYTES = 512 * 1024 * 1024
 
+_LINE_END = re.compile(r"\r\n|\r|\n")
+#: Not whitespace to ``str.isspace`` but left after a file's last line all the same:
+#: DOS end-of-file (Ctrl-Z) and NUL padding.
+_PADDING = "\x1a\x00"
 _NUMBER_AT_START = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
@@ -55,14 +60,39 @@ def read_text(path: Path) -> str:
         raise CurveReadError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
 
-def ends_in_line_break(text: str) -> bool:
-    """Whether the last line of `text` is terminated (CR, LF or CR LF).
+def split_lines(text: str) -> list[str]:
+    """The lines of `text`, split at CR LF, CR and LF only (the exports' line ends).
 
-    Instrument software writes every row with its line end, so an export whose last
-    row has none was cut inside that row, possibly in the middle of a number. Only
-    the formats whose writers are known to do so use this (not generic text).
+    Unlike ``str.splitlines``, which also splits at VT, FF, the file/group/record
+    separators, NEL (byte 0x85 read as Latin-1, the ellipsis of Windows code page 1252)
+    and U+2028/U+2029: those are content (or damage) inside a line, not a line end.
     """
-    return text.endswith(("\n", "\r"))
+    lines = _LINE_END.split(text)
+    if lines[-1] == "":
+        lines.pop()  # the text ends with a line end (or is empty): no line after it
+    return lines
+
+
+def text_lines(text: str) -> tuple[list[str], bool]:
+    """The lines of `text` up to its last non-blank one, and whether that one ends
+    in a line end (CR, LF or CR LF).
+
+    Blank lines, whitespace, NUL and DOS end-of-file (Ctrl-Z) characters after the
+    last line are not rows: copy tools and editors add them (a stray space, a form
+    feed, Ctrl-Z), so they are dropped first, and only the last line that holds
+    something is judged. Instrument software writes every row with its line end, so a
+    last row without one may have been cut inside, possibly in the middle of a
+    number; only the formats whose writers are known to end every row use the flag
+    (not generic text), and only when that last line is a row of their table.
+    """
+    body = text
+    while True:
+        stripped = body.rstrip().rstrip(_PADDING)
+        if stripped == body:
+            break
+        body = stripped
+    tail = text[len(body):]
+    return split_lines(body), not body or "\n" in tail or "\r" in tail
 
 
 def unterminated_last_row(source: str, line_number: int, line: str) -> str:

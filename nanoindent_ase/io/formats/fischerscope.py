@@ -12,7 +12,9 @@ curve, from what the export states about each indent; the complete indents of th
 same file are still read. The evidence used:
 
 - The last row has no line end: the program ends every row with one, so the file
-  was cut inside that row, possibly in the middle of a number.
+  may have been cut inside that row, possibly in the middle of a number. Padding
+  after the last line (blank lines, spaces, a form feed, Ctrl-Z) is not a row, nor is
+  a footer or header line without its line end.
 - The ``HM  F/t/tc= value`` line written before each block (ISO 14577 designation:
   maximum force in N, loading time and creep time in s, measured by the instrument
   over the whole indent): the table must reach that force and last at least the
@@ -52,8 +54,9 @@ from ..registry import ReaderOptions, ReadResult
 from .base import (
     collect_tests,
     decode_text,
-    ends_in_line_break,
     read_text,
+    split_lines,
+    text_lines,
     unterminated_last_row,
 )
 
@@ -90,7 +93,7 @@ def sniff_fischerscope(path: Path, head: bytes) -> bool:
     """A ``Block : n Value : m`` line and an ``F<TAB>h<TAB>t`` table header near the top."""
     if b"\x00" in head[:4096]:
         return False
-    lines = decode_text(head).splitlines()[:400]
+    lines = split_lines(decode_text(head))[:400]
     return any(_BLOCK.match(line) for line in lines) and any(
         _TABLE_HEADER.match(line) for line in lines
     )
@@ -305,10 +308,9 @@ def _declared_values(lines: list[str]) -> dict[int, int]:
 
 def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
     """One curve per indent (``Block b Value v``)."""
-    text = read_text(path)
-    lines = text.splitlines()
+    lines, ended = text_lines(read_text(path))
     # The program ends every row with CR LF: no line end means the last row was cut.
-    cut_row = None if ends_in_line_break(text) else len(lines) - 1
+    cut_row = None if ended else len(lines) - 1
     parameters: dict[str, str] = {}
     for line in lines[:40]:
         match = _PARAMETER.match(line)
@@ -330,10 +332,13 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
             if header is None:
                 raise CurveReadError(f"{source}: no 'F<TAB>h<TAB>t' table after line {begin + 1}")
             table, stop = _table(lines, header + 1, source)
-            # The file's last line has no line end and belongs to this table: leave it
-            # out (its numbers may be cut), and let the declared schedule decide whether
-            # more than that row is missing.
+            # The file's last line has no line end and is this table's last row (read,
+            # or damaged where the table stops; not a footer or the next header): leave
+            # it out (its numbers may be cut), and let the declared schedule decide
+            # whether more than that row is missing.
             cut = cut_row if cut_row is not None and header < cut_row <= stop else None
+            if cut == stop and not _damaged_row(lines[stop]):
+                cut = None
             if cut is not None and cut < stop:
                 table = table[:-1]
             broken = None if cut == stop else _broken_row(lines, stop, end)

@@ -35,11 +35,12 @@ from ..segments import Segment
 from ..tables import curve_from_rows, resolve_columns, role_of, split_name_and_unit, unit_factor
 from .base import (
     decode_text,
-    ends_in_line_break,
     leading_number,
     number_and_rest,
     parse_key_value,
     read_text,
+    split_lines,
+    text_lines,
     unterminated_last_row,
 )
 
@@ -54,7 +55,7 @@ def sniff_hld(path: Path, head: bytes) -> bool:
     """``File Version: Hysitron`` first, or a ``... Data Points: N`` section with Time_s."""
     if b"\x00" in head[:4096]:
         return False
-    lines = [line.strip() for line in decode_text(head[:20000]).splitlines()[:80]]
+    lines = [line.strip() for line in split_lines(decode_text(head[:20000]))[:80]]
     if lines and lines[0].lower().startswith("file version: hysitron"):
         return True
     return any(_SECTION.match(line) for line in lines) and any(
@@ -246,10 +247,11 @@ def _sections(lines: list[str], source: str, terminated: bool = True):
 
 def read_hld(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
     """One curve from the test section, with the header's segments and tip area."""
-    text = read_text(path)
-    lines = text.splitlines()
+    # Blank lines and padding after the last row dropped: the last line is a row of
+    # the last section, or lies outside every section (then the flag is not used).
+    lines, ended = text_lines(read_text(path))
     source = path.name
-    header, sections, notes = _sections(lines, source, ends_in_line_break(text))
+    header, sections, notes = _sections(lines, source, ended)
     test = next(
         (s for s in sections if any(role_of(split_name_and_unit(n)[0]) == "load" for n in s[2])),
         None,

@@ -30,7 +30,8 @@ from .base import (
     ZIP_MAGIC,
     collect_tests,
     decode_text,
-    ends_in_line_break,
+    split_lines,
+    text_lines,
     unterminated_last_row,
 )
 
@@ -54,7 +55,7 @@ def sniff_micromaterials(path: Path, head: bytes) -> bool:
             if not members or any(name.endswith((".xml", ".rels")) for name in names):
                 return False
             with archive.open(members[0]) as stream:
-                first = decode_text(stream.read(4096)).splitlines()[:5]
+                first = split_lines(decode_text(stream.read(4096)))[:5]
     except (zipfile.BadZipFile, OSError, ValueError):
         return False
     # The first lines hold three numbers each (time, depth, load).
@@ -65,7 +66,7 @@ def sniff_micromaterials(path: Path, head: bytes) -> bool:
 def _parse(text: str, source: str, notes: list[str]) -> np.ndarray:
     """The (time, depth, load) rows of a member; a note on a left-out row goes to `notes`."""
     rows: list[list[float]] = []
-    lines = text.splitlines()
+    lines, ended = text_lines(text)  # padding after the last row (Ctrl-Z) dropped
     for number, line in enumerate(lines, 1):
         fields = line.split()
         if not fields:
@@ -74,10 +75,13 @@ def _parse(text: str, source: str, notes: list[str]) -> np.ndarray:
         if len(fields) < 3 or not all(is_number(field) for field in fields[:3]):
             if not rows:
                 continue  # a header line, if a version writes one
-            cut = " (the member ends inside this row: truncated)" if last else ""
+            # Fewer than three numbers at the very end: the start of a cut row (words
+            # there are a footer, refused without calling the member cut).
+            cut = (" (the member ends inside this row: truncated)"
+                   if last and all(is_number(field) for field in fields) else "")
             raise CurveReadError(f"{source}: line {number} is not three numbers: "
                                  f"{line.strip()[:60]!r}{cut}")
-        if last and not ends_in_line_break(text):
+        if last and not ended:
             # Three numbers there: at most the last one is cut (or only the final line
             # end is missing). Left out, with a warning kept in the curve's notes.
             notes.append(unterminated_last_row(source, number, line))

@@ -8,10 +8,12 @@
 Truncated files (cut short, e.g. by a copy that stopped) are refused, as far as the
 format gives evidence:
 
-- Any table: a last data row with fewer fields than the row before it was cut inside
-  (a cut that leaves the field count whole, in the middle of the last number, or one
-  exactly at a line end leaves no trace in generic text: nothing declares the number
-  of rows, and text written by hand or by scripts often lacks a final line end).
+- Any table: a last data row of numbers only, with fewer fields than both the header
+  names and the table's usual row, was cut inside (a cut that leaves the field count
+  whole, in the middle of the last number, or one exactly at a line end leaves no
+  trace in generic text: nothing declares the number of rows, and text written by hand
+  or by scripts often lacks a final line end). A last row of words is a footer, refused
+  as any row that is not numbers, not called a cut.
 - TriboScan: the header declares ``Number of Points``, which must match the rows; the
   software ends every row with a line end, so a last row without one may have been cut,
   maybe in the middle of a number (which the count alone cannot see). With the count
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections import Counter
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -38,11 +41,12 @@ from ..tables import (
 )
 from .base import (
     decode_text,
-    ends_in_line_break,
     leading_number,
     number_and_rest,
     parse_key_value,
     read_text,
+    split_lines,
+    text_lines,
     unterminated_last_row,
 )
 
@@ -81,7 +85,7 @@ def _numeric_row(fields: list[str]) -> bool:
 
 
 def _head_lines(head: bytes) -> list[str]:
-    return [line.strip() for line in decode_text(head[:20000]).splitlines()[:80]]
+    return [line.strip() for line in split_lines(decode_text(head[:20000]))[:80]]
 
 
 def sniff_text(path: Path, head: bytes) -> bool:
@@ -112,7 +116,7 @@ def parse_delimited(
     line_offset: int = 0,
 ) -> MeasuredCurve:
     """One table from `text` (lines numbered from ``line_offset + 1`` in messages)."""
-    lines = text.splitlines()
+    lines = text_lines(text)[0]
     source = source or path.name
     header_metadata: dict[str, object] = dict(metadata or {"format": "text"})
     header_at = None
@@ -165,17 +169,22 @@ def parse_delimited(
                if lines[index].strip() and not lines[index].strip().startswith(_COMMENT)]
 
     def data_rows():
-        previous: list[str] = []
+        widths: Counter[int] = Counter()
         for index in data_at:
             fields = split_fields(lines[index].strip(), delimiter)
-            if index == data_at[-1] and previous and len(fields) < len(previous):
-                # Rows of one table have one width; only a cut makes the last one shorter.
-                raise CurveReadError(
-                    f"{source}: truncated: the last row (line {index + 1 + line_offset}) has "
-                    f"{len(fields)} fields, the row before it {len(previous)}; the file ends "
-                    f"inside that row (cut short)"
-                )
-            previous = fields
+            if index == data_at[-1] and widths:
+                # The rows of a table are as wide as its header (an optional field,
+                # such as a marker, may follow on some): a last row narrower than
+                # both the header and the usual row, with numbers only (a cut keeps
+                # the start of a row; a footer is words), was cut inside.
+                width = min(len(names), widths.most_common(1)[0][0])
+                if len(fields) < width and all(is_number(field) for field in fields if field):
+                    raise CurveReadError(
+                        f"{source}: truncated: the last row (line {index + 1 + line_offset}) "
+                        f"has {len(fields)} fields, the table's rows {width}; the file ends "
+                        f"inside that row (cut short)"
+                    )
+            widths[len(fields)] += 1
             if len(fields) < len(names) and len(fields) <= last_needed:
                 raise CurveReadError(
                     f"{source}: line {index + 1 + line_offset} has {len(fields)} fields, "
@@ -206,8 +215,7 @@ def read_delimited(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
 
 def read_triboscan(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
     """A TriboScan export: one curve; a stated preload is added back (optionally)."""
-    text = read_text(path)
-    lines = text.splitlines()
+    lines, ended = text_lines(read_text(path))
     header_at = next(
         (i for i, line in enumerate(lines)
          if "depth (" in line.lower() and "load (" in line.lower()),
@@ -258,8 +266,9 @@ def read_triboscan(path: Path, options: ReaderOptions) -> list[MeasuredCurve]:
             f"{path.name}: header declares Number of Points = {declared_points} but "
             f"{len(curve)} data rows follow (truncated or edited file)"
         )
-    if not ends_in_line_break(text):
-        # The count holds, so at most the last row is damaged: a cut inside it (maybe in
+    if not ended and not lines[-1].strip().startswith(_COMMENT):
+        # The last line (the table's last row: a footer is refused above) has no line
+        # end. The count holds, so at most that row is damaged: a cut inside it (maybe in
         # the middle of a number) or a lost final line end. It is left out, with a warning.
         note = unterminated_last_row(path.name, len(lines), lines[-1])
         curve = curve.take(0, len(curve) - 1)
