@@ -13,6 +13,7 @@ points span 5312 lines).
 
 from __future__ import annotations
 
+import re
 import warnings
 import zipfile
 from pathlib import Path
@@ -173,6 +174,98 @@ def test_fischerscope_lines_after_a_table_still_end_it(instruments, tmp_path):
     path = tmp_path / "trailer.txt"
     path.write_bytes(data)
     assert [len(curve) for curve in _strict(path)] == [1200] * 10
+
+
+def _decimal_points(data: bytes) -> bytes:
+    """FS1.txt as a decimal-point export: every decimal comma between digits a point."""
+    return re.sub(rb"(\d),(\d)", rb"\1.\2", data)
+
+
+@pytest.mark.parametrize("points", [True, False])
+def test_fischerscope_exponent_values_are_numbers(instruments, tmp_path, points):
+    # The program writes %g: a depth below 1e-4 um is "5.2e-05" in a decimal-point
+    # export (the old reader refused that indent as a broken row) or "5,2e-05".
+    data = _fs1(instruments)
+    if points:
+        data = _decimal_points(data)
+    row = b"0.46198\t0.0331462\t0.3\r\n" if points else b"0,46198\t0,0331462\t0,3\r\n"
+    assert data.count(row) == 1  # block 1 value 1, t = 0.3 s
+    small = row.replace(b"0.0331462", b"5.2e-05").replace(b"0,0331462", b"5,2e-05")
+    path = tmp_path / "exponent.txt"
+    path.write_bytes(data.replace(row, small))
+    curves = _strict(path)
+    assert [len(c) for c in curves] == [1200] * 10
+    assert curves[0].depth_nm[2] == pytest.approx(0.052, rel=1e-12)
+    assert curves[0].load_mN[2] == 0.46198 and curves[0].time_s[2] == 0.3
+
+
+def test_fischerscope_two_rows_run_together_refuse_that_indent(instruments, tmp_path):
+    # A lost line end mid-table: "0,640628<TAB>0,0397353<TAB>1" and the next row merge
+    # into five fields. The old reader took the first three (t = 10.668738 s, the next
+    # row's force run into this row's time) and read 1199 rows without a word.
+    data = _fs1(instruments)
+    end = data.index(b"0,640628\t0,0397353\t1\r\n") + 20
+    path = tmp_path / "merged.txt"
+    path.write_bytes(data[:end] + data[end + 2:])
+    message = _only_refused(path, 1)
+    assert message.startswith("merged.txt#Block 1 Value 1: broken row in the F/h/t table: "
+                              "line 95 ('0,640628\\t0,0397353\\t10,668738\\t0,0409019\\t1'...) "
+                              "has 5 fields, not the three F, h, t; the table goes on at "
+                              "line 96 (1189 more rows)"), message
+
+
+def test_fischerscope_row_with_trailing_empty_fields_is_a_row(instruments, tmp_path):
+    data = _fs1(instruments)
+    row = b"0,640628\t0,0397353\t1\r\n"
+    path = tmp_path / "trailing.txt"
+    path.write_bytes(data.replace(row, row[:-2] + b"\t\t\r\n"))
+    assert [len(c) for c in _strict(path)] == [1200] * 10
+
+
+def _two_blocks(instruments) -> bytes:
+    """FS1.txt as a two-block export: values 1-5 are block 1, values 6-10 block 2 (as
+    its values 1-5), each block's statistics (n = 5) before its first indent; the
+    second block's come between indents, after block 1's last table."""
+    lines = _fs1(instruments).splitlines(keepends=True)
+    starts = [i - 3 for i, line in enumerate(lines) if line.startswith(b"Block : ")]
+    statistics = lines[6:38]  # "1<TAB>Number of block", its 10 values, its statistics
+    assert statistics[0] == b"1\tNumber of block\r\n"
+    assert b"Statistics of block" in statistics[-1]
+    assert statistics[13] == b"10\tn\tStatistics of block\r\n"
+    statistics[13] = b"5\tn\tStatistics of block\r\n"
+    del statistics[6:11]  # five values
+    second = [statistics[0].replace(b"1\t", b"2\t")] + statistics[1:]
+    rest = b"".join(lines[starts[5]:])
+    for value in range(6, 11):
+        rest = rest.replace(b"Block : 1   Value : %d\n" % value,
+                            b"Block : 2   Value : %d\n" % (value - 5))
+    return (b"".join(lines[:6] + statistics + lines[38:starts[5]] + second) + rest)
+
+
+def test_fischerscope_next_blocks_statistics_between_indents_end_the_table(instruments,
+                                                                         tmp_path):
+    # Block 2's value rows ("3928,59<TAB>44,652<TAB>6,01398<TAB>HM<TAB>x<TAB>y") after
+    # block 1's last table are not rows of that table: the old reader refused
+    # Block 1 Value 5 as broken at the "2<TAB>Number of block" line.
+    path = tmp_path / "twoblocks.txt"
+    path.write_bytes(_two_blocks(instruments))
+    curves = _strict(path)
+    assert [c.name for c in curves] == ([f"Block 1 Value {v}" for v in range(1, 6)]
+                                        + [f"Block 2 Value {v}" for v in range(1, 6)])
+    assert [len(c) for c in curves] == [1200] * 10
+
+
+def test_fischerscope_second_block_short_of_its_count_reports_the_missing_indent(
+        instruments, tmp_path):
+    # Block 2's own statistics (between indents) count its indents too.
+    data = _two_blocks(instruments)
+    path = tmp_path / "twoblocks.txt"
+    path.write_bytes(data[:data.rindex(b"FS1.hap   ")])
+    curves, failures = _collect(path)
+    assert len(curves) == 9
+    (failure,) = failures
+    assert failure.source == "twoblocks.txt#Block 2 Value 5"
+    assert "5 values in block 2" in failure.message and "holds 4" in failure.message
 
 
 # ------------------------------------------------------------------- Hysitron .hld

@@ -261,6 +261,121 @@ def test_micromaterials_member_without_its_last_line_end_loses_that_row_only(
 
 
 # ------------------------------------------- complete files the checks once refused
+def _fs1_lines(instruments) -> list[bytes]:
+    return _fs1(instruments).splitlines(keepends=True)
+
+
+def _indent_starts(lines: list[bytes]) -> list[int]:
+    """Line index of each indent's first header line ("FS1.hap   26.05.2020  15:17:54",
+    three lines above its "Block : 1   Value : v" line)."""
+    starts = [i - 3 for i, line in enumerate(lines) if line.startswith(b"Block : ")]
+    assert all(lines[i].startswith(b"FS1.hap   ") for i in starts)
+    return starts
+
+
+def _without_indent(instruments, value: int, count: bytes) -> bytes:
+    """FS1.txt without indent `value` (its header and table), the statistics' n set to
+    `count` ("10<TAB>n<TAB>Statistics of block" in the file)."""
+    lines = _fs1_lines(instruments)
+    starts = _indent_starts(lines) + [len(lines)]
+    kept = lines[:starts[value - 1]] + lines[starts[value]:]
+    data = b"".join(kept)
+    old = b"\n10\tn\tStatistics of block"
+    assert data.count(old) == 1
+    return data.replace(old, b"\n" + count + old[3:])
+
+
+def test_fischerscope_with_an_indent_deleted_and_counted_reads_the_others(
+        instruments, tmp_path, fs1_complete):
+    # Statistics n = 9 and nine indents (values 1, 2, 4..10 keep their numbers): nothing
+    # is missing. The old check compared value numbers ("missing ... count 9 values ...
+    # but the file holds 9") and reported Value 3 missing.
+    path = tmp_path / "nine.txt"
+    path.write_bytes(_without_indent(instruments, 3, b"9"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        curves = read_curves(path)
+    assert [c.name for c in curves] == [f"Block 1 Value {v}" for v in (1, 2, *range(4, 11))]
+    for curve, whole in zip(curves, fs1_complete[:2] + fs1_complete[3:]):
+        assert (curve.load_mN == whole.load_mN).all() and (curve.depth_nm == whole.depth_nm).all()
+
+
+def test_fischerscope_with_an_indent_deleted_but_counted_reports_that_one(instruments, tmp_path):
+    path = tmp_path / "edited.txt"
+    path.write_bytes(_without_indent(instruments, 3, b"10"))
+    curves, failures = _quiet(lambda: read_curves(path, errors="collect"))
+    assert len(curves) == 9
+    (failure,) = failures
+    assert failure.source == "edited.txt#Block 1 Value 3"
+    assert "missing" in failure.message and "10 values in block 1" in failure.message
+    assert "holds 9" in failure.message, failure.message
+
+
+SHARP = b"0.100000/     20.5/      0.0"  # HM: 0.1 N, 20.5 s loading, no creep
+_FS_HEAD_CHANGES = [(b"F = ESP n 300.000mN/120s/37s", b"F = 100.000mN/20s/0s"),
+                    (b"R = 10% 8 Cycles", b"R = ---")]
+
+
+def _fischerscope(instruments, tables, designation: bytes) -> bytes:
+    """A FISCHERSCOPE export with FS1.txt's head and indent headers (its HM line set to
+    `designation`, e.g. b"0.100000/ 20.5/ 0.0") and the given F (mN), h (um), t (s)
+    tables, written as the program does (%g, decimal commas, CR LF)."""
+    lines = _fs1_lines(instruments)
+    starts = _indent_starts(lines)
+    head = b"".join(lines[:starts[0]])
+    for old, new in _FS_HEAD_CHANGES + [(b"\n10\tn\tStatistics", b"\n%d\tn\tStatistics"
+                                         % len(tables))]:
+        assert head.count(old) == 1
+        head = head.replace(old, new)
+    header = lines[starts[0]:next(i for i in range(starts[0], len(lines))
+                                  if lines[i] == b"F\th\tt\r\n") + 1]
+    out = [head]
+    for value, rows in enumerate(tables, 1):
+        for line in header:
+            if line.startswith(b"HM  "):
+                line = b"HM  " + designation + b"=   3928.6\n"
+            out.append(line.replace(b"Value : 1", b"Value : %d" % value))
+        out += [b"\t".join(b"%g" % x for x in row).replace(b".", b",") + b"\r\n"
+                for row in rows]
+    return b"".join(out)
+
+
+def _sharp_peak(until_s: float = 40.0):
+    """Load to 100 mN in 20.5 s, no hold, unload in 20 s; sampled each second."""
+    rows = []
+    for t in range(1, int(until_s) + 1):
+        force = 100 * t / 20.5 if t <= 20.5 else 100 - 99.6 * (t - 20.5) / 20
+        rows.append((max(force, 0.4), 1.5 * (max(force, 0.4) / 100) ** 0.5, float(t)))
+    return rows
+
+
+def test_fischerscope_coarse_samples_around_a_sharp_peak_are_complete(instruments, tmp_path):
+    # Sampled each second, the highest sample is 97.56 mN (t = 20 s) of the 100 mN peak
+    # at 20.5 s: one sample's force step (4.88 mN) short, not a cut. The old check
+    # (highest sample within 1 % of HM's force) refused both complete indents.
+    path = tmp_path / "coarse.txt"
+    path.write_bytes(_fischerscope(instruments, [_sharp_peak()] * 2, SHARP))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        curves = read_curves(path)
+    assert [len(c) for c in curves] == [40, 40]
+    assert max(curves[0].load_mN) == pytest.approx(97.561, abs=1e-3)
+
+
+@pytest.mark.parametrize("until_s, expected", [(15, "never reaches the maximum force"),
+                                               (20, "unloading stops")])
+def test_fischerscope_coarse_table_cut_near_its_peak_is_still_refused(
+        instruments, tmp_path, until_s, expected):
+    tables = [_sharp_peak(), _sharp_peak(until_s)]
+    path = tmp_path / "coarse.txt"
+    path.write_bytes(_fischerscope(instruments, tables, SHARP))
+    curves, failures = _quiet(lambda: read_curves(path, errors="collect"))
+    assert [len(c) for c in curves] == [40]
+    (failure,) = failures
+    assert failure.source == "coarse.txt#Block 1 Value 2"
+    assert "truncated" in failure.message and expected in failure.message, failure.message
+
+
 def _generic(tmp_path, text: str):
     path = tmp_path / "table.txt"
     path.write_bytes(text.encode())

@@ -1,6 +1,6 @@
 """Helmut Fischer FISCHERSCOPE (WIN-HCU) text exports.
 
-Tab-separated, decimal commas, Latin-1 with CR LF. The file starts with the test
+Tab-separated, decimal commas (or points), Latin-1 with CR LF. The file starts with the test
 parameters (``F = ESP n 300.000mN/120s/37s``, ``R = 10% 8 Cycles``), then per indent a
 result block (``Block : 1   Value : 3``, ``EIT/(1-vs^2) [GPa]``, ``HIT [N/mm²]``, ...)
 followed by an ``F<TAB>h<TAB>t`` table: force in mN, depth in µm, time in s (the
@@ -17,28 +17,34 @@ same file are still read. The evidence used:
   a footer or header line without its line end.
 - The ``HM  F/t/tc= value`` line written before each block (ISO 14577 designation:
   maximum force in N, loading time and creep time in s, measured by the instrument
-  over the whole indent): the table must reach that force and last at least the
-  loading plus creep time.
+  over the whole indent): the table must reach that force (within one sample's force
+  step: without a creep hold the peak falls between two samples) and last at least
+  the loading plus creep time.
 - The unloading fit range (``20.95%  -  95.33% Fmax``, data-derived bounds of the
   power-law fit of the unloading) and, for cyclic tests, ``R = 10% 8 Cycles`` (each
   cycle unloads to that fraction of its peak): the unloading after the peak must
   come down that far.
-- The statistics at the top of the file count the values of each block
-  (``10<TAB>n<TAB>Statistics of block``): a declared indent missing from the file is
-  reported as a failure of that indent.
+- The statistics of each block (``1<TAB>Number of block``, its values, then
+  ``10<TAB>n<TAB>Statistics of block``; the first block's at the top of the file)
+  count its indents: a file holding fewer indents of a block than counted reports
+  the missing ones as failures (compared by count: an indent taken out leaves the
+  others their value numbers).
 
 The times of the ``F = ESP n 300.000mN/120s/37s`` parameter are not used: in cyclic
 (ESP) tests they do not add up to the recorded schedule (the sample's 120 s table
 has no 37 s hold), so they cannot tell a complete curve from a cut one.
 
 Broken rows: the program writes each table as one unbroken run of ``F<TAB>h<TAB>t``
-rows (no empty line, no text, no row with a field missing) up to the next indent's
-header (file name and date, ``HM`` line, ``Block`` line) or the end of the file. A
-line that is not such a row ends the table only if no further row follows before
-the next ``Block`` line and the line does not look like a damaged row (three or fewer
-fields holding digits); otherwise the indent is refused, naming the line, instead of
-being read as a curve that silently stops there. A line of words in place of the
-very last row of a table cannot be told from a header line of the next indent.
+rows (exactly three numbers; no empty line, no text, no row with a field missing or
+two rows run together) up to the next indent's header (file name and date, ``HM``
+line, ``Block`` line), the next block's statistics, or the end of the file. A line
+that is not such a row ends the table only if no further row follows before the next
+``Block`` line, ``Number of block`` line or table header, and the line does not look
+like a damaged row (fields holding digits only); otherwise the indent is refused,
+naming the line, instead of being read as a curve that silently stops there or, for
+two merged rows, as one row with the next row's force run into its time. A line of
+words in place of the very last row of a table cannot be told from a header line of
+the next indent.
 """
 
 from __future__ import annotations
@@ -65,7 +71,9 @@ __all__ = ["read_fischerscope", "sniff_fischerscope"]
 _BLOCK = re.compile(r"^\s*Block\s*:\s*(\d+)\s+Value\s*:\s*(\d+)", re.IGNORECASE)
 _TABLE_HEADER = re.compile(r"^\s*F\s*\t\s*h\s*\t\s*t\s*$")
 _PARAMETER = re.compile(r"^\s*([A-Z])\s*=\s*(.*?)\s*$")
-_DECIMAL_COMMA = re.compile(r"^[+-]?\d+(,\d+)?([eE][+-]?\d+)?$")
+# A value as the program writes it (%g): decimal comma or point, an exponent below
+# 1e-4 or from 1e6 on ("5,2e-05" or "5.2e-05").
+_NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)([eE][+-]?\d+)?$")
 # Fixed units of the F / h / t columns: mN, µm, s.
 _UNITS = {"load": ("mN", 1.0), "depth": ("um", 1e3), "time": ("s", 1.0)}
 _DECIMAL = r"\d+(?:[.,]\d+)?"
@@ -101,9 +109,7 @@ def sniff_fischerscope(path: Path, head: bytes) -> bool:
 
 def _number(text: str) -> float | None:
     text = text.strip()
-    if not _DECIMAL_COMMA.match(text) and not re.match(r"^[+-]?\d*\.\d+$", text):
-        return None
-    return float(text.replace(",", "."))
+    return float(text.replace(",", ".")) if _NUMBER.match(text) else None
 
 
 def _results(lines: list[str]) -> dict[str, object]:
@@ -128,23 +134,15 @@ def _info(results: dict[str, object]) -> InstrumentInfo:
     )
 
 
-def _table(lines: list[str], start: int, source: str) -> tuple[np.ndarray, int]:
-    """Numeric rows from line `start` on, until the first line that is not three numbers."""
-    values: list[list[float | None]] = []
+def _table(lines: list[str], start: int) -> tuple[np.ndarray, int]:
+    """The rows from line `start` on, up to the first line that is not a row."""
+    values: list[list[float]] = []
     number = start
     while number < len(lines):
-        fields = lines[number].split("\t")
-        if len(fields) < 3 or not lines[number].strip():
+        row = _row(lines[number])
+        if row is None:
             break
-        parsed = [_number(field) for field in fields[:3]]
-        if None in parsed:
-            if values:
-                break
-            raise CurveReadError(
-                f"{source}: line {number + 1} is not three numbers after the 'F h t' header: "
-                f"{lines[number].strip()[:60]!r}"
-            )
-        values.append(parsed)
+        values.append(row)
         number += 1
     return np.array(values, dtype=float).reshape(-1, 3), number
 
@@ -152,38 +150,54 @@ def _table(lines: list[str], start: int, source: str) -> tuple[np.ndarray, int]:
 _NOT_FINITE = {"nan", "-nan", "inf", "+inf", "-inf", "infinity", "-infinity"}
 
 
-def _row(line: str) -> list[float] | None:
-    """F, h, t of a table row (three numbers in the first three tab fields), or None."""
+def _fields(line: str) -> list[str]:
+    """The tab fields of `line`, without empty fields after the third."""
     fields = line.split("\t")
-    if len(fields) < 3 or not line.strip():
+    while len(fields) > 3 and not fields[-1].strip():
+        fields.pop()
+    return fields
+
+
+def _row(line: str) -> list[float] | None:
+    """F, h, t of a table row (exactly three numbers), or None.
+
+    Exactly three: a line end lost between two rows makes one line of five fields
+    (``0,64<TAB>0,0397<TAB>10,668<TAB>0,0409<TAB>1,1``) whose first three look like a
+    row, with the next row's force run into the time.
+    """
+    fields = _fields(line)
+    if len(fields) != 3:
         return None
-    parsed = [_number(field) for field in fields[:3]]
+    parsed = [_number(field) for field in fields]
     return None if None in parsed else parsed  # type: ignore[return-value]
 
 
 def _damaged_row(line: str) -> bool:
-    """A line that is a table row with a field missing or spoilt, not a header line.
+    """A line that is a table row with a field missing, spoilt or too many, not a
+    header line.
 
-    At most the table's three fields, at least one a number, and every field empty,
-    holding a digit, or a not-a-number token: ``29,99<TAB><TAB>120``, ``29,99<TAB>120``,
-    ``29,9x9<TAB>0,89<TAB>120``, ``29,99<TAB>NaN<TAB>120``. The lines that follow a table
-    (``FS1.hap   26.05.2020  15:20:59``, ``HM  0.29/117.0/0.0= 3928.6``) are one field
-    that is not a number; result lines (``Wt<TAB>[µJ]<TAB>0.1``) hold words.
+    At least one field a number, and every field empty, holding a digit, or a
+    not-a-number token: ``29,99<TAB><TAB>120``, ``29,99<TAB>120``,
+    ``29,9x9<TAB>0,89<TAB>120``, ``29,99<TAB>NaN<TAB>120``, two rows run together. The
+    lines that follow a table (``FS1.hap   26.05.2020  15:20:59``,
+    ``HM  0.29/117.0/0.0= 3928.6``) are one field that is not a number; result lines
+    (``Wt<TAB>[µJ]<TAB>0.1``) and a block's value rows (``3928,59<TAB>44,652<TAB>6,01398
+    <TAB>HM<TAB>x<TAB>y``) hold words.
     """
-    fields = [field.strip() for field in line.split("\t")]
-    return (len(fields) <= 3 and any(_number(field) is not None for field in fields)
+    fields = [field.strip() for field in _fields(line)]
+    return (any(_number(field) is not None for field in fields)
             and all(not field or field.lower() in _NOT_FINITE
                     or any(c.isdigit() for c in field) for field in fields))
 
 
 def _why_not_a_row(line: str) -> str:
     """What keeps `line` from being an ``F<TAB>h<TAB>t`` row, as a predicate."""
-    fields = line.split("\t")
+    fields = _fields(line)
     if not line.strip():
         return "is empty"
-    if len(fields) < 3:
+    if len(fields) != 3:
         return f"has {len(fields)} field{'s' if len(fields) > 1 else ''}, not the three F, h, t"
-    bad = next((field.strip() for field in fields[:3] if _number(field) is None), "")
+    bad = next((field.strip() for field in fields if _number(field) is None), "")
     return f"has {bad[:20]!r} where a number belongs" if bad else "has an empty field"
 
 
@@ -193,11 +207,16 @@ def _broken_row(lines: list[str], stop: int, end: int) -> str | None:
     `end` is the next indent's ``Block`` line (or the end of the file): the table may
     only be followed by that indent's header lines (or nothing). A row that comes
     after `stop` before `end`, or a `stop` line that is itself a damaged row, means
-    the table was broken in the middle rather than finished.
+    the table was broken in the middle rather than finished. The table's region ends
+    at a block's statistics (``2<TAB>Number of block``, whose value rows come next) or
+    another table header, too: rows after those are not this table's.
     """
     if stop >= end:
         return None
-    resumed = next((number for number in range(stop + 1, end) if _row(lines[number])), None)
+    region = next((number for number in range(stop, end)
+                   if _BLOCK_NUMBER.match(lines[number]) or _TABLE_HEADER.match(lines[number])),
+                  end)
+    resumed = next((number for number in range(stop + 1, region) if _row(lines[number])), None)
     if resumed is None and not _damaged_row(lines[stop]):
         return None  # the header of the next indent, or a footer
     text = lines[stop].strip()
@@ -205,7 +224,7 @@ def _broken_row(lines: list[str], stop: int, end: int) -> str | None:
     if resumed is None:
         where = "it is the last row of the table, damaged"
     else:
-        after = sum(1 for number in range(resumed, end) if _row(lines[number]))
+        after = sum(1 for number in range(resumed, region) if _row(lines[number]))
         where = (f"the table goes on at line {resumed + 1} ({after} more row"
                  f"{'s' if after > 1 else ''}), which would be dropped from the curve")
     return f"line {stop + 1} ({shown}) {_why_not_a_row(lines[stop])}; {where}"
@@ -258,9 +277,14 @@ def _truncation(
         force_mN = 1e3 * _float(designation.group("force"))
         loading, creep = _float(designation.group("load")), _float(designation.group("creep"))
         stated = "'" + " ".join(designation.group(0).rstrip("= ").split()) + "'"
-        if peak < force_mN * (1 - _PEAK_TOLERANCE):
+        # A sharp peak (no creep hold) falls between two samples: the highest sample
+        # may be up to one sample's force step below HM's force.
+        steps = np.abs(np.diff(load[max(peak_at - 1, 0):peak_at + 2]))
+        step_mN = float(steps.max()) if steps.size else 0.0
+        if peak + step_mN < force_mN * (1 - _PEAK_TOLERANCE):
             return (f"the table {end} and never reaches the maximum force of the block's "
-                    f"{stated} ({force_mN:g} mN; highest in the table {peak:g} mN)")
+                    f"{stated} ({force_mN:g} mN; highest in the table {peak:g} mN, force "
+                    f"steps there {step_mN:.3g} mN)")
         step = float(np.median(np.abs(np.diff(time)))) if time.size > 1 else 0.0
         needed = (loading + creep) * (1 - _PEAK_TOLERANCE) - 2 * step
         if _elapsed(time) < needed:
@@ -289,20 +313,23 @@ def _truncation(
     return None
 
 
-def _declared_values(lines: list[str]) -> dict[int, int]:
-    """Block number -> number of values, from the statistics at the top of the file."""
-    declared: dict[int, int] = {}
+def _declared_values(lines: list[str]) -> dict[int, tuple[int, int]]:
+    """Block number -> (number of values, line index of that count), from the block
+    statistics (``1<TAB>Number of block`` ... ``10<TAB>n<TAB>Statistics of block``).
+
+    The first block's come at the top of the file; those of a later block may come
+    between indents, so the whole file is searched (table rows are numbers only).
+    """
+    declared: dict[int, tuple[int, int]] = {}
     block = None
-    for line in lines:
-        if _BLOCK.match(line):
-            break  # the statistics come before the first indent
+    for index, line in enumerate(lines):
         number = _BLOCK_NUMBER.match(line)
         if number:
             block = int(number.group(1))
             continue
         count = _VALUE_COUNT.match(line)
         if count and block is not None and block not in declared:
-            declared[block] = int(count.group(1))
+            declared[block] = (int(count.group(1)), index)
     return declared
 
 
@@ -331,7 +358,7 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
             header = next((i for i in range(begin, end) if _TABLE_HEADER.match(lines[i])), None)
             if header is None:
                 raise CurveReadError(f"{source}: no 'F<TAB>h<TAB>t' table after line {begin + 1}")
-            table, stop = _table(lines, header + 1, source)
+            table, stop = _table(lines, header + 1)
             # The file's last line has no line end and is this table's last row (read,
             # or damaged where the table stops; not a footer or the next header): leave
             # it out (its numbers may be cut), and let the declared schedule decide
@@ -376,23 +403,34 @@ def read_fischerscope(path: Path, options: ReaderOptions) -> ReadResult:
 
 
 def _missing_values(path: Path, lines: list[str], block_at: list[int]):
-    """Attempts that fail for the indents the statistics declare but the file lacks."""
-    found: dict[int, set[int]] = {}
+    """Attempts that fail for the indents the statistics count but the file lacks.
+
+    Compared by count: an export may hold fewer indents than the statistics count
+    (cut short, or an indent deleted), never more. The missing ones are named by the
+    highest value numbers up to the count that the file lacks (a cut loses the last
+    indents).
+    """
+    found: dict[int, list[int]] = {}
     for begin in block_at:
         match = _BLOCK.match(lines[begin])
-        found.setdefault(int(match.group(1)), set()).add(int(match.group(2)))  # type: ignore[union-attr]
-    last = _BLOCK.match(lines[block_at[-1]])
-    last_name = f"Block {last.group(1)} Value {last.group(2)}"  # type: ignore[union-attr]
-    for block, count in _declared_values(lines).items():
-        for value in range(1, count + 1):
-            if value in found.get(block, set()):
-                continue
+        found.setdefault(int(match.group(1)), []).append(int(match.group(2)))  # type: ignore[union-attr]
+    for block, (count, at) in _declared_values(lines).items():
+        values = found.get(block, [])
+        lacking = count - len(values)
+        if lacking <= 0:
+            continue
+        numbers = [value for value in range(1, count + 1) if value not in values][-lacking:]
+        top = max([count, *values])  # value numbers repeated: name further ones
+        numbers += range(top + 1, top + 1 + lacking - len(numbers))
+        last = (f"the last 'Block {block} Value {values[-1]}'" if values
+                else "none of that block")
+        for value in numbers:
             name = f"Block {block} Value {value}"
             source = f"{path.name}#{name}"
-            message = (f"{source}: missing: the statistics at the top of the file count "
-                       f"{count} values in block {block} (line 'n  Statistics of block') "
-                       f"but the file holds {len(found.get(block, ()))}, the last "
-                       f"{last_name!r}; the export was cut short")
+            message = (f"{source}: missing: the statistics count {count} values in block "
+                       f"{block} (line {at + 1}, {' '.join(lines[at].split())!r}) but the "
+                       f"file holds {len(values)} indents of that block, {last}; the export "
+                       f"was cut short or an indent taken out")
 
             def attempt(message=message) -> MeasuredCurve:
                 raise CurveReadError(message)
