@@ -398,3 +398,21 @@ def test_workbook_without_usable_sheets_names_the_file_once(tmp_path):
     assert message.startswith(f"{path}: no 'Test N' sheet and no sheet with depth and load "
                               f"columns (Notes: ")
     assert message.count(path.name) == 1 and "\n" not in message
+
+
+def test_an_empty_first_field_of_a_tab_separated_row_is_not_shifted_left(tmp_path):
+    # Stripping the row's tabs before splitting dropped its empty time field, and the
+    # row's depth and load were read as time and depth: a silently wrong row.
+    path = tmp_path / "shift.txt"
+    path.write_text("Time (s)\tDepth (nm)\tLoad (mN)\tX\n0.1\t1.0\t0.01\t5\n"
+                    "0.2\t2.0\t0.02\t5\n\t3.0\t0.03\t5\n0.4\t4.0\t0.04\t5\n")
+    with pytest.raises(CurveReadError, match=r"^shift\.txt: empty cell in line 4, field 1 "
+                                             r"\(column 'Time \(s\)'\)"):
+        read_curves(path, format="text")
+
+
+def test_an_empty_last_field_of_a_tab_separated_row_keeps_the_row():
+    from nanoindent_ase.io.formats.text import split_fields, unpadded
+
+    assert split_fields(unpadded("0.1\t1.0\t0.01\t\r", "\t"), "\t") == ["0.1", "1.0", "0.01", ""]
+    assert split_fields(unpadded("  0.1  1.0  ", " "), " ") == ["0.1", "1.0"]

@@ -64,6 +64,13 @@ def split_fields(line: str, delimiter: str | None = None) -> list[str]:
     return [field.strip() for field in line.split(delimiter)]
 
 
+def unpadded(line: str, delimiter: str) -> str:
+    """`line` without surrounding whitespace, except the delimiter itself: stripping the
+    tabs of a tab-separated row drops its empty first or last fields and shifts the rest
+    one column left (a row with no time read its depth as the time)."""
+    return line.strip(" \r\n\x0b\x0c\x00\x1a") if delimiter == "\t" else line.strip()
+
+
 def guess_delimiter(line: str) -> str:
     """Tab, semicolon, comma, else whitespace."""
     for candidate in ("\t", ";", ","):
@@ -139,7 +146,7 @@ def parse_delimited(
             f"line names the columns; expected e.g. "
             f"'Depth (nm){delimiter.strip() or ' '}Load (mN)'"
         )
-    width = len(split_fields(lines[first_data].strip(), delimiter))
+    width = len(split_fields(unpadded(lines[first_data], delimiter), delimiter))
     names: list[object] = list(_split_header(lines[header_at], delimiter, width))
     units: list[object] | None = None
     previous = [
@@ -171,7 +178,7 @@ def parse_delimited(
     def data_rows():
         widths: Counter[int] = Counter()
         for index in data_at:
-            fields = split_fields(lines[index].strip(), delimiter)
+            fields = split_fields(unpadded(lines[index], delimiter), delimiter)
             if index == data_at[-1] and widths:
                 # The rows of a table are as wide as its header (an optional field,
                 # such as a marker, may follow on some): a last row narrower than
