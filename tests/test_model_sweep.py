@@ -31,7 +31,9 @@ def _inner_residual(operator, rhs, start):
     return np.linalg.norm((rhs - field)[active]) / np.linalg.norm(rhs[active])
 
 
-@pytest.mark.parametrize("step", [0.02, 0.1])
+# 0.02: no cell outside the contact; 0.1: known pressures outside it; 0.2: also cells
+# of the contact where the combination is negative, which leave it.
+@pytest.mark.parametrize("step", [0.02, 0.1, 0.2])
 def test_least_squares_start_carries_the_field_of_its_own_pressure(step):
     depths = [1.0, 1.0 - step, 1.0 - 2 * step]
     problem, grid, known = _known_depths(depths[:2])
@@ -42,8 +44,10 @@ def test_least_squares_start_carries_the_field_of_its_own_pressure(step):
     fitted = least_squares_start(operator, known, initial, rhs)
     assert fitted is not None
     start, parts = fitted
-    # Same contact as the extrapolation it was fitted on.
-    np.testing.assert_array_equal(start > 0, initial > 0)
+    # The contact of the extrapolation it was fitted on, less the cells it leaves.
+    assert not np.any((start > 0) & ~(initial > 0))
+    if step == 0.2:
+        assert np.count_nonzero((initial > 0) & ~(start > 0)) > 0
     for carried, fresh in zip(parts, operator.parts(np.maximum(start, 0.0))):
         np.testing.assert_allclose(carried, fresh, rtol=0, atol=1e-12)
     # Never worse than the linear extrapolation on the same contact (a shrinking

@@ -26,9 +26,10 @@ _CARRIED_CORRECTION = 8
 #: Solved depths whose pressures span the least-squares start (see least_squares_start).
 _HISTORY = 2
 #: Most cells, summed over the known pressures, that are in contact at a known depth but
-#: not in the start's contact, whose columns are taken out of the known fields (each
-#: costs 1/35 of an application at 160^2).
-_LEAST_SQUARES_CORRECTION = 24
+#: not in the start's contact (and cells the start leaves), whose columns are taken out
+#: of the fields (each costs 1/35 of an application at 160^2; beyond this the start
+#: would cost about what the one or two Krylov iterations it saves do).
+_LEAST_SQUARES_CORRECTION = 64
 
 
 def prediction_weights(known: list, depth: float) -> tuple[float, ...]:
@@ -151,9 +152,10 @@ def least_squares_start(operator, known: list, initial: np.ndarray, rhs: np.ndar
     left 0.5-3e-6 of ``|rhs|`` where the extrapolation left 4e-6-1e-4, and most depths
     needed one Krylov iteration instead of two (a third known depth lowered the residual
     by a few per cent only, for more columns). Known pressures outside this contact are
-    taken out of their fields column by column first. None where fewer than two depths
-    carry parts, where too many columns would be needed, or where the combination is not
-    positive on the whole contact (the contact would change).
+    taken out of their fields column by column first; cells of the contact where the
+    combination is negative leave it, and their columns come out of the field too. None
+    where fewer than two depths carry parts, where their pressures are (numerically)
+    dependent, or where too many columns would be needed.
     """
     recent = known[-_HISTORY:]
     if len(recent) < 2 or not getattr(operator, "parts_reusable", False) \
@@ -183,12 +185,18 @@ def least_squares_start(operator, known: list, initial: np.ndarray, rhs: np.ndar
     start = coefficients[0] * pressures[0]
     for coefficient, pressure in zip(coefficients[1:], pressures[1:]):
         start += coefficient * pressure
-    if not np.all(start[index] > 0.0):
+    # Where the combination is negative on the contact (an edge cell the known depths
+    # still press, with a negative weight on the older one), the cell leaves the start's
+    # contact: its column comes out of the field too.
+    leaving = index[start[index] < 0.0]
+    if leaving.size + sum(cells.size for cells in outside) > _LEAST_SQUARES_CORRECTION:
         return None
     parts = [coefficients[0] * part for part in known_parts[0]]
     for coefficient, others in zip(coefficients[1:], known_parts[1:]):
         for total, part in zip(parts, others):
             total += coefficient * part
+    if leaving.size:
+        operator.parts_columns(leaving, -start[leaving], into=parts)
     return np.where(active, start, initial.ravel()).reshape(initial.shape), tuple(parts)
 
 
