@@ -43,14 +43,11 @@ def register(subparsers) -> None:
 
 def run(args) -> None:
     """Calibrate and write the JSON (and figures)."""
-    import os
-
     from ..cli.output import atomic_output, check_output_path, emit
     from ..oliverpharr import OliverPharrOptions, calibrate
+    from .op import check_files
 
-    for path in args.files:
-        if not os.path.isfile(path):
-            raise ValueError(f"FILE {path}: no such file")
+    check_files(args.files)
     options = OliverPharrOptions(gamma=args.gamma, bluntness_nm=args.bluntness_nm)
     out = check_output_path(args.out, "--out", suffixes=(".json",))
     calibration = calibrate(list(args.files), modulus_GPa=args.modulus_GPa, poisson=args.poisson,

@@ -54,6 +54,18 @@ def _floats(text: str, option: str) -> list[float]:
     return values
 
 
+def check_files(paths) -> None:
+    """Every FILE exists and is a file (a folder is named as one: op takes files)."""
+    import os
+
+    for path in paths:
+        if os.path.isdir(path):
+            raise ValueError(f"FILE {path}: is a folder; give the instrument files in it "
+                             f"(e.g. {os.path.join(path, '*')})")
+        if not os.path.isfile(path):
+            raise ValueError(f"FILE {path}: no such file")
+
+
 def parse_gamma(text: str):
     """``refined``, ``hbp`` or a number, checked."""
     from ..oliverpharr.gamma import check_gamma
@@ -63,15 +75,11 @@ def parse_gamma(text: str):
 
 def run(args) -> None:
     """Run the analysis and write the outputs."""
-    import os
-
     from ..cli.output import atomic_output, check_output_path, emit
     from ..oliverpharr import Calibration, OliverPharrOptions, oliver_pharr
     from ..oliverpharr.unloading import check_fit_range
 
-    for path in args.files:
-        if not os.path.isfile(path):
-            raise ValueError(f"FILE {path}: no such file")
+    check_files(args.files)
     epsilon = args.epsilon if args.epsilon.strip().lower() == "auto" else _floats(
         args.epsilon, "--epsilon")[0]
     options = OliverPharrOptions(
@@ -107,6 +115,9 @@ def run(args) -> None:
 
 
 def _figures(result, out, args, fit_range) -> list[str]:
+    import os
+    from pathlib import Path
+
     from ..io import read_curves
     from ..oliverpharr.plots import modulus_hardness_figure, unloading_figure
     from ..plotting.save import save_figure
@@ -116,14 +127,30 @@ def _figures(result, out, args, fit_range) -> list[str]:
     save_figure(fig, out / "E_H.png")
     written.append(str(out / "E_H.png"))
     if args.plots:
-        for path in args.files:
+        used: set[str] = set()
+        for path in dict.fromkeys(os.path.realpath(p) for p in args.files):
             try:
                 curves = read_curves(path)
             except (OSError, ValueError):
                 continue
             for curve in curves:
-                safe = "".join(ch if ch.isalnum() else "_" for ch in curve.name)
-                target = out / f"unloading_{safe}.png"
+                target = out / _figure_name(curve.name, Path(path).stem, used)
                 save_figure(unloading_figure(curve, fit_range=fit_range), target)
                 written.append(str(target))
     return written
+
+
+def _figure_name(test: str, stem: str, used: set[str]) -> str:
+    """``unloading_<test>.png``, with the file's stem (then a number) where that name is
+    taken: two files' "Test 1" must not overwrite each other's figure."""
+    def safe(text: str) -> str:
+        return "".join(ch if ch.isalnum() else "_" for ch in text)
+
+    name = f"unloading_{safe(test)}"
+    if name.lower() in used:
+        name = f"unloading_{safe(stem)}_{safe(test)}"
+    base, number = name, 2
+    while name.lower() in used:  # lower: case-insensitive file systems
+        name, number = f"{base}_{number}", number + 1
+    used.add(name.lower())
+    return name + ".png"

@@ -47,6 +47,14 @@ def _file_label(curve: MeasuredCurve) -> str:
     return (curve.source or "").split("#")[0] or curve.name
 
 
+def _real(path) -> str:
+    """The file a path names (symbolic links and ``..`` resolved), to spot repeats."""
+    try:
+        return os.path.realpath(os.fspath(path))
+    except (ValueError, OSError):  # e.g. a NUL byte: read_curves reports it
+        return os.fspath(path)
+
+
 def expand_sources(source) -> list[SourceItem]:
     """A path, a MeasuredCurve or a list of them as one flat list of tests.
 
@@ -59,17 +67,30 @@ def expand_sources(source) -> list[SourceItem]:
         raise ValueError(
             f"source must be a path, a MeasuredCurve or a list of them, got {type(source).__name__}"
         )
-    items: list[SourceItem] = []
-    for entry in source:
-        if isinstance(entry, MeasuredCurve):
-            items.append(SourceItem(_file_label(entry), entry.name, entry))
-            continue
-        if not isinstance(entry, (str, os.PathLike)):
+    entries = list(source)
+    for entry in entries:
+        if not isinstance(entry, (str, os.PathLike, MeasuredCurve)):
             raise ValueError(
                 f"source entries must be paths or MeasuredCurve, got {type(entry).__name__}"
             )
+    # A file given twice is analysed once (its cycles would count twice in the summary);
+    # files of one name in different folders are labelled by their paths, not confused.
+    given = {_real(e): os.fspath(e) for e in reversed(entries)
+             if not isinstance(e, MeasuredCurve)}
+    names = [os.path.basename(p) for p in given.values()]
+    seen: set[str] = set()
+    items: list[SourceItem] = []
+    for entry in entries:
+        if isinstance(entry, MeasuredCurve):
+            items.append(SourceItem(_file_label(entry), entry.name, entry))
+            continue
         path = os.fspath(entry)
+        if _real(path) in seen:
+            continue
+        seen.add(_real(path))
         label = os.path.basename(path)
+        if names.count(label) > 1:
+            label = path
         try:
             curves, failures = read_curves(path, errors="collect")
         except (OSError, ValueError) as error:

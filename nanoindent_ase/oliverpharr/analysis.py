@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 
-from ..validation import as_bool, as_float
+from ..validation import MAX_MODULUS_GPA, as_bool, as_float
 from ._common import Settings, choose_area, choose_compliance, plane_modulus, reduced_modulus
 from ._cycles import CycleData, curve_cycles, drift_corrected, expand_sources, zeroed_depth
 from .area import AreaFunction, format_coefficients
@@ -135,6 +135,8 @@ def _finish(core: dict, settings: Settings, calibration) -> CycleResult:
     er = float(reduced_modulus(S, A, settings.beta, used))
     nu, tip = settings.poisson, settings.indenter
     E = float(plane_modulus(er, nu, tip))
+    if not (np.isfinite(E) and er <= MAX_MODULUS_GPA):
+        raise ValueError(_implausible_modulus(er, tip))
     e_of = {
         g: float(plane_modulus(reduced_modulus(S, A, settings.beta, g), nu, tip))
         for g in (1.0, hbp, refined)
@@ -177,6 +179,28 @@ def _finish(core: dict, settings: Settings, calibration) -> CycleResult:
         E_refined_GPa=e_of.get(refined, float("nan")),
         flags=tuple(flags),
     )
+
+
+def _implausible_modulus(er: float, indenter) -> str:
+    """Why a reduced modulus no sample can have was refused (mostly a units mistake)."""
+    own = indenter.compliance_term  # 1 / the indenter's plane-strain modulus (0: rigid)
+    if own > 0 and er * own >= 1.0:
+        limit = (f"at or above the {indenter.name} indenter's own plane-strain modulus "
+                 f"({1.0 / own:.4g} GPa)")
+    else:
+        limit = f"stiffer than any solid (> {MAX_MODULUS_GPA:g} GPa)"
+    return (f"reduced modulus Er = {er:.4g} GPa is {limit}: no sample modulus follows; "
+            f"check the units (loads in mN, not uN; depths in nm) and the area function")
+
+
+def _finished(core, settings: Settings, calibration) -> CycleResult:
+    """:func:`_finish`, or the cycle's failure row with the reason."""
+    if isinstance(core, CycleResult):
+        return core
+    try:
+        return _finish(dict(core), settings, calibration)
+    except ValueError as error:
+        return CycleResult(core["file"], core["test"], core["cycle"], error=str(error))
 
 
 def _flag_outliers(rows: list[CycleResult]) -> list[CycleResult]:
@@ -338,7 +362,7 @@ def oliver_pharr(
     for _, depth, _, _ in csm_inputs:
         hc_max = max(hc_max, float(np.max(depth)))
     settings = settings.with_gamma_model(hc_max)
-    rows = [c if isinstance(c, CycleResult) else _finish(c, settings, calibration) for c in cores]
+    rows = [_finished(c, settings, calibration) for c in cores]
     rows = _flag_outliers(rows)
     profiles = []
     for item, depth, cycle_area, compliance in csm_inputs:
