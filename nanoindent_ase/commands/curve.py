@@ -42,8 +42,9 @@ def run(args) -> None:
     from ..cli.output import atomic_output, check_output_path, emit
     from ..tips import tip_from_name
 
-    csv = check_output_path(args.csv, "--csv") if args.csv else None
-    plot = check_output_path(args.plot, "--plot", figure=True) if args.plot else None
+    csv = check_output_path(args.csv, "--csv") if args.csv is not None else None
+    plot = check_output_path(args.plot, "--plot", figure=True) if args.plot is not None \
+        else None
     surface_normal(args.normal)  # refused before the work
     tip = tip_from_name(args.tip)
     if args.bluntness_nm is None and tip.has_length_parameter \

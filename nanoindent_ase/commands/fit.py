@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import re
 
+from ..cli import options as cli_options
+
 __all__ = ["register", "run"]
 
 #: ``--drift`` as the fits spell it.
@@ -18,9 +20,10 @@ def register(subparsers) -> None:
     p.add_argument("inputs", nargs="+", metavar="FILE_DIR_OR_GLOB",
                    help="instrument files (xlsx, xls, hld, TriboScan txt, csv), folders or globs")
     p.add_argument("--material", help="sample material (name or MP JSON), e.g. W")
-    p.add_argument("--reduced-modulus", type=float, dest="reduced_modulus",
+    p.add_argument("--reduced-modulus", type=cli_options.modulus_GPa("--reduced-modulus"),
+                   dest="reduced_modulus",
                    help="reduced modulus E* in GPa (overrides the material's)")
-    p.add_argument("--poisson", type=float,
+    p.add_argument("--poisson", type=cli_options.poisson(),
                    help="sample Poisson ratio (default the material's, else the file's)")
     p.add_argument("--indenter", default=None, help="indenter preset (default diamond)")
     p.add_argument("--model", choices=("td", "no-td", "both"), default="both")
@@ -119,9 +122,13 @@ def run(args) -> None:
     if args.material is None and args.poisson is None and not args.fit_modulus \
             and args.reduced_modulus is not None:
         raise ValueError("give --poisson with --reduced-modulus (it sets the TD term)")
-    if args.plot:
+    # "is not None": an empty --out or --plot is refused, not silently skipped (an empty
+    # --out would be the current folder).
+    if args.plot is not None:
         check_output_path(args.plot, "--plot", figure=True)
-    if args.out:
+    if args.out is not None:
+        if not args.out.strip():
+            raise ValueError("--out: empty path")
         check_output_dir(args.out)
     models = ("td", "no-td") if args.model == "both" else (args.model,)
     drift = "off" if args.no_drift else args.drift

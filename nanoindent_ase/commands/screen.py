@@ -36,7 +36,7 @@ def run(args) -> None:
                              "give --final-depth-nm only")
         final_depth_nm = args.hf_nm
     db = check_output_path(args.db, "--db")
-    csv = check_output_path(args.csv, "--csv") if args.csv else None
+    csv = check_output_path(args.csv, "--csv") if args.csv is not None else None
     # Every setting is checked before a scheduler or pool starts.
     bluntness_nm = args.bluntness_nm
     if bluntness_nm is None:  # the default d, unless the tip carries its radius
@@ -73,6 +73,17 @@ def run(args) -> None:
                          f"{message}")
 
 
+def _workers(text: str) -> int:
+    """``--workers``: 0 or more local processes, capped (``1e6`` would hang spawning them)."""
+    value = options.parse_number(text, "--workers")
+    try:
+        from ..validation import check_workers
+
+        return check_workers(value, "--workers")
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
 def register(subparsers) -> None:
     """Add the ``screen`` subcommand."""
     p = subparsers.add_parser(
@@ -81,7 +92,7 @@ def register(subparsers) -> None:
                                  "folder of them, or an ase.db")
     p.add_argument("--db", default="screen.db", help="ase.db SQLite file of the results "
                    "(two screens may write one file at once; each item is stored once)")
-    p.add_argument("--workers", type=options.integer("--workers", minimum=0), default=None,
+    p.add_argument("--workers", type=_workers, default=None,
                    help="local worker processes (0: main process; default: main process for "
                         "the table method, else the CPU count)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://...)")

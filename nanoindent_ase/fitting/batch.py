@@ -123,6 +123,9 @@ def expand_inputs(inputs) -> list[Path]:
 
 def check_output_dir(out) -> Path:
     """The output folder, created and probed for writing before any work."""
+    if isinstance(out, (str, Path)) and not str(out).strip():
+        # Path("") is the current folder: an empty string is a mistake, not a choice.
+        raise ValueError("out must be a folder path, got an empty string")
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise OSError(f"{path}: exists and is not a folder")
@@ -247,6 +250,40 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "test"
 
 
+def _figure_name(name: str, used: set[str]) -> str:
+    """``name.png``, numbered where a figure of the batch already has it: two folders'
+    ``run.hld`` (or "Test 1" and "Test_1") must not overwrite each other's figure."""
+    candidate, number = name, 2
+    while candidate.lower() in used:  # lower: case-insensitive file systems
+        candidate, number = f"{name}_{number}", number + 1
+    used.add(candidate.lower())
+    return candidate + ".png"
+
+
+def _check_sample(material, reduced_modulus_GPa, poisson, indenter) -> None:
+    """The batch's sample and indenter, checked once before any file is read (not one
+    failed row per test for a misspelt material or a modulus in Pa)."""
+    from ..indentation import resolve_indenter, sample_moduli
+    from ..validation import check_modulus_GPa, check_poisson
+
+    if poisson is not None:
+        check_poisson(poisson, "poisson")
+    if reduced_modulus_GPa is not None:
+        check_modulus_GPa(reduced_modulus_GPa, "reduced_modulus_GPa")
+    tip = resolve_indenter(indenter)
+    if material is not None:
+        sample_moduli(material, indenter=tip)
+
+
+def _wanted_tests(tests) -> set[str] | None:
+    """The lower-cased test names of ``tests`` (None: every test), as read_curves takes
+    them: one name is a name, not its letters."""
+    from ..io.readers import _requested_tests
+
+    names = _requested_tests(tests)
+    return None if names is None else {name.lower() for name in names}
+
+
 #: fit_batch's own keywords (beyond the CurveOptions fields), for its TypeError.
 _OWN = ("material", "reduced_modulus_GPa", "poisson", "indenter", "tip", "tangential",
         "method", "fit_modulus", "out", "figures", "progress", "tests", "keep_fits", "options")
@@ -298,9 +335,10 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
         raise ValueError("give a material, a reduced modulus or fit the modulus")
     if sphere and not fit_modulus:
         raise ValueError(f"tip {tip_obj.label()} has its radius: use fit_modulus=True")
+    _check_sample(material, reduced_modulus_GPa, poisson, indenter)
+    wanted = _wanted_tests(tests)
     files = expand_inputs(inputs)
     out_dir = None if out is None else check_output_dir(out)
-    wanted = None if not tests else {t.strip().lower() for t in tests}
     jobs = []
     rows = []
     kept = []
@@ -323,6 +361,7 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
     elif radius_nm is not None and jobs:  # the sphere case
         deepest = max(float(np.ptp(c.depth_nm)) for _, c in jobs) / radius_nm
         limit = float(min(0.95, 1.5 * deepest + 0.01))
+    figure_names: set[str] = set()
     iterator = jobs
     if progress and len(jobs) > 5:
         from tqdm.auto import tqdm
@@ -367,7 +406,7 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
         if out_dir is not None and figures and any(f is not None for f in fits.values()):
             from .plots import plot_test
 
-            name = _safe(f"{path.stem}_{curve.name}") + ".png"
+            name = _figure_name(_safe(f"{path.stem}_{curve.name}"), figure_names)
             labelled = {model_label(k): v for k, v in fits.items() if v is not None}
             fig = plot_test(curve, labelled,
                             title=f"{path.name} {curve.name}")

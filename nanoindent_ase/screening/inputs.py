@@ -107,7 +107,12 @@ def _message(error: BaseException) -> str:
 def _read_json_docs(path: Path):
     """MP documents of a JSON file (one doc, a list, or an API ``{"data": [...]}``) or a
     JSON-lines file; yields (label, doc-or-error)."""
-    text = path.read_text()
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError as error:  # one failed item, not the whole screen
+        yield path.name, ValueError(f"{path} is not a text JSON file ({error.reason} at "
+                                    f"byte {error.start})")
+        return
     if path.suffix.lower() in (".jsonl", ".ndjson"):
         for number, line in enumerate(text.splitlines(), 1):
             if not line.strip():
@@ -210,10 +215,18 @@ def read_items(source) -> Iterator[Any]:
         for label, doc in _read_json_docs(path):
             yield _mp_item(label, doc)
     else:
-        for line in path.read_text().splitlines():
-            name = line.split("#", 1)[0].strip()
-            if name:
-                yield name
+        try:
+            text = path.read_text()
+        except UnicodeDecodeError:
+            raise ValueError(f"{path} is not a text file of material names (one a line); "
+                             f"give such a file, an MP JSON/JSONL file, a folder of them or an "
+                             f"ase.db") from None
+        names = [line.split("#", 1)[0].strip() for line in text.splitlines()]
+        if not any(names):
+            # An empty list is a mistake (a wrong file), not a screen of nothing.
+            raise ValueError(f"{path} holds no material names (one a line; '#' starts a "
+                             f"comment)")
+        yield from (name for name in names if name)
 
 
 # ---------------------------------------------------------------------- objects

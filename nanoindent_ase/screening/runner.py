@@ -23,7 +23,7 @@ import numpy as np
 
 from ..materials.anisotropic_batch import backend_for_run
 from ..model.universal import table_for
-from ..validation import as_bool, as_int
+from ..validation import as_bool, as_int, check_workers
 from . import pool
 from .compute import run_chunk
 from .inputs import ScreenItem, item_key, iter_items
@@ -357,7 +357,7 @@ def screen(items, settings: ScreenSettings | None = None, *, db="screen.db", exe
     chunk_size = as_int((1024 if batch else 1) if chunk_size is None else chunk_size,
                         "chunk_size", minimum=1, maximum=MAX_CHUNK)
     if workers is not None:
-        workers = as_int(workers, "workers", minimum=0)
+        workers = check_workers(workers, "workers")
     if db is None:
         raise ValueError("db is required: the path of the ase.db file for the results")
     store = db if isinstance(db, ScreenStore) else ScreenStore(db)
