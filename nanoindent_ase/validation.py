@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from numbers import Integral, Real
 from typing import Any, TypeVar
 
@@ -37,6 +38,9 @@ __all__ = [
     "check_grid_cells",
     "check_n_points",
     "check_vector3",
+    "check_workers",
+    "max_workers",
+    "refuse_non_numbers",
     "check_drift",
     "check_tip_length",
     "refuse_unknown",
@@ -144,10 +148,35 @@ def check_length_nm(value: Any, name: str, *, allow_zero: bool = False,
     return length
 
 
+def refuse_non_numbers(values: Any, name: str) -> None:
+    """Refuse text and booleans inside a list or array, which ``np.asarray(dtype=float)``
+    would take as numbers (``"10"`` as 10, True as 1): the scalar checks refuse them too."""
+    if isinstance(values, np.ndarray):
+        if values.dtype.kind == "O":
+            values = values.ravel()
+        elif values.dtype.kind in "bUS":
+            kind = {"b": "boolean", "U": "text", "S": "bytes"}[values.dtype.kind]
+            raise ValueError(f"{name} must hold numbers, got {kind} entries")
+        else:
+            return
+    elif not isinstance(values, (list, tuple)):
+        return
+    stack = list(values)
+    while stack:  # nested lists too, without building an array of them
+        entry = stack.pop()
+        if isinstance(entry, (list, tuple, np.ndarray)) and np.ndim(entry) > 0:
+            if isinstance(entry, np.ndarray) and entry.dtype.kind not in "bUSO":
+                continue
+            stack.extend(entry.ravel() if isinstance(entry, np.ndarray) else entry)
+        elif isinstance(entry, (str, bytes, bool, np.bool_, np.str_, np.bytes_)):
+            raise ValueError(f"{name} must hold numbers, got {entry!r} among them")
+
+
 def check_lengths_nm(values: Any, name: str, *, allow_zero: bool = False) -> np.ndarray:
     """A non-empty 1-D array of positive, finite lengths in nm (the metres trap applies)."""
     if isinstance(values, (str, bytes)):
         raise ValueError(f"{name} must be numbers of nm, got {values!r}")
+    refuse_non_numbers(values, name)
     try:
         array = np.array(values, dtype=float)
     except (TypeError, ValueError):
@@ -213,6 +242,17 @@ def check_grid_cells(value: Any, name: str = "grid") -> int:
     return cells
 
 
+def max_workers() -> int:
+    """Most local worker processes accepted: 8 per CPU, at least 64. Each is a Python
+    process with numpy loaded; a million of them is a typo, not a plan, and would hang."""
+    return max(64, 8 * (os.cpu_count() or 1))
+
+
+def check_workers(value: Any, name: str = "workers") -> int:
+    """A number of local worker processes in ``[0, max_workers()]`` (0: the main one)."""
+    return as_int(value, name, minimum=0, maximum=max_workers())
+
+
 def check_n_points(value: Any, name: str = "n_points", *, minimum: int = 2) -> int:
     """A number of points in ``[minimum, MAX_POINTS]``."""
     return as_int(value, name, minimum=minimum, maximum=MAX_POINTS)
@@ -223,12 +263,21 @@ def check_vector3(value: Any, name: str) -> np.ndarray:
     if isinstance(value, (str, bytes)) or (
             isinstance(value, (list, tuple)) and any(isinstance(v, (str, bytes)) for v in value)):
         raise ValueError(f"{name} must be a non-zero 3-vector of numbers, got {value!r}")
+    refuse_non_numbers(value, name)
     try:
         vector = np.asarray(value, dtype=float).ravel()
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a non-zero 3-vector, got {value!r}") from None
     if vector.size != 3 or not np.all(np.isfinite(vector)) or not np.any(vector):
         raise ValueError(f"{name} must be a non-zero 3-vector, got {value!r}")
+    with np.errstate(over="ignore", under="ignore"):
+        length = float(np.linalg.norm(vector))
+    if not (math.isfinite(length) and length > 0.0 and math.isfinite(1.0 / length)):
+        # Every user normalises by this length: an overflow or underflow there would turn
+        # the direction into zeros or NaN.
+        shown = tuple(float(c) for c in vector)
+        raise ValueError(f"{name} = {shown} has a length that over- or underflows; give the "
+                         f"direction at an ordinary scale, e.g. Miller indices (1, 1, 1)")
     return vector
 
 

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..validation import as_float, check_modulus_GPa
+from ..validation import as_float, check_modulus_GPa, refuse_non_numbers
 from .elastic import ElasticConstants
 
 __all__ = ["constants_from_mp_doc", "load_mp_doc", "find_mp_tensor", "MP_TENSOR_PLACES"]
@@ -57,21 +57,31 @@ def _is_matrix_6x6(value: Any) -> bool:
     if isinstance(value, (str, bytes)):
         return False
     try:
-        return np.asarray(value, dtype=float).shape == (6, 6)
-    except (TypeError, ValueError):
+        return np.shape(value) == (6, 6)
+    except (TypeError, ValueError):  # ragged
         return False
+
+
+def _matrix(value: Any, place: str) -> np.ndarray:
+    """The 6x6 at ``place`` as floats; text or booleans in it are refused, naming it (a
+    float conversion would take "100" as 100 and true as 1 GPa)."""
+    try:
+        refuse_non_numbers(value, "entries")
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"Materials Project document {place!r}: {error}") from None
 
 
 def find_mp_tensor(doc: Mapping[str, Any]) -> np.ndarray:
     """The 6x6 stiffness (GPa) of a document, from the first of :data:`MP_TENSOR_PLACES`."""
     tensor = doc.get("elastic_tensor")
     if isinstance(tensor, Mapping) and _is_matrix_6x6(tensor.get("ieee_format")):
-        return np.asarray(tensor["ieee_format"], dtype=float)
+        return _matrix(tensor["ieee_format"], MP_TENSOR_PLACES[0])
     legacy = doc.get("elasticity")
     if isinstance(legacy, Mapping) and _is_matrix_6x6(legacy.get("elastic_tensor")):
-        return np.asarray(legacy["elastic_tensor"], dtype=float)
+        return _matrix(legacy["elastic_tensor"], MP_TENSOR_PLACES[1])
     if _is_matrix_6x6(tensor):
-        return np.asarray(tensor, dtype=float)
+        return _matrix(tensor, MP_TENSOR_PLACES[2])
     raise ValueError(
         "no 6x6 elastic tensor found in Materials Project document (looked for "
         + ", ".join(repr(place) for place in MP_TENSOR_PLACES) + ")")

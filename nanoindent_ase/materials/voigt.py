@@ -46,7 +46,10 @@ def _validated_voigt(voigt: Any) -> np.ndarray:
     positive definiteness (Born mechanical stability).
     """
     try:
-        raw = np.asarray(voigt)
+        # A nested list of ints with a True among them would be an int array: lists are
+        # looked at as objects, so that text and booleans are seen before numpy converts.
+        raw = np.asarray(voigt) if isinstance(voigt, np.ndarray) else np.asarray(
+            voigt, dtype=object)
         if raw.dtype.kind in "USbO":
             bad = [x for x in raw.ravel() if isinstance(x, (str, bytes, bool, np.bool_))]
             if bad:
