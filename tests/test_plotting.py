@@ -285,3 +285,14 @@ def test_plain_log_axis_and_fixed_margins(curves):
     assert ax.xaxis.get_minor_locator().__class__.__name__ == "NullLocator"
     # both scales are still logarithmic after the tickers were set
     assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_an_output_that_cannot_be_created_is_named_not_its_temporary_file():
+    from nanoindent_ase.plotting.save import atomic_output
+
+    with pytest.raises(OSError) as caught:
+        with atomic_output("/proc/nanoindent_x.csv"):
+            pass
+    assert caught.value.filename == "/proc/nanoindent_x.csv"
+    assert ".part" not in str(caught.value)

@@ -1,5 +1,6 @@
 """Tip geometry without solves: names, gradients, the C^1 join of the exact blunted tip."""
 
+import re
 import warnings
 
 import numpy as np
@@ -188,3 +189,17 @@ def test_hertzian_loading_and_throughout_say_what_the_fits_need():
     for name in ("berkovich-ideal", "vickers", "cube-corner", "cone:42"):
         tip = tip_from_name(name)
         assert not tip.hertzian_loading and not tip.hertzian_throughout, name
+
+
+@pytest.mark.parametrize("name, says", [
+    ("sphere:", "give the parameter, e.g. sphere:250"),
+    ("cone: ", "give the parameter, e.g. cone:70.3"),
+    ("paraboloid:", "give the parameter"),
+    ("berkovich:", "'berkovich' takes no parameter"),
+    (":", "no tip name"),
+])
+def test_a_tip_name_ending_in_a_colon_is_refused_not_read_without_its_parameter(name, says):
+    # 'sphere:' was read as plain 'sphere' (the paper's radius), the radius meant dropped.
+    with pytest.raises(ValueError, match=re.escape(says)) as caught:
+        tip_from_name(name)
+    assert "\n" not in str(caught.value)

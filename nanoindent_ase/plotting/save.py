@@ -50,8 +50,11 @@ def atomic_output(path) -> Iterator[Path]:
     # Created with open(..., "x") (not mkstemp, whose files are private: 0600), so the
     # result gets the permissions of any other file the user writes (the umask's).
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.part")
-    with open(tmp, "xb"):
-        pass
+    try:
+        with open(tmp, "xb"):
+            pass
+    except OSError as error:  # name the path asked for, not the hidden temporary file
+        raise OSError(error.errno, error.strerror, str(path)) from None
     try:
         try:
             yield tmp

@@ -35,11 +35,18 @@ def tip_from_name(name: str) -> Tip:
     ``sphere`` / ``sphere:R_nm`` (exact cap), ``paraboloid`` / ``paraboloid:R_nm``.
     """
     key = str(name).strip().lower()
-    head, _, arg = key.partition(":")
+    head, colon, arg = key.partition(":")
     head = head.strip()
     arg = arg.strip()
     choices = ", ".join(TIP_NAMES)
     try:
+        if colon and not arg:  # "sphere:" was read as plain "sphere", its radius dropped
+            example = {"cone": "70.3", "sphere": "250", "paraboloid": "250", "hertz": "250"}
+            if head in example:
+                raise ValueError(f"tip {key!r}: nothing after ':'; give the parameter, e.g. "
+                                 f"{head}:{example[head]}")
+            raise ValueError(f"tip {key!r}: nothing after ':', and {head!r} takes no "
+                             f"parameter" if head else f"tip {key!r}: no tip name")
         if not arg:
             simple: dict[str, Callable[[], Tip]] = {
                 "berkovich": BluntedBerkovich, "blunted-berkovich": BluntedBerkovich,
