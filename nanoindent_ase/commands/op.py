@@ -146,11 +146,9 @@ def _figure_name(test: str, stem: str, used: set[str]) -> str:
     def safe(text: str) -> str:
         return "".join(ch if ch.isalnum() else "_" for ch in text)
 
+    from ..plotting.save import unique_name
+
     name = f"unloading_{safe(test)}"
     if name.lower() in used:
         name = f"unloading_{safe(stem)}_{safe(test)}"
-    base, number = name, 2
-    while name.lower() in used:  # lower: case-insensitive file systems
-        name, number = f"{base}_{number}", number + 1
-    used.add(name.lower())
-    return name + ".png"
+    return unique_name(name, used)

@@ -250,16 +250,6 @@ def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "test"
 
 
-def _figure_name(name: str, used: set[str]) -> str:
-    """``name.png``, numbered where a figure of the batch already has it: two folders'
-    ``run.hld`` (or "Test 1" and "Test_1") must not overwrite each other's figure."""
-    candidate, number = name, 2
-    while candidate.lower() in used:  # lower: case-insensitive file systems
-        candidate, number = f"{name}_{number}", number + 1
-    used.add(candidate.lower())
-    return candidate + ".png"
-
-
 def _check_sample(material, reduced_modulus_GPa, poisson, indenter) -> None:
     """The batch's sample and indenter, checked once before any file is read (not one
     failed row per test for a misspelt material or a modulus in Pa)."""
@@ -404,9 +394,10 @@ def fit_batch(inputs, *, material=None, reduced_modulus_GPa=None, poisson=None, 
                     errors.append(f"{model_label(with_td)}: {error}")
         figure = ""
         if out_dir is not None and figures and any(f is not None for f in fits.values()):
+            from ..plotting.save import unique_name
             from .plots import plot_test
 
-            name = _figure_name(_safe(f"{path.stem}_{curve.name}"), figure_names)
+            name = unique_name(_safe(f"{path.stem}_{curve.name}"), figure_names)
             labelled = {model_label(k): v for k, v in fits.items() if v is not None}
             fig = plot_test(curve, labelled,
                             title=f"{path.name} {curve.name}")

@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["figure_formats", "atomic_output", "figure_format", "save_figure"]
+__all__ = ["figure_formats", "atomic_output", "figure_format", "save_figure", "unique_name"]
 
 
 def figure_formats() -> tuple[str, ...]:
@@ -67,6 +67,18 @@ def atomic_output(path) -> Iterator[Path]:
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def unique_name(name: str, used: set[str], suffix: str = ".png") -> str:
+    """``name + suffix``, numbered (``name_2``, ...) where a file of the batch already has
+    that name, which is then added to ``used``: two files' "Test 1" (or "Test 1" and
+    "Test_1" once made safe) must not overwrite each other's figure. Compared in lower
+    case, for case-insensitive file systems."""
+    candidate, number = name, 2
+    while candidate.lower() in used:
+        candidate, number = f"{name}_{number}", number + 1
+    used.add(candidate.lower())
+    return candidate + suffix
 
 
 def save_figure(fig, path, *, dpi: float = 150, bbox_inches: str | None = "tight",
